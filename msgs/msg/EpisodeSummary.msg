@@ -1,0 +1,17 @@
+# End-of-episode summary from the stability indicator.
+std_msgs/Header header
+
+uint32 episode
+uint32 steps
+# AR: mean immediate reward per control step.
+float64 ar
+# Discounted return R = sum gamma^l r_l.
+float64 discounted_return
+# Mean of r_acc (the stability term).
+float64 mean_stability
+float64 mean_r_height
+float64 mean_r_distance
+# Distance walked along the slope (m) at the end of the episode.
+float64 distance
+bool fell
+string fall_reason

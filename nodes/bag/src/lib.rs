@@ -1,0 +1,1 @@
+//! toddler_bag

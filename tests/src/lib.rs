@@ -1,0 +1,1 @@
+//! toddler_tests: end-to-end tests that start the real binaries
