@@ -5,6 +5,7 @@ use crate::message::ros_message;
 
 ros_message! {
     /// builtin_interfaces/Time. toddler stamps everything with simulated time.
+    #[derive(Copy, Eq, Hash, PartialOrd, Ord)]
     "builtin_interfaces/msg/Time" => pub struct Time { pub sec: i32, pub nanosec: u32 }
 }
 
