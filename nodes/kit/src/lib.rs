@@ -1,1 +1,68 @@
-//! toddler_kit
+//! toddler_kit: what every toddler node process shares.
+//!
+//! - [`context`]: DDS participant from `ROS_DOMAIN_ID` / `ROS_AUTOMATIC_DISCOVERY_RANGE`, loopback by default
+//! - [`args`], [`params`], [`names`]: the `--ros-args` subset, typed validated parameters, name resolution
+//! - [`qos`]: the named QoS profiles; [`service`]: the service wire mapping
+//! - [`clock`]: `use_sim_time` from `/clock` (`rosgraph_msgs/msg/Clock`)
+//! - [`logging`]: `tracing` to stderr and `/rosout`; [`shutdown`]: SIGINT/SIGTERM
+//! - [`lockstep`], [`sync`]: DDS-free step protocol and exact-time join; [`lockstep_dds`]: their DDS adapter
+//! - [`Kit`]: all of it for one node; [`run`]: a `main` that turns errors into one line and an exit code
+
+pub mod args;
+pub mod clock;
+pub mod context;
+pub mod lockstep;
+pub mod lockstep_dds;
+pub mod logging;
+pub mod names;
+mod node;
+pub mod params;
+pub mod qos;
+pub mod service;
+pub mod shutdown;
+pub mod sync;
+
+pub use node::Kit;
+
+use std::process::ExitCode;
+
+/// Everything that stops a node at start-up or at run time. Each variant's
+/// text is one line that names the culprit.
+#[derive(Debug, thiserror::Error)]
+pub enum KitError {
+    #[error("{0}")]
+    Args(String),
+    #[error("{0}")]
+    Param(String),
+    #[error("{0}")]
+    Env(String),
+    #[error("{0}")]
+    Name(String),
+    #[error("DDS: {0}")]
+    Dds(String),
+    #[error("{0}")]
+    Other(String),
+}
+
+/// Exit code for bad command line, parameters or environment.
+pub const EXIT_USAGE: u8 = 2;
+/// Exit code for a failure at run time.
+pub const EXIT_FAILURE: u8 = 1;
+
+/// Runs a node's body; on error prints `<program>: error: <one line>` to
+/// stderr and returns a non-zero exit code (2 for usage errors).
+pub fn run(body: impl FnOnce() -> Result<(), KitError>) -> ExitCode {
+    match body() {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            let prog = std::env::args().next().unwrap_or_default();
+            let prog = std::path::Path::new(&prog).file_name().map(|s| s.to_string_lossy().into_owned());
+            eprintln!("{}: error: {}", prog.unwrap_or_default(), e.to_string().replace('\n', " "));
+            let code = match e {
+                KitError::Args(_) | KitError::Param(_) | KitError::Env(_) | KitError::Name(_) => EXIT_USAGE,
+                KitError::Dds(_) | KitError::Other(_) => EXIT_FAILURE,
+            };
+            ExitCode::from(code)
+        }
+    }
+}

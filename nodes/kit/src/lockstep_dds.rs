@@ -1,0 +1,169 @@
+//! Thin DDS adapter for [`crate::lockstep`]: one request topic, one answer
+//! topic, one responder. All protocol decisions (re-send, stale, duplicate)
+//! are made by the DDS-free [`Requester`] / [`Responder`]; this file only
+//! moves samples and waits on a mio `Poll`.
+//!
+//! Subscriptions notify edge-triggered, so every wake-up drains the reader
+//! completely, and every wait is capped at [`MAX_WAIT`] so a shutdown request
+//! is noticed even when the peer is gone.
+
+use std::time::{Duration, Instant};
+
+use ros2_client::dds::rustdds::mio1::{Events, Interest, Poll, Token};
+use ros2_client::{Publisher, Subscription};
+use serde::Serialize;
+use serde::de::DeserializeOwned;
+
+use crate::KitError;
+use crate::lockstep::{Requester, RequesterStats, Responder, ResponderStats, Verdict};
+use crate::shutdown::Shutdown;
+
+/// Longest single wait, so that shutdown is seen promptly.
+pub const MAX_WAIT: Duration = Duration::from_millis(100);
+
+fn new_poll<M: DeserializeOwned>(sub: &mut Subscription<M>) -> Result<Poll, KitError> {
+    let poll = Poll::new().map_err(|e| KitError::Other(format!("mio poll: {e}")))?;
+    poll.registry()
+        .register(sub, Token(0), Interest::READABLE)
+        .map_err(|e| KitError::Other(format!("mio register: {e}")))?;
+    Ok(poll)
+}
+
+fn wait(poll: &mut Poll, events: &mut Events, timeout: Duration) -> Result<(), KitError> {
+    match poll.poll(events, Some(timeout.min(MAX_WAIT))) {
+        Ok(()) => Ok(()),
+        Err(e) if e.kind() == std::io::ErrorKind::Interrupted => Ok(()),
+        Err(e) => Err(KitError::Other(format!("mio poll: {e}"))),
+    }
+}
+
+fn publish<M: Serialize + Clone>(p: &Publisher<M>, m: &M) -> Result<(), KitError> {
+    p.publish(m.clone()).map_err(|e| KitError::Dds(format!("publish: {e}")))
+}
+
+/// Requesting side: `call` blocks until the answer for its key arrives.
+pub struct LockstepClient<K, Req: Serialize, Ans> {
+    publisher: Publisher<Req>,
+    subscription: Subscription<Ans>,
+    requester: Requester<K, Req>,
+    key_of: fn(&Ans) -> K,
+    poll: Poll,
+    events: Events,
+}
+
+impl<K, Req, Ans> LockstepClient<K, Req, Ans>
+where
+    K: Ord + Copy + std::fmt::Debug,
+    Req: Serialize + Clone,
+    Ans: DeserializeOwned + 'static,
+{
+    /// `key_of` extracts the key an answer refers to (e.g. its header stamp).
+    pub fn new(
+        publisher: Publisher<Req>,
+        mut subscription: Subscription<Ans>,
+        resend_timeout: Duration,
+        key_of: fn(&Ans) -> K,
+    ) -> Result<Self, KitError> {
+        let poll = new_poll(&mut subscription)?;
+        Ok(LockstepClient {
+            publisher,
+            subscription,
+            requester: Requester::new(1, resend_timeout),
+            key_of,
+            poll,
+            events: Events::with_capacity(8),
+        })
+    }
+
+    /// Sends `request` for `key` and waits for its answer, re-sending after
+    /// each timeout. `Ok(None)` when shutdown was requested meanwhile.
+    pub fn call(&mut self, key: K, request: Req, shutdown: &Shutdown) -> Result<Option<Ans>, KitError> {
+        let publisher = &self.publisher;
+        self.requester.send(key, request, Instant::now(), |r| publish(publisher, r))?;
+        loop {
+            while let Some((answer, _)) =
+                self.subscription.take().map_err(|e| KitError::Dds(format!("take: {e}")))?
+            {
+                if self.requester.on_answer(0, (self.key_of)(&answer)) == Verdict::Completed {
+                    return Ok(Some(answer));
+                }
+            }
+            if shutdown.requested() {
+                return Ok(None);
+            }
+            let now = Instant::now();
+            self.requester.poll(now, |r| publish(publisher, r))?;
+            let deadline = self.requester.deadline().unwrap_or(now + MAX_WAIT);
+            wait(&mut self.poll, &mut self.events, deadline.saturating_duration_since(now))?;
+        }
+    }
+
+    pub fn stats(&self) -> RequesterStats {
+        self.requester.stats()
+    }
+}
+
+/// Answering side: each request is answered once per key; duplicates get the
+/// cached answer.
+pub struct LockstepServer<K, Req, Ans: Serialize> {
+    subscription: Subscription<Req>,
+    publisher: Publisher<Ans>,
+    responder: Responder<K, Ans>,
+    key_of: fn(&Req) -> K,
+    poll: Poll,
+    events: Events,
+}
+
+impl<K, Req, Ans> LockstepServer<K, Req, Ans>
+where
+    K: Ord + Copy,
+    Req: DeserializeOwned + 'static,
+    Ans: Serialize + Clone,
+{
+    pub fn new(mut subscription: Subscription<Req>, publisher: Publisher<Ans>, key_of: fn(&Req) -> K) -> Result<Self, KitError> {
+        let poll = new_poll(&mut subscription)?;
+        Ok(LockstepServer {
+            subscription,
+            publisher,
+            responder: Responder::new(),
+            key_of,
+            poll,
+            events: Events::with_capacity(8),
+        })
+    }
+
+    /// Answers every request that is already waiting, then waits up to
+    /// `timeout` (capped at [`MAX_WAIT`]) for more. Returns how many requests
+    /// were handled (fresh, repeated or stale).
+    pub fn serve_once(&mut self, timeout: Duration, mut handler: impl FnMut(&Req) -> Ans) -> Result<usize, KitError> {
+        let mut handled = self.drain(&mut handler)?;
+        if handled == 0 {
+            wait(&mut self.poll, &mut self.events, timeout)?;
+            handled = self.drain(&mut handler)?;
+        }
+        Ok(handled)
+    }
+
+    /// Serves until shutdown is requested.
+    pub fn serve(&mut self, shutdown: &Shutdown, mut handler: impl FnMut(&Req) -> Ans) -> Result<(), KitError> {
+        while !shutdown.requested() {
+            self.serve_once(MAX_WAIT, &mut handler)?;
+        }
+        Ok(())
+    }
+
+    fn drain(&mut self, handler: &mut impl FnMut(&Req) -> Ans) -> Result<usize, KitError> {
+        let mut n = 0;
+        while let Some((req, _)) = self.subscription.take().map_err(|e| KitError::Dds(format!("take: {e}")))? {
+            n += 1;
+            if let Some(answer) = self.responder.handle((self.key_of)(&req), || handler(&req)).answer() {
+                publish(&self.publisher, answer)?;
+            }
+        }
+        Ok(n)
+    }
+
+    pub fn stats(&self) -> ResponderStats {
+        self.responder.stats()
+    }
+}

@@ -1,0 +1,119 @@
+//! `tracing` logs to stderr and to `/rosout`.
+//!
+//! One global subscriber per process: a stderr formatter (filter from
+//! `--log-level`, else `RUST_LOG`, else `info` with RustDDS and ros2-client
+//! held at `warn`), plus a layer that republishes our own events as
+//! `rcl_interfaces/msg/Log` on `/rosout` once a node is attached.
+//!
+//! We publish through the node's rosout writer directly rather than
+//! ros2-client's `rosout_raw`, because `rosout_raw` also emits a `tracing`
+//! event for every record, which this layer would forward again. Events from
+//! the DDS stack itself (`rustdds`, `ros2_client`, `mio`) are not forwarded:
+//! publishing them could recurse into the stack that produced them.
+
+use std::cell::Cell;
+use std::sync::{Arc, Mutex};
+
+use ros2_client::{Log, Publisher};
+use tracing::field::{Field, Visit};
+use tracing::{Event, Level, Subscriber};
+use tracing_subscriber::layer::{Context, SubscriberExt};
+use tracing_subscriber::util::SubscriberInitExt;
+use tracing_subscriber::{EnvFilter, Layer};
+
+use crate::clock::SharedTime;
+
+struct Target {
+    writer: Arc<Option<Publisher<Log>>>,
+    node_name: String,
+    time: SharedTime,
+}
+
+static ROSOUT: Mutex<Option<Target>> = Mutex::new(None);
+
+thread_local! {
+    static IN_ROSOUT: Cell<bool> = const { Cell::new(false) };
+}
+
+/// Installs the process-wide subscriber (idempotent: a second call keeps the
+/// first filter, which matters only for tests that create several nodes).
+pub fn init(level: Option<&str>) {
+    let filter = match level {
+        Some(l) => EnvFilter::new(l),
+        None => EnvFilter::try_from_default_env()
+            .unwrap_or_else(|_| EnvFilter::new("info,rustdds=warn,ros2_client=warn")),
+    };
+    let stderr = tracing_subscriber::fmt::layer().with_writer(std::io::stderr).with_target(false);
+    let _ = tracing_subscriber::registry().with(filter).with(stderr).with(RosoutLayer).try_init();
+}
+
+/// Starts forwarding to this node's `/rosout` writer.
+pub(crate) fn attach(writer: Arc<Option<Publisher<Log>>>, node_name: &str, time: SharedTime) {
+    *ROSOUT.lock().unwrap_or_else(|e| e.into_inner()) =
+        Some(Target { writer, node_name: node_name.to_owned(), time });
+}
+
+/// Stops forwarding and releases the writer, so the participant can be
+/// dropped (peers then see the node leave).
+pub(crate) fn detach() {
+    *ROSOUT.lock().unwrap_or_else(|e| e.into_inner()) = None;
+}
+
+struct RosoutLayer;
+
+impl<S: Subscriber> Layer<S> for RosoutLayer {
+    fn on_event(&self, event: &Event<'_>, _ctx: Context<'_, S>) {
+        let meta = event.metadata();
+        let target = meta.target();
+        if ["rustdds", "ros2_client", "mio", "log"].iter().any(|p| target.starts_with(p)) {
+            return;
+        }
+        if IN_ROSOUT.with(|f| f.replace(true)) {
+            return;
+        }
+        if let Ok(guard) = ROSOUT.try_lock() {
+            if let Some(t) = guard.as_ref() {
+                if let Some(w) = t.writer.as_ref() {
+                    let mut msg = MessageText(String::new());
+                    event.record(&mut msg);
+                    let stamp = t.time.get();
+                    let _ = w.publish(Log {
+                        stamp: ros2_client::builtin_interfaces::Time::new(stamp.sec, stamp.nanosec),
+                        level: level_byte(*meta.level()),
+                        name: t.node_name.clone(),
+                        msg: msg.0,
+                        file: meta.file().unwrap_or_default().to_owned(),
+                        function: target.to_owned(),
+                        line: meta.line().unwrap_or_default(),
+                    });
+                }
+            }
+        }
+        IN_ROSOUT.with(|f| f.set(false));
+    }
+}
+
+fn level_byte(l: Level) -> u8 {
+    match l {
+        Level::ERROR => Log::ERROR,
+        Level::WARN => Log::WARN,
+        Level::INFO => Log::INFO,
+        _ => Log::DEBUG,
+    }
+}
+
+/// Collects `message` plus any other fields as `key=value`.
+struct MessageText(String);
+
+impl Visit for MessageText {
+    fn record_debug(&mut self, field: &Field, value: &dyn std::fmt::Debug) {
+        if !self.0.is_empty() {
+            self.0.push(' ');
+        }
+        if field.name() == "message" {
+            self.0.push_str(&format!("{value:?}"));
+        } else {
+            self.0.push_str(&format!("{}={value:?}", field.name()));
+        }
+    }
+}

@@ -1,0 +1,180 @@
+//! [`Kit`]: one toddler node = command line + parameters + logging + one DDS
+//! participant + clock + shutdown flag, created in that order so that every
+//! user error is reported before any network traffic.
+
+use ros2_client::{
+    Client, Context, MessageTypeName, Node, NodeName, NodeOptions, Publisher, QosProfile, RosoutRaw, Server,
+    ServiceTypeName, Subscription,
+};
+use serde::Serialize;
+use toddler_msgs::RosMessage;
+use toddler_msgs::ros::{Clock, Time};
+
+use crate::args::RosArgs;
+use crate::clock::NodeClock;
+use crate::context::ContextConfig;
+use crate::names::NameResolver;
+use crate::params::{ParamDecl, Params};
+use crate::service::SERVICE_MAPPING;
+use crate::shutdown::Shutdown;
+use crate::{KitError, logging, qos};
+
+/// A running toddler node. Dropping it drops the participant, so peers see
+/// the node leave.
+pub struct Kit {
+    // Field order is drop order: the node (and its writers) before the
+    // context that owns the participant.
+    clock: NodeClock,
+    node: Node,
+    context: Context,
+    names: NameResolver,
+    params: Params,
+    shutdown: Shutdown,
+    user_args: Vec<String>,
+}
+
+impl Kit {
+    /// The usual start: command line from `std::env::args()`, domain and
+    /// discovery range from the environment, SIGINT/SIGTERM handlers.
+    /// `use_sim_time` is declared for every node.
+    pub fn from_env(default_name: &str, decls: Vec<ParamDecl>) -> Result<Kit, KitError> {
+        let args = RosArgs::from_env()?;
+        Kit::new(default_name, decls, args, ContextConfig::from_env()?, Shutdown::install()?)
+    }
+
+    /// The same with every input explicit (tests, in-process setups).
+    pub fn new(
+        default_name: &str,
+        mut decls: Vec<ParamDecl>,
+        args: RosArgs,
+        config: ContextConfig,
+        shutdown: Shutdown,
+    ) -> Result<Kit, KitError> {
+        let node_name = args.node_name.clone().unwrap_or_else(|| default_name.to_owned());
+        let names = NameResolver::new(args.namespace.as_deref().unwrap_or("/"), &node_name, &args.remaps)?;
+        if !decls.iter().any(|d| d.name == "use_sim_time") {
+            decls.push(ParamDecl::bool("use_sim_time", false, "Take time from /clock (rosgraph_msgs/msg/Clock)"));
+        }
+        let params = Params::resolve(decls, &names.fully_qualified_node_name(), &args)?;
+        logging::init(args.log_level.as_deref());
+
+        let context = config.create_context()?;
+        let ros_node_name = NodeName::new(names.namespace(), names.node())
+            .map_err(|e| KitError::Name(format!("invalid node name {:?}: {e:?}", names.node())))?;
+        // No Spinner is ever created (see clock.rs), so ros2-client's own
+        // parameter services would never run; say so explicitly.
+        let options = NodeOptions::new().enable_rosout(true).start_parameter_services(false);
+        let mut node = context
+            .new_node(ros_node_name, options)
+            .map_err(|e| KitError::Dds(format!("cannot create node {}: {e}", names.fully_qualified_node_name())))?;
+
+        let clock = if params.bool("use_sim_time") {
+            let topic = node
+                .create_topic(&names.ros_name("/clock")?, message_type::<Clock>(), &qos::clock())
+                .map_err(dds_err("/clock"))?;
+            NodeClock::sim(node.create_subscription(&topic, None).map_err(dds_err("/clock"))?)
+        } else {
+            NodeClock::wall()
+        };
+        logging::attach(node.logging_handle().rosout_writer(), &names.fully_qualified_node_name(), clock.shared());
+        tracing::info!(
+            "node {} up on ROS_DOMAIN_ID={} ({:?}), use_sim_time={}",
+            names.fully_qualified_node_name(),
+            config.domain_id,
+            config.range,
+            clock.is_sim()
+        );
+        Ok(Kit { clock, node, context, names, params, shutdown, user_args: args.user_args })
+    }
+
+    pub fn params(&self) -> &Params {
+        &self.params
+    }
+
+    /// Command-line arguments that were not ROS arguments.
+    pub fn user_args(&self) -> &[String] {
+        &self.user_args
+    }
+
+    pub fn names(&self) -> &NameResolver {
+        &self.names
+    }
+
+    pub fn shutdown(&self) -> &Shutdown {
+        &self.shutdown
+    }
+
+    /// Node time (sim time when `use_sim_time` is true).
+    pub fn now(&self) -> Time {
+        self.clock.now()
+    }
+
+    pub fn domain_id(&self) -> u16 {
+        self.context.domain_id()
+    }
+
+    /// A publisher on `name` (relative names are resolved and remapped).
+    pub fn publisher<M: RosMessage + Serialize>(&mut self, name: &str, qos: QosProfile) -> Result<Publisher<M>, KitError> {
+        let topic = self.node.create_topic(&self.names.ros_name(name)?, message_type::<M>(), &qos).map_err(dds_err(name))?;
+        self.node.create_publisher(&topic, None).map_err(dds_err(name))
+    }
+
+    /// A subscription on `name` (relative names are resolved and remapped).
+    pub fn subscription<M: RosMessage + 'static>(&mut self, name: &str, qos: QosProfile) -> Result<Subscription<M>, KitError> {
+        let topic = self.node.create_topic(&self.names.ros_name(name)?, message_type::<M>(), &qos).map_err(dds_err(name))?;
+        self.node.create_subscription(&topic, None).map_err(dds_err(name))
+    }
+
+    /// A service server for `srv_type` (`pkg/srv/Type`), with the project's
+    /// [`SERVICE_MAPPING`].
+    pub fn server<Req, Resp>(&mut self, name: &str, srv_type: &str) -> Result<Server<Req, Resp>, KitError>
+    where
+        Req: ros2_client::Message + Clone + 'static,
+        Resp: ros2_client::Message + 'static,
+    {
+        let (name_ros, ty) = (self.names.ros_name(name)?, service_type(srv_type)?);
+        self.node
+            .create_server(SERVICE_MAPPING, &name_ros, &ty, qos::service(), qos::service())
+            .map_err(dds_err(name))
+    }
+
+    /// A service client for `srv_type` (`pkg/srv/Type`).
+    pub fn client<Req, Resp>(&mut self, name: &str, srv_type: &str) -> Result<Client<Req, Resp>, KitError>
+    where
+        Req: ros2_client::Message + Clone + 'static,
+        Resp: ros2_client::Message + 'static,
+    {
+        let (name_ros, ty) = (self.names.ros_name(name)?, service_type(srv_type)?);
+        self.node
+            .create_client(SERVICE_MAPPING, &name_ros, &ty, qos::service(), qos::service())
+            .map_err(dds_err(name))
+    }
+
+    /// The ros2-client node, for what the kit does not wrap.
+    pub fn node_mut(&mut self) -> &mut Node {
+        &mut self.node
+    }
+}
+
+impl Drop for Kit {
+    fn drop(&mut self) {
+        logging::detach();
+        tracing::debug!("node {} shutting down", self.names.fully_qualified_node_name());
+    }
+}
+
+fn message_type<M: RosMessage>() -> MessageTypeName {
+    let (pkg, name) = M::package_and_name();
+    MessageTypeName::new(pkg, name)
+}
+
+fn service_type(srv_type: &str) -> Result<ServiceTypeName, KitError> {
+    match srv_type.split('/').collect::<Vec<_>>()[..] {
+        [pkg, "srv", name] => Ok(ServiceTypeName::new(pkg, name)),
+        _ => Err(KitError::Name(format!("service type {srv_type:?} is not pkg/srv/Type"))),
+    }
+}
+
+fn dds_err<E: std::fmt::Display>(name: &str) -> impl FnOnce(E) -> KitError + '_ {
+    move |e| KitError::Dds(format!("{name}: {e}"))
+}

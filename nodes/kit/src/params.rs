@@ -1,0 +1,477 @@
+//! Typed node parameters: declared in code with default, range and
+//! description; set from `--params-file` and `-p`; validated once at start.
+//!
+//! A node's configuration is fixed for its whole run, so every problem is
+//! reported before the node touches DDS: a wrong type, an out-of-range value,
+//! an unknown name or a malformed YAML file stops the node with one line naming
+//! the parameter (or file and line), the value and what is allowed.
+//!
+//! Precedence follows rcl: declared default, then each `--params-file` in
+//! command-line order (inside a file, entries in document order), then each
+//! `-p`. A file entry applies when its key matches the node's fully qualified
+//! name: `/ns/node`, a bare `node` (meaning `/node`, as in rcl), or wildcards
+//! `*` (within one name token) and `**` (any number of tokens), e.g. `/**`.
+//!
+//! Type rules: an integer is accepted where a double is declared (`-p
+//! rate:=1` is the obvious thing to type); nothing else is converted.
+
+use std::collections::BTreeMap;
+use std::fmt;
+use std::path::{Path, PathBuf};
+
+use serde_yaml::Value;
+
+use crate::KitError;
+use crate::args::RosArgs;
+
+/// A parameter value, with the ROS 2 parameter types toddler uses.
+#[derive(Clone, Debug, PartialEq)]
+pub enum ParamValue {
+    Bool(bool),
+    Integer(i64),
+    Double(f64),
+    String(String),
+    IntegerArray(Vec<i64>),
+    DoubleArray(Vec<f64>),
+    StringArray(Vec<String>),
+}
+
+impl ParamValue {
+    /// The ROS 2 type name, as `ros2 param describe` prints it.
+    pub fn type_name(&self) -> &'static str {
+        match self {
+            ParamValue::Bool(_) => "bool",
+            ParamValue::Integer(_) => "integer",
+            ParamValue::Double(_) => "double",
+            ParamValue::String(_) => "string",
+            ParamValue::IntegerArray(_) => "integer array",
+            ParamValue::DoubleArray(_) => "double array",
+            ParamValue::StringArray(_) => "string array",
+        }
+    }
+}
+
+impl fmt::Display for ParamValue {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            ParamValue::Bool(b) => write!(f, "{b}"),
+            ParamValue::Integer(i) => write!(f, "{i}"),
+            ParamValue::Double(d) => write!(f, "{d:?}"),
+            ParamValue::String(s) => write!(f, "{s:?}"),
+            ParamValue::IntegerArray(v) => write!(f, "{v:?}"),
+            ParamValue::DoubleArray(v) => write!(f, "{v:?}"),
+            ParamValue::StringArray(v) => write!(f, "{v:?}"),
+        }
+    }
+}
+
+/// Inclusive allowed range of a numeric parameter (element-wise for arrays).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Range {
+    Integer { min: i64, max: i64 },
+    Double { min: f64, max: f64 },
+}
+
+impl fmt::Display for Range {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Range::Integer { min, max } => write!(f, "[{min}, {max}]"),
+            Range::Double { min, max } => write!(f, "[{min:?}, {max:?}]"),
+        }
+    }
+}
+
+/// One declared parameter.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ParamDecl {
+    pub name: String,
+    pub default: ParamValue,
+    pub description: String,
+    pub range: Option<Range>,
+}
+
+impl ParamDecl {
+    fn new(name: &str, default: ParamValue, description: &str) -> Self {
+        ParamDecl { name: name.to_owned(), default, description: description.to_owned(), range: None }
+    }
+    pub fn bool(name: &str, default: bool, description: &str) -> Self {
+        Self::new(name, ParamValue::Bool(default), description)
+    }
+    pub fn integer(name: &str, default: i64, description: &str) -> Self {
+        Self::new(name, ParamValue::Integer(default), description)
+    }
+    pub fn double(name: &str, default: f64, description: &str) -> Self {
+        Self::new(name, ParamValue::Double(default), description)
+    }
+    pub fn string(name: &str, default: &str, description: &str) -> Self {
+        Self::new(name, ParamValue::String(default.to_owned()), description)
+    }
+    pub fn integer_array(name: &str, default: &[i64], description: &str) -> Self {
+        Self::new(name, ParamValue::IntegerArray(default.to_vec()), description)
+    }
+    pub fn double_array(name: &str, default: &[f64], description: &str) -> Self {
+        Self::new(name, ParamValue::DoubleArray(default.to_vec()), description)
+    }
+    pub fn string_array(name: &str, default: &[&str], description: &str) -> Self {
+        let v = default.iter().map(|s| s.to_string()).collect();
+        Self::new(name, ParamValue::StringArray(v), description)
+    }
+    /// Inclusive integer range (also element-wise for an integer array).
+    pub fn int_range(mut self, min: i64, max: i64) -> Self {
+        self.range = Some(Range::Integer { min, max });
+        self
+    }
+    /// Inclusive double range (also element-wise for a double array).
+    pub fn range(mut self, min: f64, max: f64) -> Self {
+        self.range = Some(Range::Double { min, max });
+        self
+    }
+
+    /// Converts a YAML value to this parameter's type and checks the range.
+    fn accept(&self, value: &Value, origin: &Origin) -> Result<ParamValue, KitError> {
+        let shown = show_yaml(value);
+        let wrong_type = || {
+            KitError::Param(format!(
+                "parameter '{}' = {shown} ({origin}) has the wrong type: expected {}",
+                self.name,
+                self.default.type_name()
+            ))
+        };
+        let v = match (&self.default, value) {
+            (ParamValue::Bool(_), Value::Bool(b)) => ParamValue::Bool(*b),
+            (ParamValue::Integer(_), Value::Number(n)) => ParamValue::Integer(n.as_i64().ok_or_else(wrong_type)?),
+            (ParamValue::Double(_), Value::Number(n)) => ParamValue::Double(n.as_f64().ok_or_else(wrong_type)?),
+            (ParamValue::String(_), Value::String(s)) => ParamValue::String(s.clone()),
+            (ParamValue::IntegerArray(_), Value::Sequence(s)) => ParamValue::IntegerArray(
+                s.iter().map(|e| e.as_i64().ok_or_else(wrong_type)).collect::<Result<_, _>>()?,
+            ),
+            (ParamValue::DoubleArray(_), Value::Sequence(s)) => {
+                let elem = |e: &Value| if e.is_number() { e.as_f64() } else { None };
+                ParamValue::DoubleArray(s.iter().map(|e| elem(e).ok_or_else(wrong_type)).collect::<Result<_, _>>()?)
+            }
+            (ParamValue::StringArray(_), Value::Sequence(s)) => ParamValue::StringArray(
+                s.iter().map(|e| e.as_str().map(str::to_owned).ok_or_else(wrong_type)).collect::<Result<_, _>>()?,
+            ),
+            _ => return Err(wrong_type()),
+        };
+        self.check_range(&v, origin)?;
+        Ok(v)
+    }
+
+    fn check_range(&self, v: &ParamValue, origin: &Origin) -> Result<(), KitError> {
+        let Some(range) = self.range else { return Ok(()) };
+        let ok = match (range, v) {
+            (Range::Integer { min, max }, ParamValue::Integer(i)) => (min..=max).contains(i),
+            (Range::Integer { min, max }, ParamValue::IntegerArray(a)) => a.iter().all(|i| (min..=max).contains(i)),
+            (Range::Double { min, max }, ParamValue::Double(d)) => (min..=max).contains(d),
+            (Range::Double { min, max }, ParamValue::DoubleArray(a)) => a.iter().all(|d| (min..=max).contains(d)),
+            _ => true,
+        };
+        if ok {
+            Ok(())
+        } else {
+            Err(KitError::Param(format!(
+                "parameter '{}' = {v} ({origin}) is out of range: allowed {range}",
+                self.name
+            )))
+        }
+    }
+}
+
+/// Where a value came from, for error messages.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Origin {
+    Default,
+    File(PathBuf),
+    CommandLine,
+}
+
+impl fmt::Display for Origin {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Origin::Default => write!(f, "declared default"),
+            Origin::File(p) => write!(f, "from --params-file {}", p.display()),
+            Origin::CommandLine => write!(f, "from -p"),
+        }
+    }
+}
+
+/// The validated parameters of one node, in declaration order.
+#[derive(Clone, Debug)]
+pub struct Params {
+    decls: Vec<ParamDecl>,
+    values: BTreeMap<String, (ParamValue, Origin)>,
+}
+
+impl Params {
+    /// Applies defaults, params files and `-p` overrides for node `node_fqn`
+    /// (e.g. `/nao/sim`) and validates every value.
+    pub fn resolve(decls: Vec<ParamDecl>, node_fqn: &str, args: &RosArgs) -> Result<Params, KitError> {
+        let mut values = BTreeMap::new();
+        for d in &decls {
+            d.check_range(&d.default, &Origin::Default)?;
+            if values.insert(d.name.clone(), (d.default.clone(), Origin::Default)).is_some() {
+                return Err(KitError::Param(format!("parameter '{}' is declared twice", d.name)));
+            }
+        }
+        let mut params = Params { decls, values };
+        for file in &args.params_files {
+            for (name, value) in read_params_file(file, node_fqn)? {
+                params.set(&name, &value, Origin::File(file.clone()))?;
+            }
+        }
+        for (name, value) in &args.params {
+            params.set(name, value, Origin::CommandLine)?;
+        }
+        Ok(params)
+    }
+
+    fn set(&mut self, name: &str, value: &Value, origin: Origin) -> Result<(), KitError> {
+        let Some(decl) = self.decls.iter().find(|d| d.name == name) else {
+            let known: Vec<&str> = self.decls.iter().map(|d| d.name.as_str()).collect();
+            return Err(KitError::Param(format!(
+                "unknown parameter '{name}' = {} ({origin}); declared: {}",
+                show_yaml(value),
+                known.join(", ")
+            )));
+        };
+        let v = decl.accept(value, &origin)?;
+        self.values.insert(name.to_owned(), (v, origin));
+        Ok(())
+    }
+
+    /// Declarations, in declaration order.
+    pub fn decls(&self) -> &[ParamDecl] {
+        &self.decls
+    }
+
+    /// The value of a declared parameter. Panics on an undeclared name: that
+    /// is a bug in the node, not a user error.
+    pub fn get(&self, name: &str) -> &ParamValue {
+        match self.values.get(name) {
+            Some((v, _)) => v,
+            None => panic!("parameter '{name}' was never declared"),
+        }
+    }
+
+    pub fn bool(&self, name: &str) -> bool {
+        match self.get(name) {
+            ParamValue::Bool(b) => *b,
+            other => panic!("parameter '{name}' is {}, not bool", other.type_name()),
+        }
+    }
+    pub fn integer(&self, name: &str) -> i64 {
+        match self.get(name) {
+            ParamValue::Integer(i) => *i,
+            other => panic!("parameter '{name}' is {}, not integer", other.type_name()),
+        }
+    }
+    pub fn double(&self, name: &str) -> f64 {
+        match self.get(name) {
+            ParamValue::Double(d) => *d,
+            other => panic!("parameter '{name}' is {}, not double", other.type_name()),
+        }
+    }
+    pub fn string(&self, name: &str) -> &str {
+        match self.get(name) {
+            ParamValue::String(s) => s,
+            other => panic!("parameter '{name}' is {}, not string", other.type_name()),
+        }
+    }
+    pub fn integer_array(&self, name: &str) -> &[i64] {
+        match self.get(name) {
+            ParamValue::IntegerArray(v) => v,
+            other => panic!("parameter '{name}' is {}, not integer array", other.type_name()),
+        }
+    }
+    pub fn double_array(&self, name: &str) -> &[f64] {
+        match self.get(name) {
+            ParamValue::DoubleArray(v) => v,
+            other => panic!("parameter '{name}' is {}, not double array", other.type_name()),
+        }
+    }
+    pub fn string_array(&self, name: &str) -> &[String] {
+        match self.get(name) {
+            ParamValue::StringArray(v) => v,
+            other => panic!("parameter '{name}' is {}, not string array", other.type_name()),
+        }
+    }
+}
+
+fn show_yaml(v: &Value) -> String {
+    match v {
+        Value::String(s) => format!("{s:?}"),
+        Value::Null => "null".to_owned(),
+        other => serde_yaml::to_string(other).map(|s| s.trim().replace('\n', " ")).unwrap_or_default(),
+    }
+}
+
+/// Reads one `node: ros__parameters: {...}` file and returns the flattened
+/// `(name, value)` pairs whose node key matches `node_fqn`, in document order.
+fn read_params_file(path: &Path, node_fqn: &str) -> Result<Vec<(String, Value)>, KitError> {
+    let err = |msg: String| KitError::Param(format!("params file {}: {msg}", path.display()));
+    let text = std::fs::read_to_string(path).map_err(|e| err(format!("cannot read: {e}")))?;
+    let doc: Value = serde_yaml::from_str(&text).map_err(|e| match e.location() {
+        Some(l) => err(format!("line {} column {}: {}", l.line(), l.column(), first_line(&e.to_string()))),
+        None => err(first_line(&e.to_string())),
+    })?;
+    let Value::Mapping(nodes) = doc else {
+        return Err(err("expected a mapping of node names to `ros__parameters:`".to_owned()));
+    };
+    let mut out = Vec::new();
+    for (key, body) in &nodes {
+        let Some(key) = key.as_str() else {
+            return Err(err(format!("node key {} is not a string", show_yaml(key))));
+        };
+        let params = match body {
+            Value::Mapping(m) => m.get("ros__parameters"),
+            _ => None,
+        };
+        let Some(params) = params else {
+            return Err(err(format!("node '{key}' has no `ros__parameters:` mapping")));
+        };
+        if !node_matches(key, node_fqn) {
+            continue;
+        }
+        let Value::Mapping(params) = params else {
+            return Err(err(format!("'{key}: ros__parameters' is not a mapping")));
+        };
+        flatten("", params, &mut out).map_err(err)?;
+    }
+    Ok(out)
+}
+
+fn first_line(s: &str) -> String {
+    s.lines().next().unwrap_or_default().to_owned()
+}
+
+/// Nested mappings become dotted names, as in rcl (`a: {b: 1}` is `a.b`).
+fn flatten(prefix: &str, m: &serde_yaml::Mapping, out: &mut Vec<(String, Value)>) -> Result<(), String> {
+    for (k, v) in m {
+        let k = match k {
+            Value::String(s) => s.clone(),
+            other => return Err(format!("parameter name {} is not a string", show_yaml(other))),
+        };
+        let name = if prefix.is_empty() { k } else { format!("{prefix}.{k}") };
+        match v {
+            Value::Mapping(inner) => flatten(&name, inner, out)?,
+            other => out.push((name, other.clone())),
+        }
+    }
+    Ok(())
+}
+
+/// rcl's node-key matching: keys are fully qualified (a missing leading `/`
+/// is added), `**` spans any number of tokens, `*` matches within one token.
+fn node_matches(key: &str, fqn: &str) -> bool {
+    let key = key.strip_prefix('/').unwrap_or(key);
+    let pat: Vec<&str> = key.split('/').collect();
+    let name: Vec<&str> = fqn.trim_start_matches('/').split('/').collect();
+    match_tokens(&pat, &name)
+}
+
+fn match_tokens(pat: &[&str], name: &[&str]) -> bool {
+    match pat.split_first() {
+        None => name.is_empty(),
+        Some((&"**", rest)) => (0..=name.len()).any(|skip| match_tokens(rest, &name[skip..])),
+        Some((p, rest)) => match name.split_first() {
+            Some((n, name_rest)) => glob(p, n) && match_tokens(rest, name_rest),
+            None => false,
+        },
+    }
+}
+
+fn glob(p: &str, s: &str) -> bool {
+    match p.split_once('*') {
+        None => p == s,
+        Some((head, tail)) => {
+            s.starts_with(head) && (head.len()..=s.len()).any(|i| s.is_char_boundary(i) && glob(tail, &s[i..]))
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::io::Write;
+
+    fn decls() -> Vec<ParamDecl> {
+        vec![
+            ParamDecl::integer("seed", 1, "random seed").int_range(0, 1000),
+            ParamDecl::double("rate", 0.5, "learning rate").range(0.0, 1.0),
+            ParamDecl::bool("use_sim_time", false, "sim time"),
+            ParamDecl::string("run_id", "", "run id"),
+            ParamDecl::double_array("theta", &[0.0, 0.0], "policy").range(-10.0, 10.0),
+            ParamDecl::double("cpg.omega", 1.0, "nested"),
+        ]
+    }
+
+    fn file(text: &str) -> tempfile::NamedTempFile {
+        let mut f = tempfile::NamedTempFile::new().unwrap();
+        f.write_all(text.as_bytes()).unwrap();
+        f
+    }
+
+    fn resolve(args: &[&str]) -> Result<Params, KitError> {
+        Params::resolve(decls(), "/nao/learner", &RosArgs::parse(args.iter().copied()).unwrap())
+    }
+
+    #[test]
+    fn defaults_files_and_overrides_in_rcl_order() {
+        let f = file(
+            "/**:\n  ros__parameters:\n    seed: 5\n    use_sim_time: true\n\
+             /nao/learner:\n  ros__parameters:\n    rate: 1\n    cpg:\n      omega: 2.5\n    theta: [1, 2.5]\n\
+             /other/node:\n  ros__parameters:\n    bogus: 1\n",
+        );
+        let path = f.path().to_str().unwrap();
+        let p = resolve(&["--ros-args", "--params-file", path, "-p", "seed:=9"]).unwrap();
+        assert_eq!(p.integer("seed"), 9);
+        assert_eq!(p.double("rate"), 1.0);
+        assert!(p.bool("use_sim_time"));
+        assert_eq!(p.double("cpg.omega"), 2.5);
+        assert_eq!(p.double_array("theta"), &[1.0, 2.5]);
+        assert_eq!(p.string("run_id"), "");
+    }
+
+    #[test]
+    fn one_line_errors_name_parameter_value_and_range() {
+        let e = resolve(&["--ros-args", "-p", "rate:=5.0"]).unwrap_err().to_string();
+        assert!(e.contains("'rate'") && e.contains("5.0") && e.contains("[0.0, 1.0]"), "{e}");
+        let e = resolve(&["--ros-args", "-p", "seed:=abc"]).unwrap_err().to_string();
+        assert!(e.contains("'seed'") && e.contains("\"abc\"") && e.contains("expected integer"), "{e}");
+        let e = resolve(&["--ros-args", "-p", "sede:=3"]).unwrap_err().to_string();
+        assert!(e.contains("unknown parameter 'sede'") && e.contains("seed"), "{e}");
+        let e = resolve(&["--ros-args", "-p", "theta:=[1, 20]"]).unwrap_err().to_string();
+        assert!(e.contains("'theta'") && e.contains("[-10.0, 10.0]"), "{e}");
+        for e in [&e] {
+            assert!(!e.contains('\n'), "{e}");
+        }
+    }
+
+    #[test]
+    fn malformed_file_names_file_and_line() {
+        let f = file("/**:\n  ros__parameters:\n    seed: [1, 2\n    rate: 0.1\n");
+        let path = f.path().to_str().unwrap();
+        let e = resolve(&["--ros-args", "--params-file", path]).unwrap_err().to_string();
+        assert!(e.contains(path) && e.contains("line"), "{e}");
+        assert!(!e.contains('\n'), "{e}");
+        let f = file("learner:\n  seed: 1\n");
+        let e = resolve(&["--ros-args", "--params-file", f.path().to_str().unwrap()]).unwrap_err().to_string();
+        assert!(e.contains("ros__parameters"), "{e}");
+        let e = resolve(&["--ros-args", "--params-file", "/nonexistent.yaml"]).unwrap_err().to_string();
+        assert!(e.contains("/nonexistent.yaml") && e.contains("cannot read"), "{e}");
+    }
+
+    #[test]
+    fn node_key_matching_follows_rcl() {
+        assert!(node_matches("/**", "/nao/learner"));
+        assert!(node_matches("/nao/learner", "/nao/learner"));
+        assert!(node_matches("nao/learner", "/nao/learner"));
+        assert!(node_matches("/**/learner", "/nao/learner"));
+        assert!(node_matches("/*/learner", "/nao/learner"));
+        assert!(node_matches("/nao/learn*", "/nao/learner"));
+        assert!(node_matches("learner", "/learner"));
+        assert!(!node_matches("learner", "/nao/learner"));
+        assert!(!node_matches("/nao/sim", "/nao/learner"));
+    }
+}

@@ -1,0 +1,68 @@
+//! The named QoS profiles, one per kind of topic. Every toddler topic uses
+//! one of these; SPEC section 9's table names the profile per topic.
+//!
+//! | profile | reliability | durability | history | used for |
+//! |---|---|---|---|---|
+//! | [`sensor`] | reliable | volatile | keep last 10 | `joint_states`, `imu`, `foot_pressure`, `ground_truth`, `reward`, `cpg_state`, `tf` |
+//! | [`command`] | reliable | volatile | keep last 10 | `joint_commands`, lockstep answers |
+//! | [`clock`] | reliable | volatile | keep last 1 | `clock` (only the newest time matters) |
+//! | [`latched`] | reliable | transient local | keep last 1 | `robot_description`, `tf_static` |
+//! | [`event`] | reliable | transient local | keep last 10 | `episode`, `policy` |
+//! | [`service`] | reliable | volatile | keep last 10 | request/reply topics of services (the rmw default) |
+//!
+//! Why these choices:
+//! - Everything is **reliable**: lockstep must not lose a step to a dropped
+//!   datagram, and a Cyclone/rclcpp reader that asks for reliable would not
+//!   match a best-effort writer. (Beware: ros2-client's
+//!   `QosProfile::subscription_default()` is best-effort depth 1.)
+//! - `WhenFull::Block`: a lockstep publisher has at most a few samples in
+//!   flight, so blocking never lasts; failing instead would lose a step.
+//! - Keep-last rather than keep-all: in lockstep only one sample per topic is
+//!   outstanding, and keep-all did not prevent loss under bursts anyway (see
+//!   the README). Depth 10 leaves room for re-sends.
+//! - `latched` is depth 1 as in ROS 2 (`tf_static`, `robot_description`).
+//!   `event` keeps 10 so that an episode END followed at once by the next START
+//!   cannot overwrite each other before a live reader has them; a late joiner
+//!   gets up to 10 old events and must take the newest.
+//! - Publisher and subscriber use the same profile, so a transient-local
+//!   reader always finds a transient-local writer.
+
+use ros2_client::QosProfile;
+use ros2_client::qos::{Durability, History, WhenFull};
+
+const fn reliable(durability: Durability, depth: usize) -> QosProfile {
+    QosProfile::publisher_default()
+        .reliability_reliable(WhenFull::Block)
+        .durability(durability)
+        .history(History::KeepLast { depth })
+}
+
+/// Periodic state streams (one sample per control step).
+pub const fn sensor() -> QosProfile {
+    reliable(Durability::Volatile, 10)
+}
+
+/// Commands and lockstep answers.
+pub const fn command() -> QosProfile {
+    reliable(Durability::Volatile, 10)
+}
+
+/// `/clock` (rosgraph_msgs/msg/Clock).
+pub const fn clock() -> QosProfile {
+    reliable(Durability::Volatile, 1)
+}
+
+/// Latched state that a late joiner needs once (URDF, static transforms).
+pub const fn latched() -> QosProfile {
+    reliable(Durability::TransientLocal, 1)
+}
+
+/// Rare lifecycle events that a late joiner must still learn about.
+pub const fn event() -> QosProfile {
+    reliable(Durability::TransientLocal, 10)
+}
+
+/// Service request and reply topics.
+pub const fn service() -> QosProfile {
+    reliable(Durability::Volatile, 10)
+}
