@@ -1,0 +1,148 @@
+//! The measurements behind `SimConfig::default()`'s timing (see sim/README.md): for each
+//! candidate physics step / substep count, a 30 s stand on 0 and ±0.08 rad (settling, creep,
+//! tilt), a scripted stepping motion (weight shift, foot lift and drop at 1 Hz, then 10 s of
+//! standing to see whether it creeps afterwards), forward pushes, and the median physics step.
+//!
+//! `cargo run --release -p toddler_sim --example timing_study [dt_ms:iters ...]`
+
+use toddler_sim::{NaoSim, SimConfig};
+
+struct Stand {
+    settle: f64,
+    creep: f64,
+    max_tilt: f64,
+    fell: bool,
+}
+
+fn ground_xy(sim: &NaoSim, slope: f64) -> [f64; 2] {
+    let p = sim.sensors().truth.torso_position;
+    // ground frame: x along the slope, y across
+    [p[0] * slope.cos() + p[2] * slope.sin(), p[1]]
+}
+
+fn dist(a: [f64; 2], b: [f64; 2]) -> f64 {
+    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt()
+}
+
+fn fallen(sim: &NaoSim) -> bool {
+    let t = &sim.sensors().truth;
+    t.tilt > 0.8 || t.torso_height < 0.2
+}
+
+fn stand(cfg: &SimConfig, slope: f64) -> Stand {
+    let mut sim = NaoSim::from_urdf_str(NaoSim::default_urdf(), cfg.clone()).unwrap();
+    sim.reset(slope, 1.0);
+    let p0 = ground_xy(&sim, slope);
+    let (mut p2, mut max_tilt, mut fell) = (p0, 0.0f64, false);
+    for k in 1..=3000 {
+        sim.step_control();
+        if k == 200 {
+            p2 = ground_xy(&sim, slope);
+        }
+        max_tilt = max_tilt.max(sim.sensors().truth.tilt);
+        fell |= fallen(&sim);
+    }
+    Stand { settle: dist(p0, p2), creep: dist(p2, ground_xy(&sim, slope)), max_tilt, fell }
+}
+
+/// Weight shift over one foot, lift the other (hip/knee/ankle flexion), put it down, swap; 1 Hz
+/// for 20 s, then StandInit for 10 s. Returns (fell, drift during stepping, creep 2..10 s after).
+fn stepping(cfg: &SimConfig) -> (bool, f64, f64) {
+    let mut sim = NaoSim::from_urdf_str(NaoSim::default_urdf(), cfg.clone()).unwrap();
+    let names: Vec<String> = sim.joint_names().to_vec();
+    let stand: Vec<f64> = sim.targets().to_vec();
+    let idx = |n: &str| names.iter().position(|m| m == n).unwrap();
+    let mut fell = false;
+    let p0 = ground_xy(&sim, 0.0);
+    for k in 0..2000 {
+        let t = k as f64 * 0.01;
+        let ph = (t * std::f64::consts::TAU).sin(); // +: weight on the left foot
+        let mut q = stand.clone();
+        let ramp = (t / 2.0).min(1.0);
+        let roll = 0.12 * ph * ramp;
+        for s in ["L", "R"] {
+            q[idx(&format!("{s}HipRoll"))] += -roll;
+            q[idx(&format!("{s}AnkleRoll"))] += roll;
+        }
+        // lift the unloaded foot while the shift is near its peak
+        let lift = 0.35 * ramp * ((ph.abs() - 0.5).max(0.0) * 2.0);
+        let swing = if ph > 0.0 { "R" } else { "L" };
+        q[idx(&format!("{swing}HipPitch"))] -= lift;
+        q[idx(&format!("{swing}KneePitch"))] += 2.0 * lift;
+        q[idx(&format!("{swing}AnklePitch"))] -= lift;
+        sim.command(&names, &q).unwrap();
+        sim.step_control();
+        fell |= fallen(&sim);
+    }
+    let drift = dist(p0, ground_xy(&sim, 0.0));
+    sim.command(&names, &stand).unwrap();
+    let mut p2 = [0.0; 2];
+    for k in 1..=1000 {
+        sim.step_control();
+        if k == 200 {
+            p2 = ground_xy(&sim, 0.0);
+        }
+        fell |= fallen(&sim);
+    }
+    (fell, drift, dist(p2, ground_xy(&sim, 0.0)))
+}
+
+/// Forward push of `p` N·s (force 10·p N for 0.1 s) at 2 s; fell within 5 s?
+fn push(cfg: &SimConfig, p: f64) -> bool {
+    let mut sim = NaoSim::from_urdf_str(NaoSim::default_urdf(), cfg.clone()).unwrap();
+    let mut fell = false;
+    for k in 0..700 {
+        sim.set_torso_force(if (200..210).contains(&k) { [10.0 * p, 0.0, 0.0] } else { [0.0; 3] });
+        sim.step_control();
+        fell |= fallen(&sim);
+    }
+    fell
+}
+
+fn median_step_us(cfg: &SimConfig) -> f64 {
+    let mut sim = NaoSim::from_urdf_str(NaoSim::default_urdf(), cfg.clone()).unwrap();
+    sim.record_step_times();
+    for _ in 0..3000 {
+        sim.step_control();
+    }
+    let mut t = sim.step_times_us().to_vec();
+    t.sort_by(f64::total_cmp);
+    t[t.len() / 2]
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let candidates: Vec<(f64, usize)> = if args.is_empty() {
+        vec![(2.0, 1), (2.5, 1), (10.0 / 3.0, 1), (5.0, 1), (5.0, 2), (10.0, 1), (10.0, 2)]
+    } else {
+        args.iter()
+            .map(|a| {
+                let (d, i) = a.split_once(':').unwrap();
+                (d.parse().unwrap(), i.parse().unwrap())
+            })
+            .collect()
+    };
+    println!("dt_ms iters | stand 0 / +0.08 / -0.08: settle mm, creep mm, max tilt, fell | stepping: fell, drift mm, creep after mm | push 1 / 2 / 3 N·s fell | median µs, RTF");
+    for (dt_ms, iters) in candidates {
+        let cfg = SimConfig { physics_dt: dt_ms / 1000.0, solver_iterations: iters, ..SimConfig::default() };
+        let mut line = format!("{dt_ms:.2} {iters} |");
+        for slope in [0.0, 0.08, -0.08] {
+            let s = stand(&cfg, slope);
+            line += &format!(
+                " {:.2} {:.3} {:.3} {} /",
+                s.settle * 1e3,
+                s.creep * 1e3,
+                s.max_tilt,
+                if s.fell { "FELL" } else { "ok" }
+            );
+        }
+        let (fell, drift, creep) = stepping(&cfg);
+        line += &format!(" | {} {:.1} {:.3} |", if fell { "FELL" } else { "ok" }, drift * 1e3, creep * 1e3);
+        for p in [1.0, 2.0, 3.0] {
+            line += if push(&cfg, p) { " FELL" } else { " ok" };
+        }
+        let us = median_step_us(&cfg);
+        line += &format!(" | {us:.1} {:.1}", dt_ms * 1e3 / us);
+        println!("{line}");
+    }
+}

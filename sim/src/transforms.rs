@@ -1,0 +1,38 @@
+//! The transforms robot_state_publisher would publish: one per URDF joint (fixed ones included),
+//! parent link → child link = joint origin ∘ joint motion, plus world → root link.
+
+use crate::frame::Frame;
+use crate::model::Model;
+
+/// Name of the fixed world frame the root link is given in.
+pub const WORLD_FRAME: &str = "world";
+
+/// `child` frame expressed in `parent`: translation, m, and rotation `[x, y, z, w]`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LinkTransform {
+    pub parent: String,
+    pub child: String,
+    pub translation: [f64; 3],
+    pub rotation: [f64; 4],
+}
+
+impl LinkTransform {
+    fn new(parent: &str, child: &str, f: Frame) -> Self {
+        LinkTransform {
+            parent: parent.to_string(),
+            child: child.to_string(),
+            translation: f.pos.to_array(),
+            rotation: [f.rot.x, f.rot.y, f.rot.z, f.rot.w],
+        }
+    }
+}
+
+/// `root_world`: world pose of the root link; `q[j]`: angle of URDF joint `j`.
+pub fn link_transforms(model: &Model, root_world: Frame, q: &[f64]) -> Vec<LinkTransform> {
+    let mut out = Vec::with_capacity(model.joints.len() + 1);
+    out.push(LinkTransform::new(WORLD_FRAME, &model.links[model.root].name, root_world));
+    for (j, qj) in model.joints.iter().zip(q) {
+        out.push(LinkTransform::new(&model.links[j.parent].name, &model.links[j.child].name, j.motion(*qj)));
+    }
+    out
+}
