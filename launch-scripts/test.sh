@@ -1,0 +1,44 @@
+#!/usr/bin/env bash
+# Sets up everything the tests need (launch-scripts/setup.sh --tests) and runs
+# the whole suite: cargo tests of every crate (unit, golden, simulator,
+# learner, DDS soak and end-to-end runs of the real binaries through the
+# launch scripts), the Cyclone DDS interop harness, and the MCAP validators
+# (PyPI mcap + mcap-ros2-support, rosbags, npm @mcap/core + @foxglove/rosmsg2-serialization).
+# Ends with one line "all: N passed, M failed"; exits non-zero on any failure.
+set -uo pipefail
+ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+cd "$ROOT"
+LOG="$(mktemp -d)"
+trap 'rm -rf "$LOG"' EXIT
+
+bash launch-scripts/setup.sh --tests || { echo "test.sh: setup failed" >&2; exit 1; }
+
+passed=0; failed=0; broken=()
+tally() { # name logfile rc
+  local p f
+  p=$(grep -Eo '([0-9]+) passed' "$2" | awk '{s+=$1} END {print s+0}')
+  f=$(grep -Eo '([0-9]+) failed' "$2" | awk '{s+=$1} END {print s+0}')
+  if [ "$3" -ne 0 ] && [ "$f" -eq 0 ]; then f=1; fi
+  passed=$((passed + p)); failed=$((failed + f))
+  [ "$3" -eq 0 ] || broken+=("$1")
+  echo "== $1: $p passed, $f failed (exit $3)"
+}
+
+echo "== cargo test --workspace"
+cargo test --workspace --no-fail-fast 2>&1 | tee "$LOG/cargo.log"
+rc=${PIPESTATUS[0]}
+grep '^test result:' "$LOG/cargo.log" > "$LOG/cargo.sum"
+tally "cargo test" "$LOG/cargo.sum" "$rc"
+
+for suite in tests/interop/run.sh tests/bags/selftest.sh; do
+  [ -f "$suite" ] || continue
+  echo "== $suite"
+  bash "$suite" 2>&1 | tee "$LOG/suite.log"
+  rc=${PIPESTATUS[0]}
+  tail -n 1 "$LOG/suite.log" > "$LOG/suite.sum"
+  tally "$suite" "$LOG/suite.sum" "$rc"
+done
+
+((${#broken[@]})) && echo "failing suites: ${broken[*]}"
+echo "all: $passed passed, $failed failed"
+[ "$failed" -eq 0 ]
