@@ -1,11 +1,26 @@
 //! toddler_learner: the learning module of Li, Lowe & Ziemke (2013) — layered CPG,
 //! Gaussian actor and episodic Natural Actor-Critic — as a plain library with no DDS.
-//! See `SPEC.md` sections 2–4 and 10 for the model and the choices made here.
+//! See `SPEC.md` sections 2–4 and 10 for the model and the choices made here; every
+//! choice is a parameter in [`config`].
+//!
+//! One file per concept: [`hopf`] (Eq. 1–3), [`motorneuron`] (Eq. 5–8),
+//! [`sensor_neuron`] (Eq. 10, App. A), [`roll`], [`cpg`] (Eq. 9), [`actor`]
+//! (Eq. 13–16, A1–A4), [`enac`] (Schema 1, Eq. 21–29), [`update_rule`] (AR > GAR),
+//! [`checkpoint`], [`config`], and the façade [`learner::Learner`].
 
 pub mod actor;
+pub mod checkpoint;
 pub mod config;
 pub mod cpg;
+pub mod enac;
 pub mod hopf;
+pub mod learner;
 pub mod motorneuron;
 pub mod roll;
 pub mod sensor_neuron;
+pub mod update_rule;
+
+pub use checkpoint::CheckpointError;
+pub use config::{ConfigError, LearnerConfig};
+pub use learner::{Command, CpgSnapshot, JOINT_NAMES, Learner, PolicyDecision, Reason};
+pub use sensor_neuron::SensorInput;
