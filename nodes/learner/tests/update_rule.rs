@@ -1,0 +1,187 @@
+//! AR > GAR (SPEC 4 "Update rule"): below the running mean θ stays; K consecutive
+//! failures converge; the cap stops; too few episodes never update.
+
+mod common;
+
+use common::{STAND, ToyRobot, run, run_episode};
+use toddler_learner::config::LearningConfig;
+use toddler_learner::update_rule::{Finish, Gate, UpdateRule};
+use toddler_learner::{Learner, LearnerConfig, Reason, SensorInput};
+
+fn cfg(window: Option<u32>, nrep: u32, k: u32) -> LearningConfig {
+    LearningConfig { gar_window: window, episodes_per_evaluation: nrep, max_consecutive_failures: k, ..Default::default() }
+}
+
+#[test]
+fn gate_follows_ar_against_gar_and_converges_after_k_failures() {
+    let c = cfg(None, 1, 3);
+    let mut rule = UpdateRule::default();
+    for m in 1..=9 {
+        let j = rule.judge(&c, 4.0, m);
+        assert_eq!(j.gate, Gate::TooFewEpisodes, "episode {m}");
+    }
+    assert_eq!(rule.consecutive_failures(), 0, "too few episodes is not a failure");
+    let j = rule.judge(&c, 4.5, 10);
+    assert_eq!((j.gate, j.gar), (Gate::Passed, Some(4.0)));
+    assert_eq!(rule.updates(), 1);
+    // GAR is now (9·4 + 4.5)/10 = 4.05.
+    let j = rule.judge(&c, 4.05, 11);
+    assert_eq!(j.gate, Gate::Failed, "equal to GAR is not above it");
+    assert_eq!(rule.judge(&c, 3.0, 12).gate, Gate::Failed);
+    assert_eq!(rule.finish(), None);
+    assert_eq!(rule.judge(&c, 2.0, 13).gate, Gate::Failed);
+    assert_eq!(rule.consecutive_failures(), 3);
+    assert_eq!(rule.finish(), Some(Finish::Converged));
+}
+
+#[test]
+fn a_success_resets_the_failure_count() {
+    let c = cfg(None, 1, 3);
+    let mut rule = UpdateRule::default();
+    for m in 1..=9 {
+        rule.judge(&c, 4.0, m);
+    }
+    assert_eq!(rule.judge(&c, 4.5, 10).gate, Gate::Passed);
+    assert_eq!(rule.judge(&c, 1.0, 11).gate, Gate::Failed);
+    assert_eq!(rule.judge(&c, 1.0, 12).gate, Gate::Failed);
+    assert_eq!(rule.judge(&c, 9.0, 13).gate, Gate::Passed);
+    assert_eq!(rule.consecutive_failures(), 0);
+}
+
+#[test]
+fn gar_window_uses_only_recent_evaluations() {
+    let mut rule = UpdateRule::default();
+    let c = cfg(Some(2), 1, 5);
+    for (m, ar) in [5.0, 5.0, 5.0, 5.0, 5.0, 5.0, 5.0, 5.0, 1.0, 1.0].into_iter().enumerate() {
+        rule.judge(&c, ar, m as u64 + 1);
+    }
+    assert_eq!(rule.gar(Some(2)), Some(1.0));
+    assert_eq!(rule.gar(None), Some(4.2));
+    // 2 > 1 = GAR of the last two; it would fail against the all-history 4.2.
+    let j = rule.judge(&c, 2.0, 11);
+    assert_eq!((j.gate, j.gar), (Gate::Passed, Some(1.0)));
+}
+
+#[test]
+fn several_episodes_per_evaluation_are_averaged() {
+    let mut rule = UpdateRule::default();
+    let c = cfg(None, 2, 5);
+    for m in 1..=8 {
+        let j = rule.judge(&c, 4.0, m);
+        assert_eq!(j.gate, if m % 2 == 1 { Gate::Evaluating } else { Gate::TooFewEpisodes });
+    }
+    assert_eq!(rule.judge(&c, 6.0, 9).gate, Gate::Evaluating);
+    // (6 + 2.2)/2 = 4.1 > 4.
+    let j = rule.judge(&c, 2.2, 10);
+    assert_eq!(j.gate, Gate::Passed);
+    assert!((j.ar - 4.1).abs() < 1e-12);
+}
+
+#[test]
+fn episode_cap_stops_learning() {
+    let c = LearningConfig { max_episodes: 12, ..cfg(None, 1, 100) };
+    let mut rule = UpdateRule::default();
+    for m in 1..=11 {
+        rule.judge(&c, 4.0, m);
+        assert_eq!(rule.finish(), None);
+    }
+    rule.judge(&c, 4.0, 12);
+    assert_eq!(rule.finish(), Some(Finish::EpisodeCap));
+}
+
+#[test]
+fn step_decay_shrinks_later_updates() {
+    let c = LearningConfig { step_decay: Some(5.0), ..cfg(None, 1, 100) };
+    let mut rule = UpdateRule::default();
+    for m in 1..=10 {
+        rule.judge(&c, m as f64, m);
+    }
+    // Every evaluation so far beat its GAR from the 10th on: updates 1, 2, ...
+    assert_eq!(rule.updates(), 1);
+    assert_eq!(rule.step_scale(&c), 1.0);
+    rule.judge(&c, 100.0, 11);
+    assert_eq!(rule.step_scale(&c), 1.0 / 1.2);
+    assert_eq!(rule.step_scale(&LearningConfig { step_decay: None, ..c }), 1.0);
+}
+
+/// Drives the learner with a reward the test chooses.
+fn episode_with_reward(l: &mut Learner, index: u32, r: f64) -> toddler_learner::PolicyDecision {
+    let s = SensorInput {
+        hip_pitch: [STAND[2] + 0.05, STAND[8] - 0.05],
+        knee_pitch: [STAND[3]; 2],
+        ankle_pitch: [STAND[4]; 2],
+        torso_pitch: 0.02,
+        contact: [true, false],
+    };
+    l.begin_episode(index);
+    for _ in 0..20 {
+        l.on_sensors(&s);
+        l.on_reward(r);
+    }
+    l.end_episode()
+}
+
+#[test]
+fn learner_below_gar_leaves_theta_unchanged_and_above_it_moves() {
+    let mut l = Learner::new(LearnerConfig { learning: cfg(None, 1, 2), ..Default::default() }, 1).unwrap();
+    let theta0 = *l.theta();
+    for i in 0..9 {
+        let d = episode_with_reward(&mut l, i, 4.0 + 0.01 * i as f64);
+        assert_eq!(d.reason, Reason::TooFewEpisodes, "episode {i}");
+        assert!(!d.accepted);
+        assert_eq!(d.delta, [0.0; 9]);
+        assert_eq!(*l.theta(), theta0, "no update before M ≥ 10");
+        assert!(d.fisher_rank as u32 <= i + 1, "rank {} with {} episodes", d.fisher_rank, i + 1);
+    }
+    let d = episode_with_reward(&mut l, 9, 1.0);
+    assert_eq!(d.reason, Reason::ArNotAboveGar);
+    assert_eq!(*l.theta(), theta0);
+    assert_eq!(d.consecutive_failures, 1);
+    let d = episode_with_reward(&mut l, 10, 9.0);
+    assert_eq!(d.reason, Reason::Accepted);
+    assert_ne!(*l.theta(), theta0);
+    assert_eq!(d.theta, *l.theta());
+    for (t, (t0, dt)) in l.theta().iter().zip(theta0.iter().zip(&d.delta)) {
+        assert_eq!(*t, t0 + dt);
+    }
+    let theta1 = *l.theta();
+    let d = episode_with_reward(&mut l, 11, 0.5);
+    assert_eq!((d.reason, d.converged), (Reason::ArNotAboveGar, false));
+    let d = episode_with_reward(&mut l, 12, 0.5);
+    assert_eq!((d.reason, d.converged), (Reason::ArNotAboveGar, true));
+    let d = episode_with_reward(&mut l, 13, 100.0);
+    assert_eq!(d.reason, Reason::Finished, "θ frozen after convergence");
+    assert_eq!(*l.theta(), theta1);
+}
+
+#[test]
+fn aborted_episodes_leave_no_trace() {
+    let mut a = Learner::new(LearnerConfig::default(), 5).unwrap();
+    let mut b = Learner::new(LearnerConfig::default(), 5).unwrap();
+    let mut robot = ToyRobot::new(1.0);
+    run(&mut a, &mut robot, 0, 3, 30);
+    run(&mut b, &mut robot, 0, 3, 30);
+    // b: one aborted episode, one with no reward.
+    b.begin_episode(3);
+    for _ in 0..10 {
+        b.on_sensors(&robot.sensors());
+        b.on_reward(1e6);
+    }
+    b.abort_episode();
+    assert_eq!(b.end_episode().reason, Reason::NoEpisode);
+    b.begin_episode(3);
+    b.on_sensors(&robot.sensors());
+    assert_eq!(b.end_episode().reason, Reason::NoRewards);
+    assert_eq!(a.statistics(), b.statistics());
+    let (da, db) = (run_episode(&mut a, &mut robot, 3, 30), run_episode(&mut b, &mut robot, 3, 30));
+    assert_eq!(da.gar, db.gar);
+    assert_eq!(a.statistics().episodes(), b.statistics().episodes());
+}
+
+#[test]
+fn min_episodes_below_params_plus_one_is_rejected() {
+    let mut c = LearnerConfig::default();
+    c.learning.min_episodes = 9;
+    let e = Learner::new(c, 0).err().expect("rejected");
+    assert!(e.to_string().contains("min_episodes"), "{e}");
+}
