@@ -5,6 +5,9 @@
 //!
 //! `cargo run --release -p toddler_sim --example timing_study [dt_ms:iters ...]`
 
+#[path = "../tests/common/mod.rs"]
+mod common;
+use common::{distance, stepping_targets, torso_on_ground as ground_xy, upright};
 use toddler_sim::{NaoSim, SimConfig};
 
 struct Stand {
@@ -14,19 +17,8 @@ struct Stand {
     fell: bool,
 }
 
-fn ground_xy(sim: &NaoSim, slope: f64) -> [f64; 2] {
-    let p = sim.sensors().truth.torso_position;
-    // ground frame: x along the slope, y across
-    [p[0] * slope.cos() + p[2] * slope.sin(), p[1]]
-}
-
-fn dist(a: [f64; 2], b: [f64; 2]) -> f64 {
-    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt()
-}
-
 fn fallen(sim: &NaoSim) -> bool {
-    let t = &sim.sensors().truth;
-    t.tilt > 0.8 || t.torso_height < 0.2
+    !upright(sim)
 }
 
 fn stand(cfg: &SimConfig, slope: f64) -> Stand {
@@ -42,39 +34,24 @@ fn stand(cfg: &SimConfig, slope: f64) -> Stand {
         max_tilt = max_tilt.max(sim.sensors().truth.tilt);
         fell |= fallen(&sim);
     }
-    Stand { settle: dist(p0, p2), creep: dist(p2, ground_xy(&sim, slope)), max_tilt, fell }
+    Stand { settle: distance(p0, p2), creep: distance(p2, ground_xy(&sim, slope)), max_tilt, fell }
 }
 
-/// Weight shift over one foot, lift the other (hip/knee/ankle flexion), put it down, swap; 1 Hz
-/// for 20 s, then StandInit for 10 s. Returns (fell, drift during stepping, creep 2..10 s after).
+/// `common::stepping_targets` for 20 s, then StandInit for 10 s.
+/// Returns (fell, drift during stepping, creep 2..10 s after).
 fn stepping(cfg: &SimConfig) -> (bool, f64, f64) {
     let mut sim = NaoSim::from_urdf_str(NaoSim::default_urdf(), cfg.clone()).unwrap();
     let names: Vec<String> = sim.joint_names().to_vec();
     let stand: Vec<f64> = sim.targets().to_vec();
-    let idx = |n: &str| names.iter().position(|m| m == n).unwrap();
     let mut fell = false;
     let p0 = ground_xy(&sim, 0.0);
     for k in 0..2000 {
-        let t = k as f64 * 0.01;
-        let ph = (t * std::f64::consts::TAU).sin(); // +: weight on the left foot
-        let mut q = stand.clone();
-        let ramp = (t / 2.0).min(1.0);
-        let roll = 0.12 * ph * ramp;
-        for s in ["L", "R"] {
-            q[idx(&format!("{s}HipRoll"))] += -roll;
-            q[idx(&format!("{s}AnkleRoll"))] += roll;
-        }
-        // lift the unloaded foot while the shift is near its peak
-        let lift = 0.35 * ramp * ((ph.abs() - 0.5).max(0.0) * 2.0);
-        let swing = if ph > 0.0 { "R" } else { "L" };
-        q[idx(&format!("{swing}HipPitch"))] -= lift;
-        q[idx(&format!("{swing}KneePitch"))] += 2.0 * lift;
-        q[idx(&format!("{swing}AnklePitch"))] -= lift;
+        let q = stepping_targets(&sim, &stand, k as f64 * 0.01);
         sim.command(&names, &q).unwrap();
         sim.step_control();
         fell |= fallen(&sim);
     }
-    let drift = dist(p0, ground_xy(&sim, 0.0));
+    let drift = distance(p0, ground_xy(&sim, 0.0));
     sim.command(&names, &stand).unwrap();
     let mut p2 = [0.0; 2];
     for k in 1..=1000 {
@@ -84,7 +61,7 @@ fn stepping(cfg: &SimConfig) -> (bool, f64, f64) {
         }
         fell |= fallen(&sim);
     }
-    (fell, drift, dist(p2, ground_xy(&sim, 0.0)))
+    (fell, drift, distance(p2, ground_xy(&sim, 0.0)))
 }
 
 /// Forward push of `p` N·s (force 10·p N for 0.1 s) at 2 s; fell within 5 s?
