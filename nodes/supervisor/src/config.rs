@@ -1,0 +1,91 @@
+//! The supervisor's parameters (ROS parameters of the `supervisor` node).
+
+use std::path::PathBuf;
+
+use toddler_kit::KitError;
+use toddler_kit::params::{ParamDecl, Params};
+
+use crate::schedule::Schedule;
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct SupervisorConfig {
+    pub run_id: String,
+    /// `<bags_dir>/<run_id>/` holds the episode files, the run summary and
+    /// the learner's checkpoint.
+    pub bags_dir: PathBuf,
+    pub seed: u64,
+    pub schedule: Schedule,
+    /// Episode length limit in simulated seconds (paper: 30 s).
+    pub episode_secs: f64,
+    /// Control period in seconds; must equal the simulator's.
+    pub control_period: f64,
+    pub friction: f64,
+    pub record: bool,
+    /// Wall-clock seconds without progress after which an episode is aborted
+    /// (a node died); the episode is then retried.
+    pub episode_timeout: f64,
+    pub progress: bool,
+}
+
+impl SupervisorConfig {
+    pub fn decls() -> Vec<ParamDecl> {
+        vec![
+            ParamDecl::string("run_id", "", "Name of the run directory under bags_dir (default: seed<seed>)"),
+            ParamDecl::string("bags_dir", "bags", "Where run directories are created"),
+            ParamDecl::integer("seed", 1, "Seed of the run: episode seeds derive from it").int_range(0, i64::MAX),
+            ParamDecl::integer("episodes", 100, "Cap on the number of episodes of the run").int_range(1, 1_000_000),
+            ParamDecl::double("episode_secs", 30.0, "Episode length limit, simulated seconds (paper: 30)").range(0.01, 3600.0),
+            ParamDecl::double("control_period", 0.01, "Control period, s (NAOqi DCM: 10 ms); must equal nao_sim's").range(0.001, 0.1),
+            ParamDecl::string("slopes", "0", "Slope schedule, rad: a comma list or a:b:step (experiment 2: 0.01:0.08:0.01)"),
+            ParamDecl::integer("episodes_per_slope", 0, "Episodes per slope before the next; 0 = until the learner converges").int_range(0, 1_000_000),
+            ParamDecl::bool("advance_on_convergence", true, "Move to the next slope as soon as the learner converges"),
+            ParamDecl::double("friction", 1.0, "Ground friction coefficient").range(0.0, 10.0),
+            ParamDecl::bool("record", true, "Write one MCAP file per episode"),
+            ParamDecl::double("episode_timeout", 10.0, "Wall seconds without progress before an episode is aborted").range(0.1, 3600.0),
+            ParamDecl::bool("progress", true, "Show a progress bar on a terminal"),
+        ]
+    }
+
+    pub fn from_params(p: &Params) -> Result<Self, KitError> {
+        let seed = p.integer("seed") as u64;
+        let run_id = match p.string("run_id") {
+            "" => format!("seed{seed}"),
+            id if id.contains('/') || id.starts_with('.') => {
+                return Err(KitError::Param(format!("parameter 'run_id': {id:?} must be a plain directory name")));
+            }
+            id => id.to_string(),
+        };
+        let slopes = Schedule::parse_slopes(p.string("slopes")).map_err(|e| KitError::Param(format!("parameter 'slopes': {e}")))?;
+        Ok(SupervisorConfig {
+            run_id,
+            bags_dir: PathBuf::from(p.string("bags_dir")),
+            seed,
+            schedule: Schedule {
+                slopes,
+                episodes_per_slope: p.integer("episodes_per_slope") as u32,
+                advance_on_convergence: p.bool("advance_on_convergence"),
+                max_episodes: p.integer("episodes") as u32,
+            },
+            episode_secs: p.double("episode_secs"),
+            control_period: p.double("control_period"),
+            friction: p.double("friction"),
+            record: p.bool("record"),
+            episode_timeout: p.double("episode_timeout"),
+            progress: p.bool("progress"),
+        })
+    }
+
+    pub fn run_dir(&self) -> PathBuf {
+        self.bags_dir.join(&self.run_id)
+    }
+
+    /// Control steps of a full-length episode.
+    pub fn max_steps(&self) -> u32 {
+        (self.episode_secs / self.control_period).round().max(1.0) as u32
+    }
+
+    /// The seed of episode `episode` (drives the simulator's reset).
+    pub fn episode_seed(&self, episode: u32) -> u64 {
+        self.seed.wrapping_mul(1_000_003).wrapping_add(episode as u64)
+    }
+}

@@ -1,0 +1,109 @@
+//! What the recorder writes: the topics of an episode, their types and QoS,
+//! the log time of a serialised sample (its header stamp, i.e. simulated
+//! time), and which copies of a re-sent sample to keep.
+
+use std::collections::HashMap;
+
+use toddler_bag::OfferedQos;
+
+/// How a topic is recorded.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Kind {
+    /// One sample per control step, stamped with the step's simulated time;
+    /// re-sends repeat a stamp and are recorded once.
+    PerStep,
+    /// Episode-level messages (events, summaries, updates): every sample.
+    Event,
+    /// Latched state (URDF, static transforms): the newest copy is written
+    /// at the start of every episode file, so each file opens on its own.
+    Latched,
+}
+
+/// One recorded topic.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct TopicSpec {
+    /// Relative name (as the nodes use it).
+    pub name: &'static str,
+    pub type_name: &'static str,
+    pub qos: OfferedQos,
+    pub kind: Kind,
+}
+
+const SENSOR: OfferedQos = OfferedQos { reliable: true, transient_local: false, depth: 10 };
+const CLOCK: OfferedQos = OfferedQos { reliable: true, transient_local: false, depth: 1 };
+const LATCHED: OfferedQos = OfferedQos { reliable: true, transient_local: true, depth: 1 };
+const EVENT: OfferedQos = OfferedQos { reliable: true, transient_local: true, depth: 10 };
+
+/// Every topic of an episode (docs/protocol.md). `rosout` is left out: its
+/// log records carry wall-clock stamps, which would make two runs with the
+/// same seed record different bytes.
+pub const TOPICS: &[TopicSpec] = &[
+    TopicSpec { name: "clock", type_name: "rosgraph_msgs/msg/Clock", qos: CLOCK, kind: Kind::PerStep },
+    TopicSpec { name: "joint_states", type_name: "sensor_msgs/msg/JointState", qos: SENSOR, kind: Kind::PerStep },
+    TopicSpec { name: "imu", type_name: "sensor_msgs/msg/Imu", qos: SENSOR, kind: Kind::PerStep },
+    TopicSpec { name: "foot_pressure", type_name: "toddler_msgs/msg/FootPressure", qos: SENSOR, kind: Kind::PerStep },
+    TopicSpec { name: "ground_truth", type_name: "toddler_msgs/msg/GroundTruth", qos: SENSOR, kind: Kind::PerStep },
+    TopicSpec { name: "tf", type_name: "tf2_msgs/msg/TFMessage", qos: SENSOR, kind: Kind::PerStep },
+    TopicSpec { name: "joint_commands", type_name: "sensor_msgs/msg/JointState", qos: SENSOR, kind: Kind::PerStep },
+    TopicSpec { name: "cpg_state", type_name: "toddler_msgs/msg/CpgState", qos: SENSOR, kind: Kind::PerStep },
+    TopicSpec { name: "reward", type_name: "toddler_msgs/msg/StepReward", qos: SENSOR, kind: Kind::PerStep },
+    TopicSpec { name: "sim_status", type_name: "toddler_msgs/msg/SimStatus", qos: SENSOR, kind: Kind::PerStep },
+    TopicSpec { name: "episode", type_name: "toddler_msgs/msg/EpisodeEvent", qos: EVENT, kind: Kind::Event },
+    TopicSpec { name: "episode_summary", type_name: "toddler_msgs/msg/EpisodeSummary", qos: EVENT, kind: Kind::Event },
+    TopicSpec { name: "policy", type_name: "toddler_msgs/msg/PolicyUpdate", qos: EVENT, kind: Kind::Event },
+    TopicSpec { name: "robot_description", type_name: "std_msgs/msg/String", qos: LATCHED, kind: Kind::Latched },
+    TopicSpec { name: "tf_static", type_name: "tf2_msgs/msg/TFMessage", qos: LATCHED, kind: Kind::Latched },
+];
+
+/// The stamp (ns) a serialised sample carries: `header.stamp` for messages
+/// that start with a std_msgs/Header, the time itself for a Clock, and the
+/// first transform's stamp for a TFMessage. `None` for messages without one
+/// (std_msgs/String) or a payload too short to hold it.
+pub fn stamp_ns(type_name: &str, cdr: &[u8]) -> Option<u64> {
+    // After the 4-byte encapsulation header, a Time is (i32 sec, u32 nanosec).
+    let at = |off: usize| -> Option<u64> {
+        let sec = i32::from_le_bytes(cdr.get(off..off + 4)?.try_into().ok()?);
+        let nsec = u32::from_le_bytes(cdr.get(off + 4..off + 8)?.try_into().ok()?);
+        Some(sec.max(0) as u64 * 1_000_000_000 + nsec as u64)
+    };
+    match type_name {
+        "std_msgs/msg/String" => None,
+        "rosgraph_msgs/msg/Clock" => at(4),
+        // u32 transform count, then the first TransformStamped's header.
+        "tf2_msgs/msg/TFMessage" => {
+            let n = u32::from_le_bytes(cdr.get(4..8)?.try_into().ok()?);
+            if n == 0 { None } else { at(8) }
+        }
+        _ => at(4),
+    }
+}
+
+/// Keeps the first copy of every (topic, stamp) of the per-step topics.
+#[derive(Debug, Default)]
+pub struct Dedup {
+    last: HashMap<&'static str, u64>,
+}
+
+impl Dedup {
+    /// True when a per-step sample with this stamp is new: stamps only grow
+    /// within an episode, so anything at or before the newest one is a
+    /// re-send or a late copy.
+    pub fn is_new(&mut self, topic: &'static str, stamp: u64) -> bool {
+        match self.last.get(topic) {
+            Some(&last) if stamp <= last => false,
+            _ => {
+                self.last.insert(topic, stamp);
+                true
+            }
+        }
+    }
+
+    /// The newest stamp recorded on `topic`.
+    pub fn newest(&self, topic: &str) -> Option<u64> {
+        self.last.get(topic).copied()
+    }
+
+    pub fn clear(&mut self) {
+        self.last.clear();
+    }
+}

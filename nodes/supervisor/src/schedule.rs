@@ -1,0 +1,72 @@
+//! The experiment schedules of SPEC section 6: flat ground from the initial
+//! θ (experiment 1), and a slope run that starts from a given θ and makes the
+//! ground steeper step by step (experiment 2).
+
+/// Which slope each episode is run on.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Schedule {
+    /// Slopes in the order they are visited (rad, positive = uphill).
+    pub slopes: Vec<f64>,
+    /// Episodes on each slope before moving to the next one; 0 = stay on a
+    /// slope until the learner reports convergence.
+    pub episodes_per_slope: u32,
+    /// Also move on as soon as the learner reports convergence.
+    pub advance_on_convergence: bool,
+    /// Total episode cap of the run.
+    pub max_episodes: u32,
+}
+
+/// Where a run is in its schedule.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Position {
+    pub slope_index: usize,
+    /// Completed episodes on the current slope.
+    pub on_slope: u32,
+    /// Completed episodes in the run.
+    pub done: u32,
+}
+
+impl Schedule {
+    /// The slope of the next episode, or `None` when the run is over.
+    pub fn next_slope(&self, pos: &Position) -> Option<f64> {
+        if pos.done >= self.max_episodes {
+            return None;
+        }
+        self.slopes.get(pos.slope_index).copied()
+    }
+
+    /// Advances after a completed episode; `converged` is the learner's verdict.
+    pub fn advance(&self, pos: &mut Position, converged: bool) {
+        pos.done += 1;
+        pos.on_slope += 1;
+        let by_count = self.episodes_per_slope > 0 && pos.on_slope >= self.episodes_per_slope;
+        let by_convergence = converged && (self.advance_on_convergence || self.episodes_per_slope == 0);
+        if by_count || by_convergence {
+            pos.slope_index += 1;
+            pos.on_slope = 0;
+        }
+    }
+
+    /// Parses `"a:b:step"` (inclusive range, e.g. `0.01:0.08:0.01`) or a
+    /// comma list (`0,0.02,-0.03`) of slopes in rad.
+    pub fn parse_slopes(text: &str) -> Result<Vec<f64>, String> {
+        let num = |s: &str| s.trim().parse::<f64>().map_err(|_| format!("slope schedule {text:?}: {s:?} is not a number"));
+        let parts: Vec<&str> = text.split(':').collect();
+        let slopes = match parts[..] {
+            [a, b, step] => {
+                let (a, b, step) = (num(a)?, num(b)?, num(step)?);
+                if step == 0.0 || (b - a) * step < 0.0 {
+                    return Err(format!("slope schedule {text:?}: step {step} never reaches {b}"));
+                }
+                let n = ((b - a) / step + 1e-9).floor() as usize;
+                (0..=n).map(|i| ((a + step * i as f64) * 1e9).round() / 1e9).collect()
+            }
+            [_] => text.split(',').map(num).collect::<Result<Vec<_>, _>>()?,
+            _ => return Err(format!("slope schedule {text:?}: use a:b:step or a comma list")),
+        };
+        if let Some(s) = slopes.iter().find(|s| s.abs() > 0.5) {
+            return Err(format!("slope schedule {text:?}: slope {s} rad is outside [-0.5, 0.5]"));
+        }
+        Ok(slopes)
+    }
+}

@@ -1,0 +1,75 @@
+//! The run summary: one JSON line per episode in `<run dir>/summary.jsonl`,
+//! appended and flushed as each episode ends, so a stopped run keeps every
+//! finished row and a restarted supervisor knows where to continue.
+
+use std::fs::{File, OpenOptions};
+use std::io::{BufRead, BufReader, Write};
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct EpisodeRow {
+    pub episode: u32,
+    pub seed: u64,
+    pub slope: f64,
+    pub steps: u32,
+    /// "time_limit", "fell:<reason>", or "aborted:<why>".
+    pub end_reason: String,
+    pub fell: bool,
+    /// Distance along the slope (m), from ground truth.
+    pub distance: f64,
+    pub ar: f64,
+    pub gar: f64,
+    pub accepted: bool,
+    pub decision: String,
+    /// θ after the learner's decision on this episode.
+    pub theta: Vec<f64>,
+    pub updates: u32,
+    pub converged: bool,
+    /// Wall-clock seconds the episode took (not part of the determinism check).
+    pub wall_secs: f64,
+    /// The episode's bag, relative to the run directory.
+    pub bag: String,
+}
+
+pub struct RunSummary {
+    path: PathBuf,
+    file: File,
+}
+
+impl RunSummary {
+    pub const FILE: &'static str = "summary.jsonl";
+
+    /// Opens (creating if needed) the summary of `run_dir` and returns the
+    /// rows already in it.
+    pub fn open(run_dir: &Path) -> Result<(RunSummary, Vec<EpisodeRow>), String> {
+        let path = run_dir.join(Self::FILE);
+        let mut rows = Vec::new();
+        if path.exists() {
+            let f = File::open(&path).map_err(|e| format!("{}: {e}", path.display()))?;
+            for (i, line) in BufReader::new(f).lines().enumerate() {
+                let line = line.map_err(|e| format!("{}: {e}", path.display()))?;
+                if line.trim().is_empty() {
+                    continue;
+                }
+                let row = serde_json::from_str(&line)
+                    .map_err(|e| format!("{}:{}: not a run-summary row: {e}", path.display(), i + 1))?;
+                rows.push(row);
+            }
+        }
+        let file = OpenOptions::new()
+            .create(true)
+            .append(true)
+            .open(&path)
+            .map_err(|e| format!("{}: {e}", path.display()))?;
+        Ok((RunSummary { path, file }, rows))
+    }
+
+    pub fn append(&mut self, row: &EpisodeRow) -> Result<(), String> {
+        let line = serde_json::to_string(row).map_err(|e| e.to_string())?;
+        writeln!(self.file, "{line}")
+            .and_then(|_| self.file.sync_data())
+            .map_err(|e| format!("{}: {e}", self.path.display()))
+    }
+}

@@ -1,0 +1,104 @@
+//! Schedules, the run summary and the recorder's stamp/dedup rules.
+
+use toddler_msgs::cdr::to_cdr;
+use toddler_msgs::ros::{Header, JointState, StringMsg, TFMessage, Time, TransformStamped};
+use toddler_supervisor::recording::{Dedup, TOPICS, stamp_ns};
+use toddler_supervisor::schedule::{Position, Schedule};
+use toddler_supervisor::summary::{EpisodeRow, RunSummary};
+
+#[test]
+fn slope_schedules_parse_ranges_and_lists() {
+    let s = Schedule::parse_slopes("0.01:0.08:0.01").unwrap();
+    assert_eq!(s, vec![0.01, 0.02, 0.03, 0.04, 0.05, 0.06, 0.07, 0.08]);
+    assert_eq!(Schedule::parse_slopes("-0.01:-0.03:-0.01").unwrap(), vec![-0.01, -0.02, -0.03]);
+    assert_eq!(Schedule::parse_slopes("0, 0.02,-0.03").unwrap(), vec![0.0, 0.02, -0.03]);
+    assert!(Schedule::parse_slopes("0.01:0.08:-0.01").unwrap_err().contains("never reaches"));
+    assert!(Schedule::parse_slopes("abc").unwrap_err().contains("not a number"));
+    assert!(Schedule::parse_slopes("0.9").unwrap_err().contains("outside"));
+}
+
+#[test]
+fn schedule_advances_by_count_or_convergence_and_stops_at_the_cap() {
+    let sch = Schedule { slopes: vec![0.01, 0.02], episodes_per_slope: 2, advance_on_convergence: true, max_episodes: 10 };
+    let mut pos = Position::default();
+    assert_eq!(sch.next_slope(&pos), Some(0.01));
+    sch.advance(&mut pos, false);
+    assert_eq!(sch.next_slope(&pos), Some(0.01));
+    sch.advance(&mut pos, false);
+    assert_eq!(sch.next_slope(&pos), Some(0.02));
+    sch.advance(&mut pos, true);
+    assert_eq!(sch.next_slope(&pos), None, "converged on the last slope: run over");
+    let capped = Schedule { slopes: vec![0.0], episodes_per_slope: 0, advance_on_convergence: false, max_episodes: 3 };
+    let mut pos = Position::default();
+    for _ in 0..3 {
+        assert_eq!(capped.next_slope(&pos), Some(0.0));
+        capped.advance(&mut pos, false);
+    }
+    assert_eq!(capped.next_slope(&pos), None);
+}
+
+#[test]
+fn stamps_come_from_the_serialised_header() {
+    let t = Time { sec: 12, nanosec: 340_000_000 };
+    let js = JointState { header: Header::new(t, "x"), ..Default::default() };
+    assert_eq!(stamp_ns("sensor_msgs/msg/JointState", &to_cdr(&js)), Some(12_340_000_000));
+    assert_eq!(stamp_ns("rosgraph_msgs/msg/Clock", &to_cdr(&t)), Some(12_340_000_000));
+    let tf = TFMessage { transforms: vec![TransformStamped { header: Header::new(t, "torso"), ..Default::default() }] };
+    assert_eq!(stamp_ns("tf2_msgs/msg/TFMessage", &to_cdr(&tf)), Some(12_340_000_000));
+    assert_eq!(stamp_ns("tf2_msgs/msg/TFMessage", &to_cdr(&TFMessage::default())), None);
+    assert_eq!(stamp_ns("std_msgs/msg/String", &to_cdr(&StringMsg::default())), None);
+    assert_eq!(stamp_ns("sensor_msgs/msg/JointState", &[0, 1, 0, 0, 1]), None);
+}
+
+#[test]
+fn every_recorded_type_has_a_schema() {
+    for t in TOPICS {
+        toddler_msgs::definition::schema_text(t.type_name).unwrap();
+    }
+}
+
+#[test]
+fn dedup_keeps_the_first_copy_of_each_stamp() {
+    let mut d = Dedup::default();
+    assert!(d.is_new("imu", 0));
+    assert!(!d.is_new("imu", 0), "re-send of step 0");
+    assert!(d.is_new("joint_states", 0), "topics are independent");
+    assert!(d.is_new("imu", 10));
+    assert!(!d.is_new("imu", 0), "late copy");
+    d.clear();
+    assert!(d.is_new("imu", 0), "a new episode starts again at 0");
+}
+
+#[test]
+fn run_summary_appends_and_reads_back() {
+    let dir = tempfile::tempdir().unwrap();
+    let row = |e| EpisodeRow {
+        episode: e,
+        seed: 7,
+        slope: 0.0,
+        steps: 3000,
+        end_reason: "time_limit".into(),
+        fell: false,
+        distance: 0.5,
+        ar: 4.5,
+        gar: 4.4,
+        accepted: true,
+        decision: "accepted".into(),
+        theta: vec![0.0; 9],
+        updates: 1,
+        converged: false,
+        wall_secs: 1.0,
+        bag: format!("episode_{e:04}.mcap"),
+    };
+    {
+        let (mut s, rows) = RunSummary::open(dir.path()).unwrap();
+        assert!(rows.is_empty());
+        s.append(&row(0)).unwrap();
+        s.append(&row(1)).unwrap();
+    }
+    let (_, rows) = RunSummary::open(dir.path()).unwrap();
+    assert_eq!(rows, vec![row(0), row(1)]);
+    std::fs::write(dir.path().join(RunSummary::FILE), "{not json}\n").unwrap();
+    let err = RunSummary::open(dir.path()).err().unwrap();
+    assert!(err.contains("summary.jsonl:1"), "{err}");
+}
