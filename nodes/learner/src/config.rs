@@ -354,7 +354,7 @@ impl LearnerConfig {
             return err("hopf.a, hopf.m, hopf.omega_down_hz and motorneuron_rate must be > 0".into());
         }
         let a = &self.actor;
-        if a.sigma_feedback.iter().chain(&a.sigma_posture).any(|s| !(*s >= 0.0)) {
+        if a.sigma_feedback.iter().chain(&a.sigma_posture).any(|s| s.is_nan() || *s < 0.0) {
             return err("exploration σ must be ≥ 0".into());
         }
         let l = &self.learning;
@@ -380,7 +380,7 @@ impl LearnerConfig {
         if l.gar_window == Some(0) {
             return err("learning.gar_window must be ≥ 1 (or null for all history)".into());
         }
-        if matches!(l.step_decay, Some(k) if !(k > 0.0)) {
+        if matches!(l.step_decay, Some(k) if k.is_nan() || k <= 0.0) {
             return err("learning.step_decay must be > 0 (or null for a constant step)".into());
         }
         if l.ridge_diag < 0.0 || l.ridge_identity < 0.0 {

@@ -97,13 +97,28 @@ fn vanilla_gradient_does_not_reach_the_optimum_when_badly_scaled() {
     // θ1 × 100 with the same α: the θ1 direction overshoots by 10⁴ and diverges.
     let scaled = learn([100.0, 1.0], Method::Vanilla(ALPHA_VANILLA));
     assert_eq!(updates_to_converge(&scaled), None);
-    assert!(!(error(scaled.last().unwrap()) < 1e3), "diverges: {:?}", scaled.last());
+    let e = error(scaled.last().unwrap());
+    assert!(e.is_nan() || e > 1e3, "diverges: {:?}", scaled.last());
     // α small enough for θ1 (÷ 10⁴): θ2 then barely moves within the budget.
     let slow = learn([100.0, 1.0], Method::Vanilla(ALPHA_VANILLA / 1e4));
     assert_eq!(updates_to_converge(&slow), None);
     let end = slow.last().unwrap();
     assert!((end[0] - TARGET[0]).abs() < TOLERANCE, "θ1 converges: {end:?}");
     assert!((end[1] - TARGET[1]).abs() > 0.4, "θ2 stays near its start: {end:?}");
+}
+
+#[test]
+fn step_rules() {
+    let w = [3.0, -4.0];
+    let f = DMatrix::from_row_slice(2, 2, &[2.0, 0.5, 0.5, 1.0]);
+    // wᵀF̄w = 18 − 12 + 16 = 22.
+    let d = StepRule::Normalised { epsilon: 0.5 }.delta(&w, &f, 1.0);
+    let quad = |d: &[f64]| d[0] * d[0] * 2.0 + d[0] * d[1] + d[1] * d[1];
+    assert!((quad(&d) - 0.25).abs() < 1e-12, "the step has Fisher length ε");
+    assert!((d[0] - 1.5 / 22f64.sqrt()).abs() < 1e-12);
+    assert_eq!(StepRule::Normalised { epsilon: 0.5 }.delta(&[0.0, 0.0], &f, 1.0), [0.0, 0.0]);
+    assert_eq!(StepRule::Alpha { alpha: 0.01 }.delta(&w, &f, 0.5), [0.015, -0.02]);
+    assert_eq!(StepRule::Capped { alpha: 0.01, cap: 0.035 }.delta(&w, &f, 1.0), [0.03, -0.035]);
 }
 
 #[test]

@@ -131,7 +131,7 @@ fn learner_below_gar_leaves_theta_unchanged_and_above_it_moves() {
         assert!(!d.accepted);
         assert_eq!(d.delta, [0.0; 9]);
         assert_eq!(*l.theta(), theta0, "no update before M ≥ 10");
-        assert!(d.fisher_rank as u32 <= i + 1, "rank {} with {} episodes", d.fisher_rank, i + 1);
+        assert!(d.fisher_rank <= i + 1, "rank {} with {} episodes", d.fisher_rank, i + 1);
     }
     let d = episode_with_reward(&mut l, 9, 1.0);
     assert_eq!(d.reason, Reason::ArNotAboveGar);
