@@ -21,6 +21,7 @@ pub mod qos;
 pub mod service;
 pub mod shutdown;
 pub mod sync;
+pub mod waiter;
 
 pub use node::Kit;
 

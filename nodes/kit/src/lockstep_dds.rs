@@ -7,10 +7,11 @@
 //! completely, and every wait is capped at [`MAX_WAIT`] so a shutdown request
 //! is noticed even when the peer is gone.
 
+use std::collections::BTreeMap;
 use std::time::{Duration, Instant};
 
 use ros2_client::dds::rustdds::mio1::{Events, Interest, Poll, Token};
-use ros2_client::{Publisher, Subscription};
+use ros2_client::{Gid, Publisher, Subscription};
 use serde::Serialize;
 use serde::de::DeserializeOwned;
 
@@ -105,10 +106,15 @@ where
 
 /// Answering side: each request is answered once per key; duplicates get the
 /// cached answer.
+///
+/// Keys only grow *per requester*: a requester that restarts (a new process,
+/// hence a new DDS writer) starts again from step 1, which a single
+/// responder would ignore forever as stale. So the server keeps one
+/// [`Responder`] per request writer (its GID).
 pub struct LockstepServer<K, Req, Ans: Serialize> {
     subscription: Subscription<Req>,
     publisher: Publisher<Ans>,
-    responder: Responder<K, Ans>,
+    responders: BTreeMap<Gid, Responder<K, Ans>>,
     key_of: fn(&Req) -> K,
     poll: Poll,
     events: Events,
@@ -125,7 +131,7 @@ where
         Ok(LockstepServer {
             subscription,
             publisher,
-            responder: Responder::new(),
+            responders: BTreeMap::new(),
             key_of,
             poll,
             events: Events::with_capacity(8),
@@ -154,16 +160,22 @@ where
 
     fn drain(&mut self, handler: &mut impl FnMut(&Req) -> Ans) -> Result<usize, KitError> {
         let mut n = 0;
-        while let Some((req, _)) = self.subscription.take().map_err(|e| KitError::Dds(format!("take: {e}")))? {
+        while let Some((req, info)) = self.subscription.take().map_err(|e| KitError::Dds(format!("take: {e}")))? {
             n += 1;
-            if let Some(answer) = self.responder.handle((self.key_of)(&req), || handler(&req)).answer() {
+            let responder = self.responders.entry(info.publisher_gid()).or_default();
+            if let Some(answer) = responder.handle((self.key_of)(&req), || handler(&req)).answer() {
                 publish(&self.publisher, answer)?;
             }
         }
         Ok(n)
     }
 
+    /// Totals over all requesters seen.
     pub fn stats(&self) -> ResponderStats {
-        self.responder.stats()
+        self.responders.values().map(Responder::stats).fold(ResponderStats::default(), |a, s| ResponderStats {
+            computed: a.computed + s.computed,
+            repeated: a.repeated + s.repeated,
+            stale: a.stale + s.stale,
+        })
     }
 }

@@ -35,13 +35,22 @@ thread_local! {
     static IN_ROSOUT: Cell<bool> = const { Cell::new(false) };
 }
 
+/// Without `--log-level` or `RUST_LOG`. RustDDS 0.15 warns about every
+/// message it cannot route yet during discovery ("No locators for
+/// RtpsReaderProxy", harmless: repaired once the peer is confirmed on the
+/// same host) and errors on leaving multicast groups it never joined
+/// (loopback-only participants join none), and ros2-client warns when
+/// `ROS_DISTRO` is unset; all of that is noise for a toddler user.
+const DEFAULT_FILTER: &str =
+    "info,rustdds=error,rustdds::network::udp_listener=off,ros2_client=warn,ros2_client::distributions=error";
+
 /// Installs the process-wide subscriber (idempotent: a second call keeps the
 /// first filter, which matters only for tests that create several nodes).
 pub fn init(level: Option<&str>) {
     let filter = match level {
         Some(l) => EnvFilter::new(l),
         None => EnvFilter::try_from_default_env()
-            .unwrap_or_else(|_| EnvFilter::new("info,rustdds=warn,ros2_client=warn")),
+            .unwrap_or_else(|_| EnvFilter::new(DEFAULT_FILTER)),
     };
     let stderr = tracing_subscriber::fmt::layer().with_writer(std::io::stderr).with_target(false);
     let _ = tracing_subscriber::registry().with(filter).with(stderr).with(RosoutLayer).try_init();

@@ -150,6 +150,12 @@ impl Kit {
             .map_err(dds_err(name))
     }
 
+    /// The ros2-client context (its DDS participant), for readers the kit
+    /// does not wrap, such as the recorder's raw-byte readers.
+    pub fn context(&self) -> &Context {
+        &self.context
+    }
+
     /// The ros2-client node, for what the kit does not wrap.
     pub fn node_mut(&mut self) -> &mut Node {
         &mut self.node

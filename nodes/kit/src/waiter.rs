@@ -1,0 +1,46 @@
+//! Waiting on several DDS readers at once (subscriptions, service ends, raw
+//! readers): one mio `Poll`, every wait capped so shutdown is noticed.
+//! Readers notify edge-triggered, so after a wake-up the caller drains every
+//! reader it owns; the waiter only says "something may be ready".
+
+use std::time::Duration;
+
+use ros2_client::dds::rustdds::mio1::{Events, Interest, Poll, Token, event::Source};
+
+use crate::KitError;
+
+/// Longest single wait, so that a shutdown request is seen promptly.
+pub const MAX_WAIT: Duration = Duration::from_millis(100);
+
+pub struct Waiter {
+    poll: Poll,
+    events: Events,
+    next: usize,
+}
+
+impl Waiter {
+    pub fn new() -> Result<Self, KitError> {
+        let poll = Poll::new().map_err(|e| KitError::Other(format!("mio poll: {e}")))?;
+        Ok(Waiter { poll, events: Events::with_capacity(64), next: 0 })
+    }
+
+    /// Registers a reader; its notifications wake [`wait`](Self::wait).
+    pub fn register(&mut self, source: &mut impl Source) -> Result<(), KitError> {
+        self.poll
+            .registry()
+            .register(source, Token(self.next), Interest::READABLE)
+            .map_err(|e| KitError::Other(format!("mio register: {e}")))?;
+        self.next += 1;
+        Ok(())
+    }
+
+    /// Waits until a registered reader may have data or `timeout` (capped
+    /// at [`MAX_WAIT`]) passes.
+    pub fn wait(&mut self, timeout: Duration) -> Result<(), KitError> {
+        match self.poll.poll(&mut self.events, Some(timeout.min(MAX_WAIT))) {
+            Ok(()) => Ok(()),
+            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => Ok(()),
+            Err(e) => Err(KitError::Other(format!("mio poll: {e}"))),
+        }
+    }
+}
