@@ -148,7 +148,7 @@ def validate(bag: Path, args: Any) -> str:
     transforms = []  # (topic, stamp ns, parent, child, translation, rotation)
     joint_states: dict[int, dict[str, float]] = {}
     with open(bag, "rb") as f:
-        reader = SeekingReader(f, decoder_factories=[DecoderFactory()])
+        reader = SeekingReader(f, validate_crcs=True, decoder_factories=[DecoderFactory()])
         for schema, channel, message, msg in reader.iter_decoded_messages(
             topics=["/robot_description", "/tf", "/tf_static", "/joint_states"]
         ):
