@@ -141,6 +141,7 @@ ros_message! {
         pub friction: f64,
         pub seed: u64,
         pub episode: u32,
+        pub attempt: u32,
         pub max_steps: u32,
     }
 }

@@ -1,0 +1,472 @@
+//! One run of the experiment over DDS: the episode lifecycle of
+//! docs/protocol.md, the recorder, the run summary and the progress bar.
+
+use std::collections::{BTreeMap, HashMap};
+use std::path::PathBuf;
+use std::time::{Duration, Instant};
+
+use indicatif::{ProgressBar, ProgressStyle};
+use ros2_client::{Client, Publisher, Subscription};
+use toddler_bag::EpisodeBag;
+use toddler_kit::waiter::Waiter;
+use toddler_kit::{Kit, KitError, qos};
+use toddler_msgs::cdr::to_cdr;
+use toddler_msgs::ros::{Header, Time};
+use toddler_msgs::{EpisodeEvent, EpisodeSummary, GroundTruth, PolicyUpdate, ResetRequest, ResetResponse, StepReward};
+use toddler_supervisor::SupervisorConfig;
+use toddler_supervisor::recording::{Dedup, Kind, TOPICS, TopicSpec, stamp_ns};
+use toddler_supervisor::schedule::Position;
+use toddler_supervisor::summary::{EpisodeRow, RunSummary};
+
+use crate::raw::{RawReader, raw_reader};
+
+/// How often a reset request is repeated while the simulator does not answer.
+const RESET_RESEND: Duration = Duration::from_secs(2);
+/// How long the recorder waits for the last samples of an episode.
+const RECORD_GRACE: Duration = Duration::from_secs(3);
+/// Retries of one episode before the run gives up.
+const MAX_ATTEMPTS: u32 = 5;
+
+enum Outcome {
+    Done(Box<EpisodeRow>),
+    Aborted(String),
+    Interrupted,
+}
+
+/// What an episode in progress has seen so far.
+#[derive(Default)]
+struct Seen {
+    last_reward: Option<StepReward>,
+    distance: f64,
+    summary: Option<EpisodeSummary>,
+    policy: Option<PolicyUpdate>,
+}
+
+pub struct Run {
+    kit: Kit,
+    cfg: SupervisorConfig,
+    waiter: Waiter,
+    events: Publisher<EpisodeEvent>,
+    reset: Client<ResetRequest, ResetResponse>,
+    rewards: Subscription<StepReward>,
+    truth: Subscription<GroundTruth>,
+    summaries: Subscription<EpisodeSummary>,
+    policies: Subscription<PolicyUpdate>,
+    readers: Vec<(TopicSpec, String, RawReader)>,
+    latched: HashMap<&'static str, Vec<u8>>,
+    dedup: Dedup,
+    bag: Option<EpisodeBag>,
+    summary: RunSummary,
+    rows: Vec<EpisodeRow>,
+    progress: ProgressBar,
+}
+
+impl Run {
+    pub fn new(mut kit: Kit, cfg: SupervisorConfig) -> Result<Self, KitError> {
+        let run_dir = cfg.run_dir();
+        std::fs::create_dir_all(&run_dir)
+            .map_err(|e| KitError::Other(format!("cannot create run directory {}: {e}", run_dir.display())))?;
+        let (summary, rows) = RunSummary::open(&run_dir).map_err(KitError::Other)?;
+        let mut waiter = Waiter::new()?;
+        let events = kit.publisher("episode", qos::event())?;
+        let mut reset = kit.client("nao_sim/reset", "toddler_msgs/srv/Reset")?;
+        let mut rewards = kit.subscription("reward", qos::command())?;
+        let mut truth = kit.subscription("ground_truth", qos::sensor())?;
+        let mut summaries = kit.subscription("episode_summary", qos::event())?;
+        let mut policies = kit.subscription("policy", qos::event())?;
+        waiter.register(&mut reset)?;
+        waiter.register(&mut rewards)?;
+        waiter.register(&mut truth)?;
+        waiter.register(&mut summaries)?;
+        waiter.register(&mut policies)?;
+        let mut readers = Vec::new();
+        // The supervisor writes its own `episode` events into the bag itself.
+        for spec in TOPICS.iter().filter(|t| t.name != "episode") {
+            let profile = match spec.kind {
+                Kind::Latched => qos::latched(),
+                Kind::Event => qos::event(),
+                Kind::PerStep if spec.name == "clock" => qos::clock(),
+                Kind::PerStep => qos::sensor(),
+            };
+            let mut reader = raw_reader(&kit, spec.name, spec.type_name, &profile)?;
+            waiter.register(&mut reader)?;
+            readers.push((*spec, kit.names().resolve(spec.name)?, reader));
+        }
+        let progress = if cfg.progress {
+            let pb = ProgressBar::new(cfg.schedule.max_episodes as u64);
+            pb.set_style(
+                ProgressStyle::with_template("{elapsed_precise} [{bar:30}] {pos}/{len} ETA {eta} {msg}")
+                    .expect("valid template")
+                    .progress_chars("=> "),
+            );
+            pb
+        } else {
+            ProgressBar::hidden()
+        };
+        Ok(Run {
+            kit,
+            cfg,
+            waiter,
+            events,
+            reset,
+            rewards,
+            truth,
+            summaries,
+            policies,
+            readers,
+            latched: HashMap::new(),
+            dedup: Dedup::default(),
+            bag: None,
+            summary,
+            rows,
+            progress,
+        })
+    }
+
+    /// Runs the schedule to its end (or until SIGINT/SIGTERM).
+    pub fn execute(mut self) -> Result<(), KitError> {
+        let mut pos = Position::default();
+        for row in &self.rows {
+            self.cfg.schedule.advance(&mut pos, row.converged);
+        }
+        if !self.rows.is_empty() {
+            tracing::info!("resuming run {} after {} episodes", self.cfg.run_id, self.rows.len());
+        }
+        self.progress.set_position(pos.done as u64);
+        while let Some(slope) = self.cfg.schedule.next_slope(&pos) {
+            let episode = pos.done;
+            let mut attempt = 0;
+            let row = loop {
+                match self.episode(episode, attempt, slope)? {
+                    Outcome::Done(row) => break row,
+                    Outcome::Interrupted => {
+                        self.progress.abandon();
+                        tracing::info!("interrupted during episode {episode}");
+                        return Ok(());
+                    }
+                    Outcome::Aborted(why) => {
+                        tracing::warn!("episode {episode} attempt {attempt} aborted: {why}");
+                        attempt += 1;
+                        if attempt >= MAX_ATTEMPTS {
+                            return Err(KitError::Other(format!("episode {episode} aborted {attempt} times; last: {why}")));
+                        }
+                    }
+                }
+            };
+            self.summary.append(&row).map_err(KitError::Other)?;
+            self.cfg.schedule.advance(&mut pos, row.converged);
+            let line = format!(
+                "episode {:>4} slope {:+.3} steps {:>5} {:<16} dist {:+.3} m AR {:.4} GAR {:.4} {} updates {}",
+                row.episode, row.slope, row.steps, row.end_reason, row.distance, row.ar, row.gar,
+                if row.accepted { "accepted" } else { "kept    " }, row.updates
+            );
+            if self.progress.is_hidden() {
+                tracing::info!("{line}");
+            } else {
+                self.progress.println(&line);
+            }
+            self.progress.set_message(format!("AR {:.3} GAR {:.3} updates {}", row.ar, row.gar, row.updates));
+            self.progress.inc(1);
+            self.rows.push(*row);
+        }
+        self.progress.finish();
+        tracing::info!("run {} complete: {} episodes in {}", self.cfg.run_id, self.rows.len(), self.cfg.run_dir().display());
+        Ok(())
+    }
+
+    fn bag_name(episode: u32) -> String {
+        format!("episode_{episode:04}.mcap")
+    }
+
+    fn episode(&mut self, episode: u32, attempt: u32, slope: f64) -> Result<Outcome, KitError> {
+        let wall_start = Instant::now();
+        if !self.wait_latched()? {
+            return Ok(Outcome::Interrupted);
+        }
+        let max_steps = self.cfg.max_steps();
+        let seed = self.cfg.episode_seed(episode);
+        self.dedup.clear();
+        if self.cfg.record {
+            self.open_bag(episode, attempt, slope, seed, max_steps)?;
+        }
+        let (run_id, friction) = (self.cfg.run_id.clone(), self.cfg.friction);
+        let event = |phase, stamp, steps, reason: &str| EpisodeEvent {
+            header: Header::new(stamp, ""),
+            run_id: run_id.clone(),
+            episode,
+            seed,
+            phase,
+            slope,
+            friction,
+            max_steps,
+            end_reason: reason.to_string(),
+            steps,
+        };
+        let start = event(EpisodeEvent::PHASE_START, Time::default(), 0, "");
+        self.publish_event(start)?;
+
+        let request = ResetRequest { slope, friction: self.cfg.friction, seed, episode, attempt, max_steps };
+        let mut seen = Seen::default();
+        match self.call_reset(&request, &mut seen)? {
+            Some(resp) if resp.success => {}
+            Some(resp) => return Err(KitError::Other(format!("nao_sim refused the reset: {}", resp.message))),
+            None => return Ok(self.interrupted(episode)),
+        }
+
+        // Watch the episode until its last reward.
+        let mut progress_at = Instant::now();
+        let last = loop {
+            let before = seen.last_reward.as_ref().map(|r| r.step);
+            self.drain(&mut seen)?;
+            if let Some(r) = &seen.last_reward {
+                if before != Some(r.step) {
+                    progress_at = Instant::now();
+                }
+                if r.fell || r.step + 1 >= max_steps {
+                    break r.clone();
+                }
+            }
+            if self.kit.shutdown().requested() {
+                return Ok(self.interrupted(episode));
+            }
+            if progress_at.elapsed().as_secs_f64() > self.cfg.episode_timeout {
+                let at = seen.last_reward.as_ref().map_or("before its first step".to_string(), |r| format!("after step {}", r.step));
+                let why = format!("no progress for {:.1} s {at} (a node died?)", self.cfg.episode_timeout);
+                let stamp = seen.last_reward.as_ref().map(|r| r.header.stamp).unwrap_or_default();
+                self.publish_event(event(EpisodeEvent::PHASE_ABORT, stamp, 0, &why))?;
+                self.close_aborted(episode, attempt, &why)?;
+                return Ok(Outcome::Aborted(why));
+            }
+            self.waiter.wait(Duration::from_millis(100))?;
+        };
+
+        let steps = last.step + 1;
+        let end_reason = if last.fell { format!("fell:{}", last.fall_reason) } else { "time_limit".to_string() };
+        self.publish_event(event(EpisodeEvent::PHASE_END, last.header.stamp, steps, &end_reason))?;
+
+        // The learner's decision and the indicator's summary for this episode.
+        let wait_from = Instant::now();
+        while seen.policy.is_none() || seen.summary.is_none() {
+            self.drain(&mut seen)?;
+            if self.kit.shutdown().requested() {
+                return Ok(self.interrupted(episode));
+            }
+            if wait_from.elapsed().as_secs_f64() > self.cfg.episode_timeout {
+                let missing = if seen.policy.is_none() { "the learner's policy update" } else { "the episode summary" };
+                let why = format!("no answer with {missing} within {:.1} s", self.cfg.episode_timeout);
+                self.publish_event(event(EpisodeEvent::PHASE_ABORT, last.header.stamp, steps, &why))?;
+                self.close_aborted(episode, attempt, &why)?;
+                return Ok(Outcome::Aborted(why));
+            }
+            self.waiter.wait(Duration::from_millis(100))?;
+        }
+        let complete = self.await_last_samples(last.header.stamp.as_nanos(), &mut seen)?;
+        let policy = seen.policy.take().expect("waited for it");
+        let summary = seen.summary.take().expect("waited for it");
+        let row = EpisodeRow {
+            episode,
+            seed,
+            slope,
+            steps,
+            end_reason: end_reason.clone(),
+            fell: last.fell,
+            distance: seen.distance,
+            ar: policy.ar,
+            gar: policy.gar,
+            accepted: policy.accepted,
+            decision: policy.reason.clone(),
+            theta: policy.theta.clone(),
+            updates: policy.updates,
+            converged: policy.converged,
+            wall_secs: wall_start.elapsed().as_secs_f64(),
+            bag: if self.cfg.record { Self::bag_name(episode) } else { String::new() },
+        };
+        if let Some(bag) = self.bag.take() {
+            let end = BTreeMap::from([
+                ("complete".to_string(), complete.to_string()),
+                ("steps".to_string(), steps.to_string()),
+                ("end_reason".to_string(), end_reason),
+                ("ar".to_string(), summary.ar.to_string()),
+                ("distance".to_string(), seen.distance.to_string()),
+                ("accepted".to_string(), policy.accepted.to_string()),
+                ("theta_end".to_string(), format!("{:?}", policy.theta)),
+            ]);
+            bag.finish(&end).map_err(|e| KitError::Other(e.to_string()))?;
+        }
+        Ok(Outcome::Done(Box::new(row)))
+    }
+
+    /// Waits until the simulator's latched URDF and static transforms are
+    /// here (they open every bag). False when interrupted.
+    fn wait_latched(&mut self) -> Result<bool, KitError> {
+        let since = Instant::now();
+        let mut warned = false;
+        let mut seen = Seen::default();
+        while !(self.latched.contains_key("robot_description") && self.latched.contains_key("tf_static")) {
+            if self.kit.shutdown().requested() {
+                return Ok(false);
+            }
+            if !warned && since.elapsed() > Duration::from_secs(5) {
+                tracing::info!("waiting for nao_sim (robot_description, tf_static)");
+                warned = true;
+            }
+            self.waiter.wait(Duration::from_millis(100))?;
+            self.drain(&mut seen)?;
+        }
+        Ok(true)
+    }
+
+    fn open_bag(&mut self, episode: u32, attempt: u32, slope: f64, seed: u64, max_steps: u32) -> Result<(), KitError> {
+        let theta_start = self.rows.last().map_or("theta_init of the learner".to_string(), |r| format!("{:?}", r.theta));
+        let meta = BTreeMap::from([
+            ("run_id".to_string(), self.cfg.run_id.clone()),
+            ("episode".to_string(), episode.to_string()),
+            ("attempt".to_string(), attempt.to_string()),
+            ("run_seed".to_string(), self.cfg.seed.to_string()),
+            ("seed".to_string(), seed.to_string()),
+            ("slope".to_string(), slope.to_string()),
+            ("friction".to_string(), self.cfg.friction.to_string()),
+            ("max_steps".to_string(), max_steps.to_string()),
+            ("control_period".to_string(), self.cfg.control_period.to_string()),
+            ("theta_start".to_string(), theta_start),
+            ("software".to_string(), concat!("toddler ", env!("CARGO_PKG_VERSION")).to_string()),
+            ("ros_distro".to_string(), "jazzy".to_string()),
+        ]);
+        let path = self.cfg.run_dir().join(Self::bag_name(episode));
+        let mut bag = EpisodeBag::create(&path, &meta).map_err(|e| KitError::Other(e.to_string()))?;
+        for spec in TOPICS.iter().filter(|t| t.kind == Kind::Latched) {
+            let (_, topic, _) = self.readers.iter().find(|(s, ..)| s.name == spec.name).expect("latched topics have readers");
+            let bytes = &self.latched[spec.name];
+            bag.write(topic, spec.type_name, spec.qos, 0, bytes).map_err(|e| KitError::Other(e.to_string()))?;
+        }
+        self.bag = Some(bag);
+        Ok(())
+    }
+
+    /// Publishes an episode event and records it (log time = its stamp).
+    fn publish_event(&mut self, ev: EpisodeEvent) -> Result<(), KitError> {
+        if let Some(bag) = &mut self.bag {
+            let spec = TOPICS.iter().find(|t| t.name == "episode").expect("episode topic");
+            let topic = self.kit.names().resolve("episode")?;
+            bag.write(&topic, spec.type_name, spec.qos, ev.header.stamp.as_nanos(), &to_cdr(&ev))
+                .map_err(|e| KitError::Other(e.to_string()))?;
+        }
+        self.events.publish(ev).map_err(|e| KitError::Dds(format!("publish episode: {e}")))
+    }
+
+    /// Calls `nao_sim/reset`, repeating the request while the simulator is
+    /// away (it may be restarting). `None` when interrupted.
+    fn call_reset(&mut self, req: &ResetRequest, seen: &mut Seen) -> Result<Option<ResetResponse>, KitError> {
+        let since = Instant::now();
+        let mut sent_at: Option<Instant> = None;
+        loop {
+            if sent_at.is_none_or(|t| t.elapsed() > RESET_RESEND) {
+                self.reset.send_request(req.clone()).map_err(|e| KitError::Dds(format!("reset request: {e:?}")))?;
+                if sent_at.is_some() {
+                    tracing::info!("nao_sim/reset not answered yet ({:.0} s); asking again", since.elapsed().as_secs_f64());
+                }
+                sent_at = Some(Instant::now());
+            }
+            while let Some((_, resp)) = self.reset.receive_response().map_err(|e| KitError::Dds(format!("reset response: {e}")))? {
+                return Ok(Some(resp));
+            }
+            if self.kit.shutdown().requested() {
+                return Ok(None);
+            }
+            self.waiter.wait(Duration::from_millis(50))?;
+            self.drain(seen)?;
+        }
+    }
+
+    /// Takes everything that has arrived: recorder samples and the typed
+    /// topics the lifecycle watches.
+    fn drain(&mut self, seen: &mut Seen) -> Result<(), KitError> {
+        let dds = |e: &dyn std::fmt::Display| KitError::Dds(e.to_string());
+        for i in 0..self.readers.len() {
+            loop {
+                let (spec, topic, reader) = &self.readers[i];
+                reader.drain_read_notifications();
+                let Some(change) = reader.try_take_one().map_err(|e| dds(&e))? else { break };
+                let (spec, topic) = (*spec, topic.clone());
+                self.record(&spec, &topic, change.sample)?;
+            }
+        }
+        while let Some((r, _)) = self.rewards.take().map_err(|e| dds(&e))? {
+            seen.last_reward = Some(r);
+        }
+        while let Some((t, _)) = self.truth.take().map_err(|e| dds(&e))? {
+            seen.distance = t.distance;
+        }
+        while let Some((s, _)) = self.summaries.take().map_err(|e| dds(&e))? {
+            seen.summary = Some(s);
+        }
+        while let Some((p, _)) = self.policies.take().map_err(|e| dds(&e))? {
+            seen.policy = Some(p);
+        }
+        Ok(())
+    }
+
+    fn record(&mut self, spec: &TopicSpec, topic: &str, bytes: Vec<u8>) -> Result<(), KitError> {
+        if spec.kind == Kind::Latched {
+            self.latched.insert(spec.name, bytes);
+            return Ok(());
+        }
+        let Some(bag) = &mut self.bag else { return Ok(()) };
+        let stamp = stamp_ns(spec.type_name, &bytes);
+        if spec.kind == Kind::PerStep {
+            match stamp {
+                Some(t) if self.dedup.is_new(spec.name, t) => {}
+                _ => return Ok(()),
+            }
+        }
+        bag.write(topic, spec.type_name, spec.qos, stamp.unwrap_or(0), &bytes)
+            .map_err(|e| KitError::Other(e.to_string()))
+    }
+
+    /// Waits (briefly) until every per-step topic has delivered the last
+    /// step's sample; false if some never came.
+    fn await_last_samples(&mut self, last_ns: u64, seen: &mut Seen) -> Result<bool, KitError> {
+        if self.bag.is_none() {
+            return Ok(true);
+        }
+        let since = Instant::now();
+        loop {
+            let missing: Vec<&str> = TOPICS
+                .iter()
+                .filter(|t| t.kind == Kind::PerStep && t.name != "sim_status")
+                .filter(|t| self.dedup.newest(t.name) != Some(last_ns))
+                .map(|t| t.name)
+                .collect();
+            if missing.is_empty() {
+                return Ok(true);
+            }
+            if since.elapsed() > RECORD_GRACE {
+                tracing::warn!("episode bag incomplete: no final sample on {}", missing.join(", "));
+                return Ok(false);
+            }
+            self.waiter.wait(Duration::from_millis(20))?;
+            self.drain(seen)?;
+        }
+    }
+
+    /// An aborted attempt's bag is kept, marked incomplete, under its own name.
+    fn close_aborted(&mut self, episode: u32, attempt: u32, why: &str) -> Result<(), KitError> {
+        let Some(bag) = self.bag.take() else { return Ok(()) };
+        let end = BTreeMap::from([("complete".to_string(), "false".to_string()), ("aborted".to_string(), why.to_string())]);
+        let path = bag.finish(&end).map_err(|e| KitError::Other(e.to_string()))?;
+        let aborted: PathBuf = path.with_file_name(format!("episode_{episode:04}.attempt{attempt}.aborted.mcap"));
+        std::fs::rename(&path, &aborted).map_err(|e| KitError::Other(format!("{}: {e}", aborted.display())))
+    }
+
+    /// SIGINT/SIGTERM during an episode: its bag is finished (readable,
+    /// marked incomplete) before the node exits.
+    fn interrupted(&mut self, episode: u32) -> Outcome {
+        if let Some(bag) = self.bag.take() {
+            let end = BTreeMap::from([("complete".to_string(), "false".to_string()), ("aborted".to_string(), "interrupted".to_string())]);
+            if let Err(e) = bag.finish(&end) {
+                tracing::error!("episode {episode}: could not finish its bag: {e}");
+            }
+        }
+        Outcome::Interrupted
+    }
+}
