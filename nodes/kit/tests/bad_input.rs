@@ -1,0 +1,91 @@
+//! Bad command-line input stops a node with one line naming the problem and
+//! a non-zero exit, before it joins DDS.
+
+mod common;
+
+use std::io::Write;
+use std::time::Duration;
+
+use common::{Proc, domain, stderr, stdout};
+
+const DEMO: &str = env!("CARGO_BIN_EXE_kit_demo");
+
+/// Runs kit_demo and returns (exit code, the single stderr line).
+fn fails(args: &[&str]) -> (i32, String) {
+    let out = Proc::spawn(DEMO, args, &domain(90)).finish(Duration::from_secs(20));
+    let err = stderr(&out);
+    let lines: Vec<&str> = err.lines().collect();
+    assert_eq!(lines.len(), 1, "expected exactly one line on stderr, got: {err}");
+    assert!(stdout(&out).is_empty(), "nothing should have started: {}", stdout(&out));
+    (out.status.code().unwrap_or(-1), lines[0].to_owned())
+}
+
+fn yaml(text: &str) -> tempfile::NamedTempFile {
+    let mut f = tempfile::Builder::new().suffix(".yaml").tempfile().unwrap();
+    f.write_all(text.as_bytes()).unwrap();
+    f
+}
+
+#[test]
+fn malformed_params_file_names_file_and_line() {
+    let f = yaml("kit_demo:\n  ros__parameters:\n    seed: [1, 2\n    rate: 0.1\n");
+    let path = f.path().to_str().unwrap();
+    let (code, line) = fails(&["--ros-args", "--params-file", path]);
+    assert_eq!(code, 2);
+    assert!(line.contains(path) && line.contains("line "), "{line}");
+}
+
+#[test]
+fn unknown_parameter_is_named() {
+    let (code, line) = fails(&["--ros-args", "-p", "sede:=3"]);
+    assert_eq!(code, 2);
+    assert!(line.contains("unknown parameter 'sede'") && line.contains("seed"), "{line}");
+    let f = yaml("/**:\n  ros__parameters:\n    colour: red\n");
+    let (code, line) = fails(&["--ros-args", "--params-file", f.path().to_str().unwrap()]);
+    assert_eq!(code, 2);
+    assert!(line.contains("unknown parameter 'colour'") && line.contains(f.path().to_str().unwrap()), "{line}");
+}
+
+#[test]
+fn wrong_type_names_parameter_value_and_type() {
+    let (code, line) = fails(&["--ros-args", "-p", "seed:=abc"]);
+    assert_eq!(code, 2);
+    assert!(line.contains("'seed'") && line.contains("\"abc\"") && line.contains("expected integer"), "{line}");
+    let f = yaml("kit_demo:\n  ros__parameters:\n    rate: fast\n");
+    let (code, line) = fails(&["--ros-args", "--params-file", f.path().to_str().unwrap()]);
+    assert_eq!(code, 2);
+    assert!(line.contains("'rate'") && line.contains("\"fast\"") && line.contains("expected double"), "{line}");
+}
+
+#[test]
+fn out_of_range_names_the_allowed_range() {
+    let (code, line) = fails(&["--ros-args", "-p", "rate:=1.5"]);
+    assert_eq!(code, 2);
+    assert!(line.contains("'rate'") && line.contains("1.5") && line.contains("[0.0, 1.0]"), "{line}");
+}
+
+#[test]
+fn bad_environment_is_named() {
+    let out = std::process::Command::new(DEMO).env("ROS_DOMAIN_ID", "999").output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = stderr(&out);
+    assert!(err.contains("ROS_DOMAIN_ID") && err.contains("999") && err.lines().count() == 1, "{err}");
+}
+
+#[test]
+fn good_input_starts_and_sigterm_stops_cleanly() {
+    let f = yaml("/**:\n  ros__parameters:\n    seed: 5\n    label: from_file\n");
+    let args = [
+        "--ros-args", "-r", "__ns:=/run7", "-r", "__node:=demo", "--params-file", f.path().to_str().unwrap(), "-p",
+        "rate:=1", "-p", "linger_ms:=600000",
+    ];
+    let p = Proc::spawn(DEMO, &args, &domain(91));
+    std::thread::sleep(Duration::from_millis(800));
+    let out = p.terminate();
+    assert!(out.status.success(), "SIGTERM must end the node cleanly: {:?} {}", out.status, stderr(&out));
+    assert!(
+        stdout(&out).contains("kit_demo ok: node=/run7/demo seed=5 rate=1 label=from_file use_sim_time=false"),
+        "{}",
+        stdout(&out)
+    );
+}

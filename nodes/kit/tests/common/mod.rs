@@ -1,0 +1,70 @@
+//! Helpers shared by the kit's integration tests: a private ROS domain per
+//! test, and child processes that are killed when the test ends, pass or fail.
+
+#![allow(dead_code)] // each test binary uses a different subset
+
+use std::process::{Child, Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+/// A ROS_DOMAIN_ID unlikely to clash with parallel tests or other engineers:
+/// derived from the test process id and a per-test index, in 10..=229.
+pub fn domain(test_index: u32) -> String {
+    (10 + (std::process::id().wrapping_mul(13).wrapping_add(test_index * 37)) % 220).to_string()
+}
+
+/// A child process killed on drop.
+pub struct Proc(pub Option<Child>);
+
+impl Proc {
+    pub fn spawn(bin: &str, args: &[&str], domain: &str) -> Proc {
+        let child = Command::new(bin)
+            .args(args)
+            .env("ROS_DOMAIN_ID", domain)
+            .env_remove("ROS_AUTOMATIC_DISCOVERY_RANGE")
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap_or_else(|e| panic!("spawn {bin}: {e}"));
+        Proc(Some(child))
+    }
+
+    /// Waits up to `limit` for exit; kills the child if it is still running.
+    pub fn finish(mut self, limit: Duration) -> Output {
+        let mut child = self.0.take().expect("running");
+        let start = Instant::now();
+        while start.elapsed() < limit {
+            if child.try_wait().expect("try_wait").is_some() {
+                return child.wait_with_output().expect("output");
+            }
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        let _ = child.kill();
+        let out = child.wait_with_output().expect("output");
+        panic!("process did not finish within {limit:?}; stdout: {}", String::from_utf8_lossy(&out.stdout));
+    }
+
+    /// SIGTERM (what Ctrl-C in a launch script amounts to), then the output.
+    pub fn terminate(self) -> Output {
+        if let Some(c) = &self.0 {
+            let _ = Command::new("kill").args(["-TERM", &c.id().to_string()]).status();
+        }
+        self.finish(Duration::from_secs(10))
+    }
+}
+
+impl Drop for Proc {
+    fn drop(&mut self) {
+        if let Some(mut c) = self.0.take() {
+            let _ = c.kill();
+            let _ = c.wait();
+        }
+    }
+}
+
+pub fn stdout(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+pub fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
