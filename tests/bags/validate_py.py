@@ -17,7 +17,9 @@ For every bag:
 - metadata records `episode` (first) and `episode_end` (last), read back through
   the metadata indexes;
 - every message decoded through the summary (SeekingReader) with the decoder
-  mcap-ros2-support builds from the ros2msg text in the file; log_time ==
+  mcap-ros2-support builds from the ros2msg text in the file, then encoded
+  again with mcap-ros2-support's encoder: the bytes must equal the payload
+  (no trailing bytes, schema text and payload agree); log_time ==
   publish_time; CDR encapsulation header 00 01 00 00; every `header.stamp` in
   the message (nested ones too, e.g. TFMessage transforms) == log_time; Clock's
   `clock` == log_time;
@@ -40,6 +42,7 @@ from common import Failure  # noqa: E402
 from mcap.reader import SeekingReader  # noqa: E402
 from mcap.records import Channel, Chunk, ChunkIndex, DataEnd, Footer, Header, Message, Metadata, MetadataIndex, Schema, Statistics  # noqa: E402
 from mcap.stream_reader import StreamReader, breakup_chunk  # noqa: E402
+from mcap_ros2._dynamic import serialize_dynamic  # noqa: E402  (the encoder mcap_ros2.writer uses)
 from mcap_ros2.decoder import DecoderFactory  # noqa: E402
 
 CDR_LE = b"\x00\x01\x00\x00"
@@ -206,6 +209,7 @@ def validate(bag: Path, args: Any) -> str:
         decoded: dict[str, list[tuple[int, Any]]] = defaultdict(list)
         first = last = None
         prev = -1
+        encoders: dict[int, Any] = {}
         for schema, channel, message, msg in reader.iter_decoded_messages(log_time_order=True):
             where = f"{channel.topic} message at log_time {message.log_time}"
             if message.log_time < prev:
@@ -218,6 +222,14 @@ def validate(bag: Path, args: Any) -> str:
             for path, ns in stamps(msg):
                 if ns != message.log_time:
                     raise Failure(f"{where}: {path} = {ns} != log_time")
+            if schema.id not in encoders:
+                encoders[schema.id] = serialize_dynamic(schema.name, schema.data.decode())[schema.name]
+            again = bytes(encoders[schema.id](msg))
+            if again != message.data:
+                raise Failure(
+                    f"{where}: re-encoding the decoded {schema.name} gives {len(again)} bytes, the payload has "
+                    f"{len(message.data)} (trailing bytes, or payload and schema text disagree)"
+                )
             if schema.name == "rosgraph_msgs/msg/Clock":
                 ns = msg.clock.sec * 1_000_000_000 + msg.clock.nanosec
                 if ns != message.log_time:
