@@ -3,7 +3,7 @@
 //! tilt), a scripted stepping motion (weight shift, foot lift and drop at 1 Hz, then 10 s of
 //! standing to see whether it creeps afterwards), forward pushes, and the median physics step.
 //!
-//! `cargo run --release -p toddler_sim --example timing_study [dt_ms:iters ...]`
+//! `cargo run --release -p toddler_sim --example timing_study [--mimic-constraint] [--weld-hip-yaw-pitch] [dt_ms:iters ...]`
 
 #[path = "../tests/common/mod.rs"]
 mod common;
@@ -76,6 +76,30 @@ fn push(cfg: &SimConfig, p: f64) -> bool {
     fell
 }
 
+/// Torso roll/pitch proxy (tilt, rad) and left-foot load share over 5 s of the stepping motion,
+/// one sample per control period: compared against a 1 ms reference to see how far a setting's
+/// dynamics are from converged ones.
+fn stepping_trace(cfg: &SimConfig) -> Vec<[f64; 2]> {
+    let mut sim = NaoSim::from_urdf_str(NaoSim::default_urdf(), cfg.clone()).unwrap();
+    let names: Vec<String> = sim.joint_names().to_vec();
+    let stand: Vec<f64> = sim.targets().to_vec();
+    (0..500)
+        .map(|k| {
+            let q = stepping_targets(&sim, &stand, k as f64 * 0.01);
+            sim.command(&names, &q).unwrap();
+            sim.step_control();
+            let s = sim.sensors();
+            let load = s.feet[0].total / (s.feet[0].total + s.feet[1].total).max(1.0);
+            [s.truth.tilt, load]
+        })
+        .collect()
+}
+
+fn rms_diff(a: &[[f64; 2]], b: &[[f64; 2]]) -> [f64; 2] {
+    let n = a.len() as f64;
+    [0, 1].map(|i| (a.iter().zip(b).map(|(x, y)| (x[i] - y[i]).powi(2)).sum::<f64>() / n).sqrt())
+}
+
 fn median_step_us(cfg: &SimConfig) -> f64 {
     let mut sim = NaoSim::from_urdf_str(NaoSim::default_urdf(), cfg.clone()).unwrap();
     sim.record_step_times();
@@ -88,7 +112,19 @@ fn median_step_us(cfg: &SimConfig) -> f64 {
 }
 
 fn main() {
-    let args: Vec<String> = std::env::args().skip(1).collect();
+    let mut base = SimConfig::default();
+    let mut args: Vec<String> = std::env::args().skip(1).collect();
+    args.retain(|a| match a.as_str() {
+        "--mimic-constraint" => {
+            base.mimic_constraint = true;
+            false
+        }
+        "--weld-hip-yaw-pitch" => {
+            base.welded_joints.extend(["LHipYawPitch".to_string(), "RHipYawPitch".to_string()]);
+            false
+        }
+        _ => true,
+    });
     let candidates: Vec<(f64, usize)> = if args.is_empty() {
         vec![(2.0, 1), (2.5, 1), (10.0 / 3.0, 1), (5.0, 1), (5.0, 2), (10.0, 1), (10.0, 2)]
     } else {
@@ -99,9 +135,10 @@ fn main() {
             })
             .collect()
     };
-    println!("dt_ms iters | stand 0 / +0.08 / -0.08: settle mm, creep mm, max tilt, fell | stepping: fell, drift mm, creep after mm | push 1 / 2 / 3 N·s fell | median µs, RTF");
+    let reference = stepping_trace(&SimConfig { physics_dt: 0.001, ..base.clone() });
+    println!("dt_ms iters | stand 0 / +0.08 / -0.08: settle mm, creep mm, max tilt, fell | stepping: fell, drift mm, creep after mm | rms vs 1 ms over 5 s of stepping: tilt mrad, left load share % | push 1 / 2 / 3 N·s fell | median µs, RTF");
     for (dt_ms, iters) in candidates {
-        let cfg = SimConfig { physics_dt: dt_ms / 1000.0, solver_iterations: iters, ..SimConfig::default() };
+        let cfg = SimConfig { physics_dt: dt_ms / 1000.0, solver_iterations: iters, ..base.clone() };
         let mut line = format!("{dt_ms:.2} {iters} |");
         for slope in [0.0, 0.08, -0.08] {
             let s = stand(&cfg, slope);
@@ -115,6 +152,8 @@ fn main() {
         }
         let (fell, drift, creep) = stepping(&cfg);
         line += &format!(" | {} {:.1} {:.3} |", if fell { "FELL" } else { "ok" }, drift * 1e3, creep * 1e3);
+        let [tilt, share] = rms_diff(&stepping_trace(&cfg), &reference);
+        line += &format!(" {:.1} {:.1} |", tilt * 1e3, share * 100.0);
         for p in [1.0, 2.0, 3.0] {
             line += if push(&cfg, p) { " FELL" } else { " ok" };
         }

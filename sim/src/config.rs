@@ -33,6 +33,11 @@ pub struct SimConfig {
     pub gravity: f64,
     /// Height of the soles above the ground at reset, m (so no contact starts penetrated).
     pub spawn_clearance: f64,
+    /// How `<mimic>` joints (RHipYawPitch copies LHipYawPitch) are coupled. `false`: both
+    /// joints keep their own motor and get the leader's target. `true`: a multibody DoF coupling
+    /// constraint makes the angles equal and only the leader has a motor (one motor, as on NAO).
+    /// See README for what each does to creep and cost.
+    pub mimic_constraint: bool,
     /// URDF joints held rigidly at their StandInit angle; their links are merged into the
     /// parent body (fewer bodies, ~3.6x faster). They are still reported in the sensors and
     /// transforms at that angle. Default: head and arms (the gait moves only the legs).
@@ -57,6 +62,7 @@ impl Default for SimConfig {
             contact_threshold: 1.0,
             gravity: 9.81,
             spawn_clearance: 0.0005,
+            mimic_constraint: false,
             welded_joints: upper_body.iter().map(|s| s.to_string()).collect(),
         }
     }

@@ -66,7 +66,9 @@ impl Servos {
             let qd = (w(j.child) - w(j.parent)).dot(joint_frame.rot * rev.axis);
             s.position[i] = q;
             s.velocity[i] = qd;
-            s.effort[i] = (cfg.kp * (self.target(i) - q) - cfg.kd * qd).clamp(-rev.effort, rev.effort);
+            if !world.motorless[ji] {
+                s.effort[i] = (cfg.kp * (self.target(i) - q) - cfg.kd * qd).clamp(-rev.effort, rev.effort);
+            }
             all[ji] = q;
         }
         (s, all)

@@ -11,7 +11,7 @@ use crate::model::{Model, Primitive};
 use rapier3d::glamx::{DQuat, DVec3, Mat3, Vec3};
 use rapier3d::prelude::{
     ColliderBuilder, ColliderHandle, GenericJointBuilder, Group, InteractionGroups, InteractionTestMode,
-    JointAxesMask, JointAxis, MassProperties, MotorModel, MultibodyJointHandle, PhysicsWorld,
+    JointAxesMask, JointAxis, MassProperties, MotorModel, MultibodyDofCoupling, MultibodyJointHandle, PhysicsWorld,
     RigidBodyBuilder, RigidBodyHandle,
 };
 
@@ -26,6 +26,9 @@ pub struct World {
     pub body_colliders: Vec<Vec<ColliderHandle>>,
     /// Per URDF joint: its multibody joint when simulated.
     pub joints: Vec<Option<MultibodyJointHandle>>,
+    /// Per URDF joint: simulated without a motor (a `<mimic>` follower under
+    /// `SimConfig::mimic_constraint`, moved by the coupling constraint).
+    pub motorless: Vec<bool>,
     pub ground: ColliderHandle,
     /// Ground frame in the world: x = uphill direction of the slope, z = ground normal,
     /// origin on the surface under the middle of the soles at reset.
@@ -94,6 +97,11 @@ impl World {
         }
 
         let mut joints = vec![None; model.joints.len()];
+        let motorless: Vec<bool> = model
+            .joints
+            .iter()
+            .map(|j| cfg.mimic_constraint && j.mimic.is_some_and(|leader| layout.is_active[leader]))
+            .collect();
         for &ji in &layout.active_joints {
             let j = &model.joints[ji];
             let rev = j.revolute.expect("active joints are revolute");
@@ -101,19 +109,26 @@ impl World {
             let to_axis = Frame::from_rotation(DQuat::from_rotation_arc(DVec3::X, rev.axis));
             let (pb, parent_in_body) = layout.link_body[j.parent];
             let (cb, _) = layout.link_body[j.child];
-            let data = GenericJointBuilder::new(JointAxesMask::LOCKED_REVOLUTE_AXES)
+            let mut data = GenericJointBuilder::new(JointAxesMask::LOCKED_REVOLUTE_AXES)
                 .local_frame1((parent_in_body * j.origin * to_axis).to_rapier())
                 .local_frame2(to_axis.to_rapier())
                 .limits(JointAxis::AngX, [rev.lower as f32, rev.upper as f32])
-                .motor_model(JointAxis::AngX, MotorModel::ForceBased)
-                .motor_position(JointAxis::AngX, pose[ji] as f32, cfg.kp as f32, cfg.kd as f32)
-                .motor_max_force(JointAxis::AngX, rev.effort as f32)
-                .contacts_enabled(false)
-                .build();
-            joints[ji] = physics.multibody_joints.insert(bodies[pb], bodies[cb], data, true);
+                .contacts_enabled(false);
+            if !motorless[ji] {
+                data = data
+                    .motor_model(JointAxis::AngX, MotorModel::ForceBased)
+                    .motor_position(JointAxis::AngX, pose[ji] as f32, cfg.kp as f32, cfg.kd as f32)
+                    .motor_max_force(JointAxis::AngX, rev.effort as f32);
+            }
+            joints[ji] = physics.multibody_joints.insert(bodies[pb], bodies[cb], data.build(), true);
+        }
+        for (ji, j) in model.joints.iter().enumerate() {
+            if let (true, Some(leader)) = (motorless[ji], j.mimic) {
+                couple(&mut physics, joints[leader].expect("leader simulated"), joints[ji].expect("follower simulated"));
+            }
         }
 
-        let mut world = World { physics, bodies, body_colliders, joints, ground, ground_frame };
+        let mut world = World { physics, bodies, body_colliders, joints, motorless, ground, ground_frame };
         world.set_multibody_state(layout, cfg, pose);
         world
     }
@@ -146,9 +161,9 @@ impl World {
         mb.update_rigid_bodies(&mut self.physics.bodies, true);
     }
 
-    /// New servo target for a simulated joint.
+    /// New servo target for a simulated joint with a motor.
     pub fn set_target(&mut self, joint: usize, target: f64, cfg: &SimConfig) {
-        if let Some(h) = self.joints[joint] {
+        if let (Some(h), false) = (self.joints[joint], self.motorless[joint]) {
             let (mb, link) = self.physics.multibody_joints.get_mut(h).expect("joint in multibody");
             let data = &mut mb.link_mut(link).expect("link").joint.data;
             data.set_motor_position(JointAxis::AngX, target as f32, cfg.kp as f32, cfg.kd as f32);
@@ -170,6 +185,16 @@ impl World {
     pub fn body_pose(&self, body: usize) -> Frame {
         Frame::from_rapier(self.physics.bodies[self.bodies[body]].position())
     }
+}
+
+/// `q_follower = q_leader` as a multibody DoF coupling (revolute DoF: local DoF 0, spatial
+/// axis 3 = AngX).
+fn couple(physics: &mut PhysicsWorld, leader: MultibodyJointHandle, follower: MultibodyJointHandle) {
+    let mj = &mut physics.multibody_joints;
+    let (_, link1) = mj.get(leader).expect("leader in multibody");
+    let (mb, link2) = mj.get_mut(follower).expect("follower in multibody");
+    let angular_x = JointAxis::AngX as usize;
+    mb.add_dof_coupling(MultibodyDofCoupling { link1, dof1: 0, axis1: angular_x, link2, dof2: 0, axis2: angular_x, coeff: 1.0, offset: 0.0 });
 }
 
 fn collider(shape: &Primitive) -> ColliderBuilder {
