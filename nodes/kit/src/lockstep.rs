@@ -239,6 +239,12 @@ impl<K: Ord + Copy, A> Responder<K, A> {
         self.stats
     }
 
+    /// The newest key answered, so a node that joins several inputs per key
+    /// can tell a re-sent input of that key from the first input of the next.
+    pub fn last_key(&self) -> Option<K> {
+        self.last.as_ref().map(|(k, _)| *k)
+    }
+
     /// Forgets the cached answer (e.g. when stamps restart with a new episode).
     pub fn reset(&mut self) {
         self.last = None;

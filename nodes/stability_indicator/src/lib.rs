@@ -5,6 +5,7 @@
 pub mod config;
 pub mod fall;
 pub mod indicator;
+pub mod node;
 pub mod reward;
 
 pub use config::IndicatorConfig;

@@ -1,1 +1,75 @@
-fn main() {}
+//! The `stability_indicator` node: answers every sensor sample with its
+//! reward (Eq. 30) and ends-of-episode with a summary (docs/protocol.md).
+
+use std::process::ExitCode;
+use std::time::Duration;
+
+use toddler_kit::params::{ParamDecl, Params};
+use toddler_kit::waiter::Waiter;
+use toddler_kit::{Kit, KitError, qos};
+use toddler_stability::IndicatorConfig;
+use toddler_stability::node::{IndicatorNode, Part};
+
+fn decls() -> Vec<ParamDecl> {
+    let d = IndicatorConfig::default();
+    vec![
+        ParamDecl::double("fall_acc_x", d.fall_acc_x, "|accX| (NAO units, 70 = 9.8 m/s^2) that means falling (paper: 25)").range(0.0, 1000.0),
+        ParamDecl::double("fall_acc_y", d.fall_acc_y, "|accY| (NAO units) that means falling (paper: 50)").range(0.0, 1000.0),
+        ParamDecl::double("acc_filter_tau", d.acc_filter_tau, "Low-pass time constant (s) before the fall rule; 0 = raw as printed").range(0.0, 10.0),
+        ParamDecl::double("min_com_height", d.min_com_height, "Fall if the CoM height along the slope normal is below this (m); 0 = off").range(0.0, 1.0),
+        ParamDecl::double("max_tilt", d.max_tilt, "Fall if the torso tilts more than this from the slope normal (rad); 0 = off").range(0.0, 3.2),
+        ParamDecl::double("gamma", d.gamma, "Discount of the summary's return R = sum gamma^l r_l").range(0.0, 1.0),
+    ]
+}
+
+/// The paper's rule as printed is `acc_filter_tau:=0.0 min_com_height:=0.0 max_tilt:=0.0`.
+fn config(p: &Params) -> IndicatorConfig {
+    IndicatorConfig {
+        fall_acc_x: p.double("fall_acc_x"),
+        fall_acc_y: p.double("fall_acc_y"),
+        acc_filter_tau: p.double("acc_filter_tau"),
+        min_com_height: p.double("min_com_height"),
+        max_tilt: p.double("max_tilt"),
+        gamma: p.double("gamma"),
+    }
+}
+
+fn main() -> ExitCode {
+    toddler_kit::run(|| {
+        let mut kit = Kit::from_env("stability_indicator", decls())?;
+        let cfg = config(kit.params());
+        tracing::info!("fall rule {cfg:?}");
+        let mut node = IndicatorNode::new(cfg);
+        let mut imu = kit.subscription("imu", qos::sensor())?;
+        let mut truth = kit.subscription("ground_truth", qos::sensor())?;
+        let mut events = kit.subscription("episode", qos::event())?;
+        let rewards = kit.publisher("reward", qos::command())?;
+        let summaries = kit.publisher("episode_summary", qos::event())?;
+        let mut waiter = Waiter::new()?;
+        waiter.register(&mut imu)?;
+        waiter.register(&mut truth)?;
+        waiter.register(&mut events)?;
+        let dds = |e: &dyn std::fmt::Display| KitError::Dds(e.to_string());
+        while !kit.shutdown().requested() {
+            while let Some((ev, _)) = events.take().map_err(|e| dds(&e))? {
+                if let Some(summary) = node.on_event(&ev) {
+                    summaries.publish(summary).map_err(|e| dds(&e))?;
+                }
+            }
+            loop {
+                let part = match imu.take().map_err(|e| dds(&e))? {
+                    Some((m, _)) => Part::Imu(m),
+                    None => match truth.take().map_err(|e| dds(&e))? {
+                        Some((m, _)) => Part::Truth(m),
+                        None => break,
+                    },
+                };
+                if let Some(r) = node.on_part(part) {
+                    rewards.publish(r).map_err(|e| dds(&e))?;
+                }
+            }
+            waiter.wait(Duration::from_millis(100))?;
+        }
+        Ok(())
+    })
+}

@@ -1,0 +1,117 @@
+//! The indicator's side of the lockstep protocol (docs/protocol.md), without
+//! DDS: join `imu` and `ground_truth` by stamp, answer each stamp once (a
+//! re-sent sample gets the cached reward again), score only inside an
+//! episode, and summarise it when the supervisor ends it.
+
+use toddler_kit::lockstep::{Reply, Responder};
+use toddler_kit::sync::ExactSync;
+use toddler_msgs::ros::{Imu, Time};
+use toddler_msgs::{EpisodeEvent, EpisodeSummary, GroundTruth, StepReward};
+
+use crate::indicator::{Sample, StabilityIndicator};
+use crate::IndicatorConfig;
+
+/// One input of the join.
+pub enum Part {
+    Imu(Imu),
+    Truth(GroundTruth),
+}
+
+const IMU: usize = 0;
+const TRUTH: usize = 1;
+/// Sets kept waiting for their other half; lockstep has at most one.
+const MAX_PENDING: usize = 8;
+
+pub struct IndicatorNode {
+    indicator: StabilityIndicator,
+    sync: ExactSync<Time, Part>,
+    responder: Responder<Time, StepReward>,
+    /// The episode being scored and the stamp of its first sample.
+    active: Option<(u32, Time)>,
+    summarised: Option<u32>,
+}
+
+impl IndicatorNode {
+    pub fn new(cfg: IndicatorConfig) -> Self {
+        IndicatorNode {
+            indicator: StabilityIndicator::new(cfg),
+            sync: ExactSync::new(2, MAX_PENDING),
+            responder: Responder::new(),
+            active: None,
+            summarised: None,
+        }
+    }
+
+    /// A sample on `imu` or `ground_truth`: returns the reward to publish,
+    /// if this completes a step (or repeats the last answered one).
+    pub fn on_part(&mut self, part: Part) -> Option<StepReward> {
+        let (slot, stamp) = match &part {
+            Part::Imu(m) => (IMU, m.header.stamp),
+            Part::Truth(m) => (TRUTH, m.header.stamp),
+        };
+        let (_, start) = self.active?;
+        if stamp < start {
+            return None;
+        }
+        // A re-sent sample of the step already answered: answer it again
+        // (once per step, on its imu half), never recompute.
+        if self.responder.last_key() == Some(stamp) {
+            return match self.responder.handle(stamp, || unreachable!("cached key")) {
+                Reply::Repeat(r) if slot == IMU => Some(r.clone()),
+                _ => None,
+            };
+        }
+        let (stamp, mut parts) = self.sync.push(slot, stamp, part)?;
+        let (Some(Part::Truth(truth)), Some(Part::Imu(imu))) = (parts.pop(), parts.pop()) else {
+            unreachable!("ExactSync returns the slots in order")
+        };
+        if self.indicator.fallen() {
+            return None;
+        }
+        let sample = Sample {
+            stamp,
+            acc_x: imu.linear_acceleration.x,
+            acc_y: imu.linear_acceleration.y,
+            com_height: truth.com_height,
+            distance: truth.distance,
+            tilt: truth.tilt,
+        };
+        let indicator = &mut self.indicator;
+        self.responder.handle(stamp, || indicator.on_sample(&sample)).answer().cloned()
+    }
+
+    /// An episode event; returns the summary to publish at the episode's end.
+    pub fn on_event(&mut self, ev: &EpisodeEvent) -> Option<EpisodeSummary> {
+        match ev.phase {
+            EpisodeEvent::PHASE_START => {
+                if self.active.map(|(e, _)| e) != Some(ev.episode) || self.indicator.episode() != ev.episode {
+                    self.begin(ev.episode, ev.header.stamp);
+                }
+                None
+            }
+            EpisodeEvent::PHASE_END if self.active.map(|(e, _)| e) == Some(ev.episode) => {
+                self.active = None;
+                self.summarised = Some(ev.episode);
+                Some(self.indicator.summary(ev.header.stamp))
+            }
+            EpisodeEvent::PHASE_ABORT if self.active.map(|(e, _)| e) == Some(ev.episode) => {
+                self.active = None;
+                None
+            }
+            _ => None,
+        }
+    }
+
+    fn begin(&mut self, episode: u32, start: Time) {
+        self.indicator.begin_episode(episode);
+        self.sync.reset();
+        self.responder.reset();
+        self.active = Some((episode, start));
+    }
+
+    /// The episode whose summary was published last (a replayed END of it
+    /// from the transient-local history is not summarised again).
+    pub fn summarised(&self) -> Option<u32> {
+        self.summarised
+    }
+}

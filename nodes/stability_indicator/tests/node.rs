@@ -1,0 +1,74 @@
+//! The indicator's lockstep behaviour: one answer per stamp, cached answers
+//! for re-sent samples, nothing outside an episode, a summary at its end.
+
+use toddler_msgs::ros::{Header, Imu, Time, Vector3};
+use toddler_msgs::{EpisodeEvent, GroundTruth};
+use toddler_stability::IndicatorConfig;
+use toddler_stability::node::{IndicatorNode, Part};
+
+fn imu(k: u64, ax: f64) -> Part {
+    Part::Imu(Imu {
+        header: Header::new(Time::from_nanos(k * 10_000_000), "torso"),
+        linear_acceleration: Vector3 { x: ax, y: 0.0, z: 9.81 },
+        ..Default::default()
+    })
+}
+
+fn truth(k: u64, dist: f64) -> Part {
+    Part::Truth(GroundTruth {
+        header: Header::new(Time::from_nanos(k * 10_000_000), "world"),
+        com_height: 0.27,
+        distance: dist,
+        ..Default::default()
+    })
+}
+
+fn event(episode: u32, phase: u8, stamp_k: u64) -> EpisodeEvent {
+    EpisodeEvent { header: Header::new(Time::from_nanos(stamp_k * 10_000_000), ""), episode, phase, ..Default::default() }
+}
+
+#[test]
+fn samples_before_the_episode_starts_are_not_answered() {
+    let mut n = IndicatorNode::new(IndicatorConfig::default());
+    assert!(n.on_part(imu(0, 0.0)).is_none());
+    assert!(n.on_part(truth(0, 0.0)).is_none());
+    n.on_event(&event(0, EpisodeEvent::PHASE_START, 0));
+    assert!(n.on_part(truth(0, 0.0)).is_none(), "half a step");
+    let r = n.on_part(imu(0, 0.0)).expect("both halves of step 0");
+    assert_eq!((r.step, r.r), (0, 5.0));
+}
+
+#[test]
+fn a_resent_step_gets_the_cached_answer_and_is_not_counted_twice() {
+    let mut n = IndicatorNode::new(IndicatorConfig::default());
+    n.on_event(&event(3, EpisodeEvent::PHASE_START, 0));
+    n.on_part(imu(0, 0.0));
+    let first = n.on_part(truth(0, 0.0)).unwrap();
+    let again = n.on_part(imu(0, 0.0)).expect("re-sent imu: answer again");
+    assert_eq!(again, first);
+    assert!(n.on_part(truth(0, 0.0)).is_none(), "one repeat per re-sent step");
+    n.on_part(imu(1, 0.0));
+    let r1 = n.on_part(truth(1, 0.5)).unwrap();
+    assert_eq!((r1.step, r1.r_distance), (1, 1.0));
+    let summary = n.on_event(&event(3, EpisodeEvent::PHASE_END, 1)).expect("summary at the end");
+    assert_eq!((summary.episode, summary.steps), (3, 2));
+    assert!((summary.ar - 5.5).abs() < 1e-12);
+    assert!(n.on_event(&event(3, EpisodeEvent::PHASE_END, 1)).is_none(), "a replayed END is not summarised twice");
+}
+
+#[test]
+fn a_fall_ends_scoring_and_an_abort_discards_the_episode() {
+    let cfg = IndicatorConfig::paper();
+    let mut n = IndicatorNode::new(cfg);
+    n.on_event(&event(0, EpisodeEvent::PHASE_START, 0));
+    n.on_part(imu(0, 9.8));
+    let r = n.on_part(truth(0, 0.0)).unwrap();
+    assert!(r.fell && r.fall_reason == "acc_x");
+    n.on_part(imu(1, 0.0));
+    assert!(n.on_part(truth(1, 0.0)).is_none(), "nothing after the fall");
+    n.on_event(&event(0, EpisodeEvent::PHASE_ABORT, 0));
+    assert!(n.on_event(&event(0, EpisodeEvent::PHASE_END, 0)).is_none(), "aborted: no summary");
+    n.on_event(&event(1, EpisodeEvent::PHASE_START, 0));
+    n.on_part(imu(0, 0.0));
+    assert_eq!(n.on_part(truth(0, 0.0)).unwrap().episode, 1);
+}
