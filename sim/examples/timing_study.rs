@@ -34,7 +34,12 @@ fn stand(cfg: &SimConfig, slope: f64) -> Stand {
         max_tilt = max_tilt.max(sim.sensors().truth.tilt);
         fell |= fallen(&sim);
     }
-    Stand { settle: distance(p0, p2), creep: distance(p2, ground_xy(&sim, slope)), max_tilt, fell }
+    Stand {
+        settle: distance(p0, p2),
+        creep: distance(p2, ground_xy(&sim, slope)),
+        max_tilt,
+        fell,
+    }
 }
 
 /// `common::stepping_targets` for 20 s, then StandInit for 10 s.
@@ -69,7 +74,11 @@ fn push(cfg: &SimConfig, p: f64) -> bool {
     let mut sim = NaoSim::from_urdf_str(NaoSim::default_urdf(), cfg.clone()).unwrap();
     let mut fell = false;
     for k in 0..700 {
-        sim.set_torso_force(if (200..210).contains(&k) { [10.0 * p, 0.0, 0.0] } else { [0.0; 3] });
+        sim.set_torso_force(if (200..210).contains(&k) {
+            [10.0 * p, 0.0, 0.0]
+        } else {
+            [0.0; 3]
+        });
         sim.step_control();
         fell |= fallen(&sim);
     }
@@ -97,7 +106,14 @@ fn stepping_trace(cfg: &SimConfig) -> Vec<[f64; 2]> {
 
 fn rms_diff(a: &[[f64; 2]], b: &[[f64; 2]]) -> [f64; 2] {
     let n = a.len() as f64;
-    [0, 1].map(|i| (a.iter().zip(b).map(|(x, y)| (x[i] - y[i]).powi(2)).sum::<f64>() / n).sqrt())
+    [0, 1].map(|i| {
+        (a.iter()
+            .zip(b)
+            .map(|(x, y)| (x[i] - y[i]).powi(2))
+            .sum::<f64>()
+            / n)
+            .sqrt()
+    })
 }
 
 fn median_step_us(cfg: &SimConfig) -> f64 {
@@ -120,13 +136,22 @@ fn main() {
             false
         }
         "--weld-hip-yaw-pitch" => {
-            base.welded_joints.extend(["LHipYawPitch".to_string(), "RHipYawPitch".to_string()]);
+            base.welded_joints
+                .extend(["LHipYawPitch".to_string(), "RHipYawPitch".to_string()]);
             false
         }
         _ => true,
     });
     let candidates: Vec<(f64, usize)> = if args.is_empty() {
-        vec![(2.0, 1), (2.5, 1), (10.0 / 3.0, 1), (5.0, 1), (5.0, 2), (10.0, 1), (10.0, 2)]
+        vec![
+            (2.0, 1),
+            (2.5, 1),
+            (10.0 / 3.0, 1),
+            (5.0, 1),
+            (5.0, 2),
+            (10.0, 1),
+            (10.0, 2),
+        ]
     } else {
         args.iter()
             .map(|a| {
@@ -135,10 +160,19 @@ fn main() {
             })
             .collect()
     };
-    let reference = stepping_trace(&SimConfig { physics_dt: 0.001, ..base.clone() });
-    println!("dt_ms iters | stand 0 / +0.08 / -0.08: settle mm, creep mm, max tilt, fell | stepping: fell, drift mm, creep after mm | rms vs 1 ms over 5 s of stepping: tilt mrad, left load share % | push 1 / 2 / 3 N·s fell | median µs, RTF");
+    let reference = stepping_trace(&SimConfig {
+        physics_dt: 0.001,
+        ..base.clone()
+    });
+    println!(
+        "dt_ms iters | stand 0 / +0.08 / -0.08: settle mm, creep mm, max tilt, fell | stepping: fell, drift mm, creep after mm | rms vs 1 ms over 5 s of stepping: tilt mrad, left load share % | push 1 / 2 / 3 N·s fell | median µs, RTF"
+    );
     for (dt_ms, iters) in candidates {
-        let cfg = SimConfig { physics_dt: dt_ms / 1000.0, solver_iterations: iters, ..base.clone() };
+        let cfg = SimConfig {
+            physics_dt: dt_ms / 1000.0,
+            solver_iterations: iters,
+            ..base.clone()
+        };
         let mut line = format!("{dt_ms:.2} {iters} |");
         for slope in [0.0, 0.08, -0.08] {
             let s = stand(&cfg, slope);
@@ -151,7 +185,12 @@ fn main() {
             );
         }
         let (fell, drift, creep) = stepping(&cfg);
-        line += &format!(" | {} {:.1} {:.3} |", if fell { "FELL" } else { "ok" }, drift * 1e3, creep * 1e3);
+        line += &format!(
+            " | {} {:.1} {:.3} |",
+            if fell { "FELL" } else { "ok" },
+            drift * 1e3,
+            creep * 1e3
+        );
         let [tilt, share] = rms_diff(&stepping_trace(&cfg), &reference);
         line += &format!(" {:.1} {:.1} |", tilt * 1e3, share * 100.0);
         for p in [1.0, 2.0, 3.0] {

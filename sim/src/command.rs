@@ -47,7 +47,11 @@ pub struct CommandFilter {
 impl CommandFilter {
     /// `names[i]` has limits `limits[i]`; targets are indexed the same way.
     pub fn new(names: Vec<String>, limits: Vec<(f64, f64)>) -> Self {
-        CommandFilter { names, limits, counters: CommandCounters::default() }
+        CommandFilter {
+            names,
+            limits,
+            counters: CommandCounters::default(),
+        }
     }
 
     pub fn counters(&self) -> &CommandCounters {
@@ -79,22 +83,38 @@ impl CommandFilter {
         }
         self.counters.accepted += 1;
         self.counters.clamped_targets += clamped as u64;
-        Ok(CommandOutcome { set: positions.len(), clamped })
+        Ok(CommandOutcome {
+            set: positions.len(),
+            clamped,
+        })
     }
 
-    fn validate<S: AsRef<str>>(&self, names: &[S], positions: &[f64]) -> Result<Vec<usize>, Rejection> {
+    fn validate<S: AsRef<str>>(
+        &self,
+        names: &[S],
+        positions: &[f64],
+    ) -> Result<Vec<usize>, Rejection> {
         if names.len() != positions.len() {
-            return Err(Rejection::LengthMismatch { names: names.len(), positions: positions.len() });
+            return Err(Rejection::LengthMismatch {
+                names: names.len(),
+                positions: positions.len(),
+            });
         }
         let indices = names
             .iter()
             .map(|n| {
                 let n = n.as_ref();
-                self.names.iter().position(|m| m == n).ok_or_else(|| Rejection::UnknownJoint(n.to_string()))
+                self.names
+                    .iter()
+                    .position(|m| m == n)
+                    .ok_or_else(|| Rejection::UnknownJoint(n.to_string()))
             })
             .collect::<Result<Vec<_>, _>>()?;
         match names.iter().zip(positions).find(|(_, p)| !p.is_finite()) {
-            Some((n, &value)) => Err(Rejection::NonFinite { joint: n.as_ref().to_string(), value }),
+            Some((n, &value)) => Err(Rejection::NonFinite {
+                joint: n.as_ref().to_string(),
+                value,
+            }),
             None => Ok(indices),
         }
     }

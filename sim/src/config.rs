@@ -47,8 +47,20 @@ pub struct SimConfig {
 impl Default for SimConfig {
     fn default() -> Self {
         let upper_body = [
-            "HeadYaw", "HeadPitch", "LShoulderPitch", "LShoulderRoll", "LElbowYaw", "LElbowRoll", "LWristYaw",
-            "LHand", "RShoulderPitch", "RShoulderRoll", "RElbowYaw", "RElbowRoll", "RWristYaw", "RHand",
+            "HeadYaw",
+            "HeadPitch",
+            "LShoulderPitch",
+            "LShoulderRoll",
+            "LElbowYaw",
+            "LElbowRoll",
+            "LWristYaw",
+            "LHand",
+            "RShoulderPitch",
+            "RShoulderRoll",
+            "RElbowYaw",
+            "RElbowRoll",
+            "RWristYaw",
+            "RHand",
         ];
         SimConfig {
             physics_dt: 0.005,
@@ -72,7 +84,7 @@ impl SimConfig {
     /// Physics steps per control period (checks that `physics_dt` divides `control_period`).
     pub fn steps_per_control(&self) -> Result<usize, String> {
         let n = (self.control_period / self.physics_dt).round();
-        if !(n >= 1.0) || ((n * self.physics_dt - self.control_period).abs() > 1e-9) {
+        if n.is_nan() || n < 1.0 || (n * self.physics_dt - self.control_period).abs() > 1e-9 {
             return Err(format!(
                 "physics_dt {} does not divide control_period {}",
                 self.physics_dt, self.control_period

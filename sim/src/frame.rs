@@ -15,30 +15,45 @@ pub struct Frame {
 }
 
 impl Frame {
-    pub const IDENTITY: Frame = Frame { rot: DQuat::IDENTITY, pos: DVec3::ZERO };
+    pub const IDENTITY: Frame = Frame {
+        rot: DQuat::IDENTITY,
+        pos: DVec3::ZERO,
+    };
 
     pub fn new(pos: DVec3, rot: DQuat) -> Self {
         Frame { rot, pos }
     }
 
     pub fn from_rotation(rot: DQuat) -> Self {
-        Frame { rot, pos: DVec3::ZERO }
+        Frame {
+            rot,
+            pos: DVec3::ZERO,
+        }
     }
 
     pub fn from_translation(pos: DVec3) -> Self {
-        Frame { rot: DQuat::IDENTITY, pos }
+        Frame {
+            rot: DQuat::IDENTITY,
+            pos,
+        }
     }
 
     /// URDF `<origin xyz rpy>`: fixed-axis roll, pitch, yaw, i.e. R = Rz(yaw)·Ry(pitch)·Rx(roll).
     pub fn from_urdf(pose: &urdf_rs::Pose) -> Self {
         let [r, p, y] = pose.rpy.0;
         let rot = DQuat::from_rotation_z(y) * DQuat::from_rotation_y(p) * DQuat::from_rotation_x(r);
-        Frame { rot, pos: DVec3::from_array(pose.xyz.0) }
+        Frame {
+            rot,
+            pos: DVec3::from_array(pose.xyz.0),
+        }
     }
 
     pub fn inverse(&self) -> Self {
         let rot = self.rot.inverse();
-        Frame { rot, pos: -(rot * self.pos) }
+        Frame {
+            rot,
+            pos: -(rot * self.pos),
+        }
     }
 
     pub fn point(&self, p: DVec3) -> DVec3 {
@@ -50,13 +65,19 @@ impl Frame {
     }
 
     pub fn from_rapier(p: &Pose) -> Self {
-        Frame { rot: p.rotation.as_dquat().normalize(), pos: p.translation.as_dvec3() }
+        Frame {
+            rot: p.rotation.as_dquat().normalize(),
+            pos: p.translation.as_dvec3(),
+        }
     }
 }
 
 impl std::ops::Mul for Frame {
     type Output = Frame;
     fn mul(self, rhs: Frame) -> Frame {
-        Frame { rot: self.rot * rhs.rot, pos: self.rot * rhs.pos + self.pos }
+        Frame {
+            rot: self.rot * rhs.rot,
+            pos: self.rot * rhs.pos + self.pos,
+        }
     }
 }

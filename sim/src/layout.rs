@@ -33,17 +33,27 @@ impl Layout {
     /// `welded[j]`: revolute joint `j` is held at `pose[j]`.
     pub fn new(model: &Model, welded: &[bool], pose: &[f64]) -> Layout {
         let n = model.links.len();
-        let is_active: Vec<bool> =
-            model.joints.iter().enumerate().map(|(j, jt)| jt.revolute.is_some() && !welded[j]).collect();
+        let is_active: Vec<bool> = model
+            .joints
+            .iter()
+            .enumerate()
+            .map(|(j, jt)| jt.revolute.is_some() && !welded[j])
+            .collect();
         let mut link_body = vec![(usize::MAX, Frame::IDENTITY); n];
-        let mut bodies = vec![BodyLayout { root_link: model.root, inertial: None }];
+        let mut bodies = vec![BodyLayout {
+            root_link: model.root,
+            inertial: None,
+        }];
         link_body[model.root] = (0, Frame::IDENTITY);
         let mut active_joints = Vec::new();
         for &ji in &model.topological {
             let j = &model.joints[ji];
             if is_active[ji] {
                 link_body[j.child] = (bodies.len(), Frame::IDENTITY);
-                bodies.push(BodyLayout { root_link: j.child, inertial: None });
+                bodies.push(BodyLayout {
+                    root_link: j.child,
+                    inertial: None,
+                });
                 active_joints.push(ji);
             } else {
                 let (b, f) = link_body[j.parent];
@@ -52,12 +62,20 @@ impl Layout {
         }
         for (b, body) in bodies.iter_mut().enumerate() {
             body.inertial = combine(
-                model.links.iter().zip(&link_body).filter(|(_, (lb, _))| *lb == b).filter_map(|(l, (_, f))| {
-                    l.inertial.map(|i| (i, *f))
-                }),
+                model
+                    .links
+                    .iter()
+                    .zip(&link_body)
+                    .filter(|(_, (lb, _))| *lb == b)
+                    .filter_map(|(l, (_, f))| l.inertial.map(|i| (i, *f))),
             );
         }
-        Layout { bodies, link_body, active_joints, is_active }
+        Layout {
+            bodies,
+            link_body,
+            active_joints,
+            is_active,
+        }
     }
 }
 
@@ -68,12 +86,17 @@ fn combine(parts: impl Iterator<Item = (Inertial, Frame)> + Clone) -> Option<Ine
     if mass <= 0.0 {
         return None;
     }
-    let com = parts.clone().map(|(i, f)| i.mass * f.point(i.com)).sum::<DVec3>() / mass;
+    let com = parts
+        .clone()
+        .map(|(i, f)| i.mass * f.point(i.com))
+        .sum::<DVec3>()
+        / mass;
     let inertia = parts
         .map(|(i, f)| {
             let r = DMat3::from_quat(f.rot);
             let d = f.point(i.com) - com;
-            r * i.inertia * r.transpose() + i.mass * (DMat3::from_diagonal(DVec3::splat(d.dot(d))) - outer(d, d))
+            r * i.inertia * r.transpose()
+                + i.mass * (DMat3::from_diagonal(DVec3::splat(d.dot(d))) - outer(d, d))
         })
         .fold(DMat3::ZERO, |a, b| a + b);
     Some(Inertial { mass, com, inertia })

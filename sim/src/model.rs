@@ -78,9 +78,16 @@ pub struct Model {
 impl Model {
     pub fn parse(urdf: &str) -> Result<Model, SimError> {
         let robot = urdf_rs::read_from_string(urdf).map_err(|e| SimError::Urdf(e.to_string()))?;
-        let links: Vec<Link> = robot.links.iter().map(link_from_urdf).collect::<Result<_, _>>()?;
+        let links: Vec<Link> = robot
+            .links
+            .iter()
+            .map(link_from_urdf)
+            .collect::<Result<_, _>>()?;
         let link_index = |name: &str| {
-            links.iter().position(|l| l.name == name).ok_or_else(|| SimError::MissingLink(name.to_string()))
+            links
+                .iter()
+                .position(|l| l.name == name)
+                .ok_or_else(|| SimError::MissingLink(name.to_string()))
         };
         let mut joints = Vec::with_capacity(robot.joints.len());
         for j in &robot.joints {
@@ -93,7 +100,10 @@ impl Model {
                     effort: j.limit.effort,
                 }),
                 ref other => {
-                    return Err(SimError::Unsupported(format!("joint {} has type {other:?}", j.name)));
+                    return Err(SimError::Unsupported(format!(
+                        "joint {} has type {other:?}",
+                        j.name
+                    )));
                 }
             };
             joints.push(Joint {
@@ -108,19 +118,27 @@ impl Model {
         for (i, j) in robot.joints.iter().enumerate() {
             if let Some(m) = &j.mimic {
                 if m.multiplier.unwrap_or(1.0) != 1.0 || m.offset.unwrap_or(0.0) != 0.0 {
-                    return Err(SimError::Unsupported(format!("mimic with multiplier/offset on {}", j.name)));
+                    return Err(SimError::Unsupported(format!(
+                        "mimic with multiplier/offset on {}",
+                        j.name
+                    )));
                 }
                 let leader = joints
                     .iter()
                     .position(|l| l.name == m.joint)
-                    .ok_or_else(|| SimError::Unsupported(format!("{} mimics unknown {}", j.name, m.joint)))?;
+                    .ok_or_else(|| {
+                        SimError::Unsupported(format!("{} mimics unknown {}", j.name, m.joint))
+                    })?;
                 joints[i].mimic = Some(leader);
             }
         }
         let mut is_child = vec![false; links.len()];
         for j in &joints {
             if std::mem::replace(&mut is_child[j.child], true) {
-                return Err(SimError::Unsupported(format!("link {} has two parents", links[j.child].name)));
+                return Err(SimError::Unsupported(format!(
+                    "link {} has two parents",
+                    links[j.child].name
+                )));
             }
         }
         let roots: Vec<usize> = (0..links.len()).filter(|&l| !is_child[l]).collect();
@@ -140,11 +158,19 @@ impl Model {
             }
             frontier = next;
         }
-        Ok(Model { links, joints, root, topological })
+        Ok(Model {
+            links,
+            joints,
+            root,
+            topological,
+        })
     }
 
     pub fn link(&self, name: &str) -> Result<usize, SimError> {
-        self.links.iter().position(|l| l.name == name).ok_or_else(|| SimError::MissingLink(name.to_string()))
+        self.links
+            .iter()
+            .position(|l| l.name == name)
+            .ok_or_else(|| SimError::MissingLink(name.to_string()))
     }
 
     /// Pose of every link in the root frame, with joint `j` at angle `q[j]`.
@@ -163,26 +189,42 @@ fn link_from_urdf(l: &urdf_rs::Link) -> Result<Link, SimError> {
     let inertial = (i.mass.value > 0.0).then(|| {
         let o = Frame::from_urdf(&i.origin);
         let t = &i.inertia;
-        let local = DMat3::from_cols_array(&[t.ixx, t.ixy, t.ixz, t.ixy, t.iyy, t.iyz, t.ixz, t.iyz, t.izz]);
+        let local = DMat3::from_cols_array(&[
+            t.ixx, t.ixy, t.ixz, t.ixy, t.iyy, t.iyz, t.ixz, t.iyz, t.izz,
+        ]);
         let r = DMat3::from_quat(o.rot);
-        Inertial { mass: i.mass.value, com: o.pos, inertia: r * local * r.transpose() }
+        Inertial {
+            mass: i.mass.value,
+            com: o.pos,
+            inertia: r * local * r.transpose(),
+        }
     });
     let collisions = l
         .collision
         .iter()
         .map(|c| {
             let shape = match &c.geometry {
-                urdf_rs::Geometry::Box { size } => Primitive::Box { half_extents: DVec3::from_array(size.0) / 2.0 },
-                urdf_rs::Geometry::Cylinder { radius, length } => {
-                    Primitive::Cylinder { radius: *radius, half_length: length / 2.0 }
-                }
+                urdf_rs::Geometry::Box { size } => Primitive::Box {
+                    half_extents: DVec3::from_array(size.0) / 2.0,
+                },
+                urdf_rs::Geometry::Cylinder { radius, length } => Primitive::Cylinder {
+                    radius: *radius,
+                    half_length: length / 2.0,
+                },
                 urdf_rs::Geometry::Sphere { radius } => Primitive::Sphere { radius: *radius },
                 other => {
-                    return Err(SimError::Unsupported(format!("collision geometry {other:?} on {}", l.name)));
+                    return Err(SimError::Unsupported(format!(
+                        "collision geometry {other:?} on {}",
+                        l.name
+                    )));
                 }
             };
             Ok((shape, Frame::from_urdf(&c.origin)))
         })
         .collect::<Result<_, _>>()?;
-    Ok(Link { name: l.name.clone(), inertial, collisions })
+    Ok(Link {
+        name: l.name.clone(),
+        inertial,
+        collisions,
+    })
 }

@@ -6,6 +6,7 @@
 //! the control period at the accelerometer frame: `Rᵀ·(Δv/T − g)`, so it reads +g·z_torso when
 //! the robot stands still, as NAO's does.
 
+use crate::config::SimConfig;
 use crate::error::SimError;
 use crate::frame::Frame;
 use crate::layout::Layout;
@@ -16,8 +17,24 @@ use rapier3d::glamx::{DQuat, DVec2, DVec3};
 /// NAO's sensor frames in the URDF: sole and FSR frames of each foot (FSRs in NAOqi order
 /// FrontLeft, FrontRight, RearLeft, RearRight), the accelerometer and gyrometer frames.
 const FEET: [(&str, [&str; 4]); 2] = [
-    ("l_sole", ["LFsrFL_frame", "LFsrFR_frame", "LFsrRL_frame", "LFsrRR_frame"]),
-    ("r_sole", ["RFsrFL_frame", "RFsrFR_frame", "RFsrRL_frame", "RFsrRR_frame"]),
+    (
+        "l_sole",
+        [
+            "LFsrFL_frame",
+            "LFsrFR_frame",
+            "LFsrRL_frame",
+            "LFsrRR_frame",
+        ],
+    ),
+    (
+        "r_sole",
+        [
+            "RFsrFL_frame",
+            "RFsrFR_frame",
+            "RFsrRL_frame",
+            "RFsrRR_frame",
+        ],
+    ),
 ];
 const ACCELEROMETER: &str = "ImuTorsoAccelerometer_frame";
 const GYROMETER: &str = "ImuTorsoGyrometer_frame";
@@ -127,7 +144,9 @@ impl SensorRig {
             for (k, name) in fsrs.iter().enumerate() {
                 let (b, f) = layout.link_body[model.link(name)?];
                 if b != body {
-                    return Err(SimError::Unsupported(format!("{name} is not on the body of its sole")));
+                    return Err(SimError::Unsupported(format!(
+                        "{name} is not on the body of its sole"
+                    )));
                 }
                 p[k] = sole_in_body.inverse().point(f.pos);
             }
@@ -155,7 +174,11 @@ impl SensorRig {
         self.sums = [FootSum::default(); 2];
         self.steps = 0;
         self.prev_accel_velocity = DVec3::ZERO;
-        self.distance_origin = world.ground_frame.inverse().point(link_pose(world, layout, self.torso).pos).x;
+        self.distance_origin = world
+            .ground_frame
+            .inverse()
+            .point(link_pose(world, layout, self.torso).pos)
+            .x;
     }
 
     /// Adds the contact forces of the physics step just taken.
@@ -164,7 +187,9 @@ impl SensorRig {
         for (rig, sum) in self.feet.iter().zip(&mut self.sums) {
             let sole = (world.body_pose(rig.body) * rig.sole_in_body).inverse();
             for &c in &world.body_colliders[rig.body] {
-                let Some(pair) = p.narrow_phase.contact_pair(world.ground, c) else { continue };
+                let Some(pair) = p.narrow_phase.contact_pair(world.ground, c) else {
+                    continue;
+                };
                 let collider = Frame::from_rapier(p.colliders[c].position());
                 for m in pair.solver_manifolds() {
                     for pt in &m.points {
@@ -172,13 +197,17 @@ impl SensorRig {
                         if f <= 0.0 {
                             continue;
                         }
-                        let local = if pair.collider1 == c { pt.local_p1 } else { pt.local_p2 };
+                        let local = if pair.collider1 == c {
+                            pt.local_p1
+                        } else {
+                            pt.local_p2
+                        };
                         let s = sole.point(collider.point(local.as_dvec3()));
                         let u = ((s.x - rig.x[0]) / (rig.x[1] - rig.x[0])).clamp(0.0, 1.0);
                         let v = ((s.y - rig.y[0]) / (rig.y[1] - rig.y[0])).clamp(0.0, 1.0);
                         let w = [u * v, u * (1.0 - v), (1.0 - u) * v, (1.0 - u) * (1.0 - v)];
-                        for k in 0..4 {
-                            sum.fsr[k] += f * w[k];
+                        for (fsr, wk) in sum.fsr.iter_mut().zip(w) {
+                            *fsr += f * wk;
                         }
                         sum.total += f;
                         sum.moment += f * DVec2::new(s.x, s.y);
@@ -195,18 +224,26 @@ impl SensorRig {
         &mut self,
         world: &World,
         layout: &Layout,
+        cfg: &SimConfig,
         time: f64,
-        period: f64,
-        gravity: f64,
-        contact_threshold: f64,
         joints: JointSensors,
     ) -> Sensors {
+        let (period, gravity) = (cfg.control_period, cfg.gravity);
         let bodies = &world.physics.bodies;
         let steps = self.steps.max(1) as f64;
         let feet = self.sums.map(|s| {
             let total = s.total / steps;
-            let cop = if s.total > 0.0 { s.moment / s.total } else { DVec2::ZERO };
-            Foot { fsr: s.fsr.map(|f| f / steps), total, contact: total > contact_threshold, cop: cop.to_array() }
+            let cop = if s.total > 0.0 {
+                s.moment / s.total
+            } else {
+                DVec2::ZERO
+            };
+            Foot {
+                fsr: s.fsr.map(|f| f / steps),
+                total,
+                contact: total > cfg.contact_threshold,
+                cop: cop.to_array(),
+            }
         });
         self.sums = [FootSum::default(); 2];
         self.steps = 0;

@@ -25,11 +25,26 @@ pub struct Servos {
 
 impl Servos {
     pub fn new(model: &Model, pose: &[f64]) -> Servos {
-        let actuated: Vec<usize> = (0..model.joints.len()).filter(|&j| model.joints[j].revolute.is_some()).collect();
-        let pos = |j: usize| actuated.iter().position(|&a| a == j).expect("mimic leader is revolute");
-        let leader = actuated.iter().enumerate().map(|(i, &j)| model.joints[j].mimic.map_or(i, pos)).collect();
+        let actuated: Vec<usize> = (0..model.joints.len())
+            .filter(|&j| model.joints[j].revolute.is_some())
+            .collect();
+        let pos = |j: usize| {
+            actuated
+                .iter()
+                .position(|&a| a == j)
+                .expect("mimic leader is revolute")
+        };
+        let leader = actuated
+            .iter()
+            .enumerate()
+            .map(|(i, &j)| model.joints[j].mimic.map_or(i, pos))
+            .collect();
         let targets = actuated.iter().map(|&j| pose[j]).collect();
-        Servos { actuated, leader, targets }
+        Servos {
+            actuated,
+            leader,
+            targets,
+        }
     }
 
     pub fn target(&self, i: usize) -> f64 {
@@ -45,10 +60,21 @@ impl Servos {
 
     /// Encoder angles, velocities and servo torques of the actuated joints, plus the angle of
     /// every URDF joint (fixed ones 0) for the transforms.
-    pub fn read(&self, world: &World, model: &Model, layout: &Layout, pose: &[f64], cfg: &SimConfig) -> (JointSensors, Vec<f64>) {
+    pub fn read(
+        &self,
+        world: &World,
+        model: &Model,
+        layout: &Layout,
+        pose: &[f64],
+        cfg: &SimConfig,
+    ) -> (JointSensors, Vec<f64>) {
         let mut all = pose.to_vec();
         let n = self.actuated.len();
-        let mut s = JointSensors { position: vec![0.0; n], velocity: vec![0.0; n], effort: vec![0.0; n] };
+        let mut s = JointSensors {
+            position: vec![0.0; n],
+            velocity: vec![0.0; n],
+            effort: vec![0.0; n],
+        };
         for (i, &ji) in self.actuated.iter().enumerate() {
             if !layout.is_active[ji] {
                 s.position[i] = pose[ji];
@@ -60,14 +86,23 @@ impl Servos {
             let child = link_pose(world, layout, j.child);
             let rel = joint_frame.rot.inverse() * child.rot;
             let q = 2.0 * DVec3::new(rel.x, rel.y, rel.z).dot(rev.axis).atan2(rel.w);
-            let q = if q > std::f64::consts::PI { q - std::f64::consts::TAU } else { q };
+            let q = if q > std::f64::consts::PI {
+                q - std::f64::consts::TAU
+            } else {
+                q
+            };
             let bodies = &world.physics.bodies;
-            let w = |link: usize| bodies[world.bodies[layout.link_body[link].0]].angvel().as_dvec3();
+            let w = |link: usize| {
+                bodies[world.bodies[layout.link_body[link].0]]
+                    .angvel()
+                    .as_dvec3()
+            };
             let qd = (w(j.child) - w(j.parent)).dot(joint_frame.rot * rev.axis);
             s.position[i] = q;
             s.velocity[i] = qd;
             if !world.motorless[ji] {
-                s.effort[i] = (cfg.kp * (self.target(i) - q) - cfg.kd * qd).clamp(-rev.effort, rev.effort);
+                s.effort[i] =
+                    (cfg.kp * (self.target(i) - q) - cfg.kd * qd).clamp(-rev.effort, rev.effort);
             }
             all[ji] = q;
         }

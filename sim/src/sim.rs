@@ -48,24 +48,58 @@ impl NaoSim {
     pub fn from_urdf_str(urdf: &str, cfg: SimConfig) -> Result<NaoSim, SimError> {
         let steps_per_control = cfg.steps_per_control().map_err(SimError::Config)?;
         let model = Model::parse(urdf)?;
-        let pose: Vec<f64> = model.joints.iter().map(|j| if j.revolute.is_some() { stand_init(&j.name) } else { 0.0 }).collect();
+        let pose: Vec<f64> = model
+            .joints
+            .iter()
+            .map(|j| {
+                if j.revolute.is_some() {
+                    stand_init(&j.name)
+                } else {
+                    0.0
+                }
+            })
+            .collect();
         let mut welded = vec![false; model.joints.len()];
         for name in &cfg.welded_joints {
             let j = model
                 .joints
                 .iter()
                 .position(|j| &j.name == name && j.revolute.is_some())
-                .ok_or_else(|| SimError::Config(format!("welded joint {name} is not a revolute URDF joint")))?;
+                .ok_or_else(|| {
+                    SimError::Config(format!("welded joint {name} is not a revolute URDF joint"))
+                })?;
             welded[j] = true;
         }
         let layout = Layout::new(&model, &welded, &pose);
         let soles = [model.link("l_sole")?, model.link("r_sole")?];
         let servos = Servos::new(&model, &pose);
-        let names: Vec<String> = servos.actuated.iter().map(|&j| model.joints[j].name.clone()).collect();
-        let limits = servos.actuated.iter().map(|&j| model.joints[j].revolute.map(|r| (r.lower, r.upper)).expect("revolute")).collect();
+        let names: Vec<String> = servos
+            .actuated
+            .iter()
+            .map(|&j| model.joints[j].name.clone())
+            .collect();
+        let limits = servos
+            .actuated
+            .iter()
+            .map(|&j| {
+                model.joints[j]
+                    .revolute
+                    .map(|r| (r.lower, r.upper))
+                    .expect("revolute")
+            })
+            .collect();
         let filter = CommandFilter::new(names.clone(), limits);
         let mut rig = SensorRig::new(&model, &layout)?;
-        let fresh = Fresh::build(&model, &layout, &cfg, soles, &pose, &mut rig, 0.0, cfg.friction);
+        let fresh = Fresh::build(
+            &model,
+            &layout,
+            &cfg,
+            soles,
+            &pose,
+            &mut rig,
+            0.0,
+            cfg.friction,
+        );
         Ok(NaoSim {
             model,
             cfg,
@@ -89,8 +123,18 @@ impl NaoSim {
     /// `slope` rad (positive = uphill toward +x, the walking direction), friction coefficient
     /// `friction`; time and walked distance restart at 0. Command counters are kept.
     pub fn reset(&mut self, slope: f64, friction: f64) {
-        let f = Fresh::build(&self.model, &self.layout, &self.cfg, self.soles, &self.pose, &mut self.rig, slope, friction);
-        (self.world, self.servos, self.sensors, self.angles) = (f.world, f.servos, f.sensors, f.angles);
+        let f = Fresh::build(
+            &self.model,
+            &self.layout,
+            &self.cfg,
+            self.soles,
+            &self.pose,
+            &mut self.rig,
+            slope,
+            friction,
+        );
+        (self.world, self.servos, self.sensors, self.angles) =
+            (f.world, f.servos, f.sensors, f.angles);
         self.ticks = 0;
     }
 
@@ -102,8 +146,13 @@ impl NaoSim {
     /// Sets targets for the named joints (others keep theirs). Rejected whole, previous targets
     /// holding, on length mismatch, unknown name or non-finite value; out-of-range values are
     /// clamped to the URDF limits. Targets of welded joints are accepted and have no effect.
-    pub fn command<S: AsRef<str>>(&mut self, names: &[S], positions: &[f64]) -> Result<CommandOutcome, Rejection> {
-        self.filter.apply(names, positions, &mut self.servos.targets)
+    pub fn command<S: AsRef<str>>(
+        &mut self,
+        names: &[S],
+        positions: &[f64],
+    ) -> Result<CommandOutcome, Rejection> {
+        self.filter
+            .apply(names, positions, &mut self.servos.targets)
     }
 
     /// Current targets, `joint_names` order.
@@ -135,8 +184,16 @@ impl NaoSim {
 
     fn take_sample(&mut self) {
         let time = self.time();
-        (self.sensors, self.angles) =
-            sample(&self.world, &self.model, &self.layout, &self.cfg, &self.pose, &self.servos, &mut self.rig, time);
+        (self.sensors, self.angles) = sample(
+            &self.world,
+            &self.model,
+            &self.layout,
+            &self.cfg,
+            &self.pose,
+            &self.servos,
+            &mut self.rig,
+            time,
+        );
     }
 
     /// Simulated time since reset, s.
@@ -163,7 +220,12 @@ impl NaoSim {
 
     /// Total mass of the simulated bodies, kg.
     pub fn total_mass(&self) -> f64 {
-        self.layout.bodies.iter().filter_map(|b| b.inertial).map(|i| i.mass).sum()
+        self.layout
+            .bodies
+            .iter()
+            .filter_map(|b| b.inertial)
+            .map(|i| i.mass)
+            .sum()
     }
 
     /// Number of rigid bodies and of simulated joints (for reports).
@@ -210,7 +272,12 @@ impl Fresh {
         let servos = Servos::new(model, pose);
         rig.reset(&world, layout);
         let (sensors, angles) = sample(&world, model, layout, cfg, pose, &servos, rig, 0.0);
-        Fresh { world, servos, sensors, angles }
+        Fresh {
+            world,
+            servos,
+            sensors,
+            angles,
+        }
     }
 }
 
@@ -227,6 +294,6 @@ fn sample(
     time: f64,
 ) -> (Sensors, Vec<f64>) {
     let (joints, angles) = servos.read(world, model, layout, pose, cfg);
-    let sensors = rig.sample(world, layout, time, cfg.control_period, cfg.gravity, cfg.contact_threshold, joints);
+    let sensors = rig.sample(world, layout, cfg, time, joints);
     (sensors, angles)
 }

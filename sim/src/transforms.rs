@@ -30,9 +30,17 @@ impl LinkTransform {
 /// `root_world`: world pose of the root link; `q[j]`: angle of URDF joint `j`.
 pub fn link_transforms(model: &Model, root_world: Frame, q: &[f64]) -> Vec<LinkTransform> {
     let mut out = Vec::with_capacity(model.joints.len() + 1);
-    out.push(LinkTransform::new(WORLD_FRAME, &model.links[model.root].name, root_world));
+    out.push(LinkTransform::new(
+        WORLD_FRAME,
+        &model.links[model.root].name,
+        root_world,
+    ));
     for (j, qj) in model.joints.iter().zip(q) {
-        out.push(LinkTransform::new(&model.links[j.parent].name, &model.links[j.child].name, j.motion(*qj)));
+        out.push(LinkTransform::new(
+            &model.links[j.parent].name,
+            &model.links[j.child].name,
+            j.motion(*qj),
+        ));
     }
     out
 }

@@ -10,9 +10,9 @@ use crate::layout::Layout;
 use crate::model::{Model, Primitive};
 use rapier3d::glamx::{DQuat, DVec3, Mat3, Vec3};
 use rapier3d::prelude::{
-    ColliderBuilder, ColliderHandle, GenericJointBuilder, Group, InteractionGroups, InteractionTestMode,
-    JointAxesMask, JointAxis, MassProperties, MotorModel, MultibodyDofCoupling, MultibodyJointHandle, PhysicsWorld,
-    RigidBodyBuilder, RigidBodyHandle,
+    ColliderBuilder, ColliderHandle, GenericJointBuilder, Group, InteractionGroups,
+    InteractionTestMode, JointAxesMask, JointAxis, MassProperties, MotorModel,
+    MultibodyDofCoupling, MultibodyJointHandle, PhysicsWorld, RigidBodyBuilder, RigidBodyHandle,
 };
 
 /// The first six generalized DoFs of a multibody with a free (dynamic) root are the root's.
@@ -38,7 +38,15 @@ pub struct World {
 impl World {
     /// Builds the world with the joints at `pose` (and targets = `pose`), soles flat on a ground
     /// tilted by `slope` rad about y (positive: uphill toward +x).
-    pub fn build(model: &Model, layout: &Layout, cfg: &SimConfig, soles: [usize; 2], slope: f64, friction: f64, pose: &[f64]) -> World {
+    pub fn build(
+        model: &Model,
+        layout: &Layout,
+        cfg: &SimConfig,
+        soles: [usize; 2],
+        slope: f64,
+        friction: f64,
+        pose: &[f64],
+    ) -> World {
         let mut physics = PhysicsWorld::new();
         physics.gravity = Vec3::new(0.0, 0.0, -cfg.gravity as f32);
         let ip = &mut physics.integration_parameters;
@@ -48,12 +56,18 @@ impl World {
 
         // Rotating about y by -slope turns +x into (cos s, 0, sin s): uphill toward +x.
         let ground_frame = Frame::from_rotation(DQuat::from_rotation_y(-slope));
-        let ground_body = physics.bodies.insert(RigidBodyBuilder::fixed().pose(ground_frame.to_rapier()));
+        let ground_body = physics
+            .bodies
+            .insert(RigidBodyBuilder::fixed().pose(ground_frame.to_rapier()));
         let ground = physics.colliders.insert_with_parent(
             ColliderBuilder::cuboid(20.0, 20.0, 0.5)
                 .translation(Vec3::new(0.0, 0.0, -0.5))
                 .friction(friction as f32)
-                .collision_groups(InteractionGroups::new(Group::GROUP_2, Group::GROUP_1, InteractionTestMode::And)),
+                .collision_groups(InteractionGroups::new(
+                    Group::GROUP_2,
+                    Group::GROUP_1,
+                    InteractionTestMode::And,
+                )),
             ground_body,
             &mut physics.bodies,
         );
@@ -63,14 +77,17 @@ impl World {
         let fk = model.forward_kinematics(pose);
         let [l, r] = soles.map(|s| fk[s]);
         let mid = Frame::new((l.pos + r.pos) / 2.0, l.rot);
-        let root_world = ground_frame * Frame::from_translation(DVec3::Z * cfg.spawn_clearance) * mid.inverse();
+        let root_world =
+            ground_frame * Frame::from_translation(DVec3::Z * cfg.spawn_clearance) * mid.inverse();
 
-        let robot_groups = InteractionGroups::new(Group::GROUP_1, Group::GROUP_2, InteractionTestMode::And);
+        let robot_groups =
+            InteractionGroups::new(Group::GROUP_1, Group::GROUP_2, InteractionTestMode::And);
         let mut bodies = Vec::with_capacity(layout.bodies.len());
         let mut body_colliders = vec![Vec::new(); layout.bodies.len()];
         for (b, bl) in layout.bodies.iter().enumerate() {
-            let mut builder =
-                RigidBodyBuilder::dynamic().pose((root_world * fk[bl.root_link]).to_rapier()).can_sleep(false);
+            let mut builder = RigidBodyBuilder::dynamic()
+                .pose((root_world * fk[bl.root_link]).to_rapier())
+                .can_sleep(false);
             if let Some(i) = bl.inertial {
                 let m = i.inertia.as_mat3();
                 builder = builder.additional_mass_properties(MassProperties::with_inertia_matrix(
@@ -90,7 +107,11 @@ impl World {
                         .density(0.0)
                         .friction(friction as f32)
                         .collision_groups(robot_groups);
-                    body_colliders[b].push(physics.colliders.insert_with_parent(c, handle, &mut physics.bodies));
+                    body_colliders[b].push(physics.colliders.insert_with_parent(
+                        c,
+                        handle,
+                        &mut physics.bodies,
+                    ));
                 }
             }
             bodies.push(handle);
@@ -117,18 +138,38 @@ impl World {
             if !motorless[ji] {
                 data = data
                     .motor_model(JointAxis::AngX, MotorModel::ForceBased)
-                    .motor_position(JointAxis::AngX, pose[ji] as f32, cfg.kp as f32, cfg.kd as f32)
+                    .motor_position(
+                        JointAxis::AngX,
+                        pose[ji] as f32,
+                        cfg.kp as f32,
+                        cfg.kd as f32,
+                    )
                     .motor_max_force(JointAxis::AngX, rev.effort as f32);
             }
-            joints[ji] = physics.multibody_joints.insert(bodies[pb], bodies[cb], data.build(), true);
+            joints[ji] =
+                physics
+                    .multibody_joints
+                    .insert(bodies[pb], bodies[cb], data.build(), true);
         }
         for (ji, j) in model.joints.iter().enumerate() {
             if let (true, Some(leader)) = (motorless[ji], j.mimic) {
-                couple(&mut physics, joints[leader].expect("leader simulated"), joints[ji].expect("follower simulated"));
+                couple(
+                    &mut physics,
+                    joints[leader].expect("leader simulated"),
+                    joints[ji].expect("follower simulated"),
+                );
             }
         }
 
-        let mut world = World { physics, bodies, body_colliders, joints, motorless, ground, ground_frame };
+        let mut world = World {
+            physics,
+            bodies,
+            body_colliders,
+            joints,
+            motorless,
+            ground,
+            ground_frame,
+        };
         world.set_multibody_state(layout, cfg, pose);
         world
     }
@@ -137,14 +178,18 @@ impl World {
     /// armature on the joint DoFs and no damping on the free root (the air does not brake NAO).
     fn set_multibody_state(&mut self, layout: &Layout, cfg: &SimConfig, pose: &[f64]) {
         let mj = &mut self.physics.multibody_joints;
-        let Some(root) = mj.rigid_body_link(self.bodies[0]).copied() else { return };
+        let Some(root) = mj.rigid_body_link(self.bodies[0]).copied() else {
+            return;
+        };
         let mut disp = Vec::new();
         for &ji in &layout.active_joints {
             let h = self.joints[ji].expect("active joint handle");
             let (mb, link) = mj.get(h).expect("joint in multibody");
             disp.push((mb.link(link).expect("link").assembly_id(), pose[ji] as f32));
         }
-        let mb = mj.get_multibody_mut(root.multibody).expect("robot multibody");
+        let mb = mj
+            .get_multibody_mut(root.multibody)
+            .expect("robot multibody");
         let mut coords = vec![0.0f32; mb.ndofs()];
         for (dof, q) in disp {
             coords[dof] = q;
@@ -164,7 +209,11 @@ impl World {
     /// New servo target for a simulated joint with a motor.
     pub fn set_target(&mut self, joint: usize, target: f64, cfg: &SimConfig) {
         if let (Some(h), false) = (self.joints[joint], self.motorless[joint]) {
-            let (mb, link) = self.physics.multibody_joints.get_mut(h).expect("joint in multibody");
+            let (mb, link) = self
+                .physics
+                .multibody_joints
+                .get_mut(h)
+                .expect("joint in multibody");
             let data = &mut mb.link_mut(link).expect("link").joint.data;
             data.set_motor_position(JointAxis::AngX, target as f32, cfg.kp as f32, cfg.kd as f32);
         }
@@ -189,18 +238,36 @@ impl World {
 
 /// `q_follower = q_leader` as a multibody DoF coupling (revolute DoF: local DoF 0, spatial
 /// axis 3 = AngX).
-fn couple(physics: &mut PhysicsWorld, leader: MultibodyJointHandle, follower: MultibodyJointHandle) {
+fn couple(
+    physics: &mut PhysicsWorld,
+    leader: MultibodyJointHandle,
+    follower: MultibodyJointHandle,
+) {
     let mj = &mut physics.multibody_joints;
     let (_, link1) = mj.get(leader).expect("leader in multibody");
     let (mb, link2) = mj.get_mut(follower).expect("follower in multibody");
     let angular_x = JointAxis::AngX as usize;
-    mb.add_dof_coupling(MultibodyDofCoupling { link1, dof1: 0, axis1: angular_x, link2, dof2: 0, axis2: angular_x, coeff: 1.0, offset: 0.0 });
+    mb.add_dof_coupling(MultibodyDofCoupling {
+        link1,
+        dof1: 0,
+        axis1: angular_x,
+        link2,
+        dof2: 0,
+        axis2: angular_x,
+        coeff: 1.0,
+        offset: 0.0,
+    });
 }
 
 fn collider(shape: &Primitive) -> ColliderBuilder {
     match *shape {
-        Primitive::Box { half_extents: h } => ColliderBuilder::cuboid(h.x as f32, h.y as f32, h.z as f32),
-        Primitive::Cylinder { radius, half_length } => ColliderBuilder::cylinder(half_length as f32, radius as f32),
+        Primitive::Box { half_extents: h } => {
+            ColliderBuilder::cuboid(h.x as f32, h.y as f32, h.z as f32)
+        }
+        Primitive::Cylinder {
+            radius,
+            half_length,
+        } => ColliderBuilder::cylinder(half_length as f32, radius as f32),
         Primitive::Sphere { radius } => ColliderBuilder::ball(radius as f32),
     }
 }
@@ -208,7 +275,9 @@ fn collider(shape: &Primitive) -> ColliderBuilder {
 /// Rapier cylinders run along their local y, URDF cylinders along z: rotate y onto z.
 fn axis_fix(shape: &Primitive) -> Frame {
     match shape {
-        Primitive::Cylinder { .. } => Frame::from_rotation(DQuat::from_rotation_x(std::f64::consts::FRAC_PI_2)),
+        Primitive::Cylinder { .. } => {
+            Frame::from_rotation(DQuat::from_rotation_x(std::f64::consts::FRAC_PI_2))
+        }
         _ => Frame::IDENTITY,
     }
 }

@@ -12,16 +12,34 @@ fn rejects_and_clamps_and_counts() {
     let names = sim.joint_names().to_vec();
     let held = sim.targets().to_vec();
 
-    assert!(matches!(sim.command(&names[..3], &[0.0, 0.0]), Err(Rejection::LengthMismatch { names: 3, positions: 2 })));
-    assert!(matches!(sim.command(&["LKnee"], &[0.5]), Err(Rejection::UnknownJoint(_))));
+    assert!(matches!(
+        sim.command(&names[..3], &[0.0, 0.0]),
+        Err(Rejection::LengthMismatch {
+            names: 3,
+            positions: 2
+        })
+    ));
+    assert!(matches!(
+        sim.command(&["LKnee"], &[0.5]),
+        Err(Rejection::UnknownJoint(_))
+    ));
     let mut bad = held.clone();
     bad[joint(&sim, "LKneePitch")] = f64::NAN;
-    assert!(matches!(sim.command(&names, &bad), Err(Rejection::NonFinite { .. })));
+    assert!(matches!(
+        sim.command(&names, &bad),
+        Err(Rejection::NonFinite { .. })
+    ));
     bad[joint(&sim, "LKneePitch")] = f64::INFINITY;
     assert!(sim.command(&names, &bad).is_err());
-    assert_eq!(sim.targets(), &held[..], "rejected commands leave the targets alone");
+    assert_eq!(
+        sim.targets(),
+        &held[..],
+        "rejected commands leave the targets alone"
+    );
 
-    let out = sim.command(&["LKneePitch", "RKneePitch", "LHipRoll"], &[5.0, -5.0, 0.1]).unwrap();
+    let out = sim
+        .command(&["LKneePitch", "RKneePitch", "LHipRoll"], &[5.0, -5.0, 0.1])
+        .unwrap();
     assert_eq!(out.clamped, 2);
     assert_eq!(sim.targets()[joint(&sim, "LKneePitch")], 2.11255);
     assert_eq!(sim.targets()[joint(&sim, "RKneePitch")], -0.0923279);
@@ -44,7 +62,9 @@ fn keeps_standing_when_fed_garbage() {
     let n = names.len();
     let mut rng = 12345u64;
     let mut next = || {
-        rng = rng.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        rng = rng
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
         (rng >> 33) as f64 / (1u64 << 31) as f64
     };
     for k in 0..1000 {
@@ -58,7 +78,15 @@ fn keeps_standing_when_fed_garbage() {
     }
     let c = *sim.counters();
     println!("{c:?}");
-    assert_eq!((c.accepted, c.rejected_non_finite, c.rejected_length_mismatch, c.rejected_unknown_joint), (0, 1000, 1000, 1000));
+    assert_eq!(
+        (
+            c.accepted,
+            c.rejected_non_finite,
+            c.rejected_length_mismatch,
+            c.rejected_unknown_joint
+        ),
+        (0, 1000, 1000, 1000)
+    );
     assert!(upright(&sim));
     assert!(sim.sensors().truth.tilt < 0.15);
 }
@@ -70,10 +98,16 @@ fn right_hip_yaw_pitch_follows_the_left() {
     run(&mut sim, 0.5);
     let (l, r) = (joint(&sim, "LHipYawPitch"), joint(&sim, "RHipYawPitch"));
     let q = &sim.sensors().joints.position;
-    assert!(q[l].abs() < 0.01 && q[r].abs() < 0.01, "a command to RHipYawPitch alone does nothing");
+    assert!(
+        q[l].abs() < 0.01 && q[r].abs() < 0.01,
+        "a command to RHipYawPitch alone does nothing"
+    );
     sim.command(&["LHipYawPitch"], &[-0.3]).unwrap();
     run(&mut sim, 1.0);
     let q = &sim.sensors().joints.position;
     println!("HipYawPitch L {:.4} R {:.4}", q[l], q[r]);
-    assert!((q[l] + 0.3).abs() < 0.03 && (q[r] + 0.3).abs() < 0.03, "both follow LHipYawPitch");
+    assert!(
+        (q[l] + 0.3).abs() < 0.03 && (q[r] + 0.3).abs() < 0.03,
+        "both follow LHipYawPitch"
+    );
 }

@@ -33,8 +33,17 @@ fn same_inputs_give_bit_identical_sensors() {
     let mut b = sim();
     let fresh = episode(&mut b, 0.03);
     // PartialEq on f64 fields: bit-identical except for NaN, and no sensor is NaN here
-    assert!(first.iter().flat_map(|s| s.joints.position.iter()).all(|v| v.is_finite()));
+    assert!(
+        first
+            .iter()
+            .flat_map(|s| s.joints.position.iter())
+            .all(|v| v.is_finite())
+    );
     assert!(first == after_reset, "same simulator, after a reset");
     assert!(first == fresh, "a second simulator");
-    println!("{} samples identical; final distance {:.6} m", first.len(), first.last().unwrap().truth.distance);
+    println!(
+        "{} samples identical; final distance {:.6} m",
+        first.len(),
+        first.last().unwrap().truth.distance
+    );
 }

@@ -22,15 +22,30 @@ fn rpy(r: [f64; 3]) -> DQuat {
 fn urdf_fk(robot: &urdf_rs::Robot) -> HashMap<String, Tf> {
     let mut poses = HashMap::new();
     let children: Vec<&str> = robot.joints.iter().map(|j| j.child.link.as_str()).collect();
-    let root = robot.links.iter().find(|l| !children.contains(&l.name.as_str())).unwrap();
+    let root = robot
+        .links
+        .iter()
+        .find(|l| !children.contains(&l.name.as_str()))
+        .unwrap();
     poses.insert(root.name.clone(), (DQuat::IDENTITY, DVec3::ZERO));
     while poses.len() < robot.links.len() {
         for j in &robot.joints {
-            let Some(&parent) = poses.get(&j.parent.link) else { continue };
-            let q = STAND_INIT.iter().find(|(n, _)| *n == j.name).map_or(0.0, |p| p.1);
+            let Some(&parent) = poses.get(&j.parent.link) else {
+                continue;
+            };
+            let q = STAND_INIT
+                .iter()
+                .find(|(n, _)| *n == j.name)
+                .map_or(0.0, |p| p.1);
             let origin = (rpy(j.origin.rpy.0), DVec3::from_array(j.origin.xyz.0));
-            let motion = (DQuat::from_axis_angle(DVec3::from_array(j.axis.xyz.0).normalize(), q), DVec3::ZERO);
-            poses.insert(j.child.link.clone(), compose(compose(parent, origin), motion));
+            let motion = (
+                DQuat::from_axis_angle(DVec3::from_array(j.axis.xyz.0).normalize(), q),
+                DVec3::ZERO,
+            );
+            poses.insert(
+                j.child.link.clone(),
+                compose(compose(parent, origin), motion),
+            );
         }
     }
     poses
@@ -38,7 +53,10 @@ fn urdf_fk(robot: &urdf_rs::Robot) -> HashMap<String, Tf> {
 
 fn tf(t: &LinkTransform) -> Tf {
     let [x, y, z, w] = t.rotation;
-    (DQuat::from_xyzw(x, y, z, w), DVec3::from_array(t.translation))
+    (
+        DQuat::from_xyzw(x, y, z, w),
+        DVec3::from_array(t.translation),
+    )
 }
 
 #[test]
@@ -60,7 +78,11 @@ fn mass_and_com_match_the_urdf() {
     let root_world = tf(&transforms[0]);
     let com_world = root_world.0 * com_root + root_world.1;
     let sim_com = DVec3::from_array(sim.sensors().truth.com);
-    println!("URDF mass {mass:.6} kg, sim {:.6} kg; CoM error {:.2e} m", sim.total_mass(), (sim_com - com_world).length());
+    println!(
+        "URDF mass {mass:.6} kg, sim {:.6} kg; CoM error {:.2e} m",
+        sim.total_mass(),
+        (sim_com - com_world).length()
+    );
     assert!((sim.total_mass() - mass).abs() < 1e-9);
     assert!((sim_com - com_world).length() < 1e-5);
 }
@@ -72,7 +94,13 @@ fn transforms_cover_every_joint_and_soles_start_flat() {
     let transforms = sim.transforms();
     assert_eq!(transforms.len(), robot.joints.len() + 1);
     for j in &robot.joints {
-        assert!(transforms.iter().any(|t| t.parent == j.parent.link && t.child == j.child.link), "{}", j.name);
+        assert!(
+            transforms
+                .iter()
+                .any(|t| t.parent == j.parent.link && t.child == j.child.link),
+            "{}",
+            j.name
+        );
     }
     // chain world -> ... -> sole through the published transforms
     let mut world: HashMap<String, Tf> = HashMap::new();
