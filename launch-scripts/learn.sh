@@ -1,0 +1,162 @@
+#!/usr/bin/env bash
+# Learn to walk: starts nao_sim, learner, stability_indicator and supervisor
+# as four processes on one ROS 2 domain and runs the experiment to its end.
+#
+#   launch-scripts/learn.sh                 flat ground, seed 1, 100 episodes of 30 s
+#   launch-scripts/learn.sh --seed 3 --episodes 20 --episode-secs 10
+#   launch-scripts/learn.sh --slopes 0.01:0.08:0.01 --episodes-per-slope 20 \
+#       --theta 1.3391,0.4717,3.1593,-0.6291,3.4483,3.1432,-0.6640,0.2293,0.4365
+#
+# Options (all optional):
+#   --seed N               run seed (default 1)
+#   --episodes N           episode cap of the run (default 100)
+#   --episode-secs S       episode length limit, simulated seconds (default 30)
+#   --slope RAD            one slope for the whole run (default 0)
+#   --slopes SCHEDULE      slope schedule: comma list or a:b:step (experiment 2)
+#   --episodes-per-slope N episodes per slope before the next (0 = until converged)
+#   --theta LIST           starting θ, 9 comma-separated numbers
+#   --bags DIR             where the run directory is created (default bags)
+#   --run-id ID            run directory name (default seed<N>)
+#   --domain N             ROS_DOMAIN_ID (default: $ROS_DOMAIN_ID, else 0)
+#   --params-file FILE     a ROS 2 params YAML passed to every node
+#   --no-record            do not write MCAP files
+#   --no-respawn           a node that dies ends the run instead of being restarted
+#   --release              use release binaries (target/release)
+# The run directory <bags>/<run-id>/ receives one MCAP file per episode,
+# summary.jsonl (one row per episode) and the learner's checkpoint; running
+# the same command again resumes the run where it stopped.
+# Ctrl-C / SIGTERM stops every process; the open episode's bag is finalised.
+set -uo pipefail
+ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+
+die() { echo "learn.sh: $*" >&2; exit 2; }
+is_uint() { [[ "$1" =~ ^[0-9]+$ ]]; }
+is_num() { [[ "$1" =~ ^[+-]?([0-9]+\.?[0-9]*|\.[0-9]+)([eE][+-]?[0-9]+)?$ ]]; }
+
+SEED=1 EPISODES=100 SECS=30 SLOPES=0 PER_SLOPE=0 THETA="" BAGS="bags" RUN_ID="" DOMAIN="${ROS_DOMAIN_ID:-0}"
+PARAMS_FILE="" RECORD=true RESPAWN=1 PROFILE=debug CHECK_ONLY=0
+while (($#)); do
+  opt="$1"; val="${2-}"
+  case "$opt" in
+    --seed) is_uint "$val" || die "--seed needs a non-negative integer, got '$val'"; SEED="$val"; shift ;;
+    --episodes) is_uint "$val" && ((val > 0)) || die "--episodes needs a positive integer, got '$val'"; EPISODES="$val"; shift ;;
+    --episode-secs) is_num "$val" && awk "BEGIN{exit !($val > 0 && $val <= 3600)}" || die "--episode-secs needs a number in (0, 3600], got '$val'"; SECS="$val"; shift ;;
+    --slope) is_num "$val" && awk "BEGIN{exit !($val >= -0.5 && $val <= 0.5)}" || die "--slope needs a number of radians in [-0.5, 0.5], got '$val'"; SLOPES="$val"; shift ;;
+    --slopes) [[ "$val" =~ ^[-+0-9.eE,:\ ]+$ ]] || die "--slopes needs a comma list or a:b:step of radians, got '$val'"; SLOPES="$val"; shift ;;
+    --episodes-per-slope) is_uint "$val" || die "--episodes-per-slope needs a non-negative integer, got '$val'"; PER_SLOPE="$val"; shift ;;
+    --theta)
+      IFS=',' read -ra T <<< "$val"
+      ((${#T[@]} == 9)) || die "--theta needs 9 comma-separated numbers, got ${#T[@]} in '$val'"
+      for x in "${T[@]}"; do is_num "$x" || die "--theta: '$x' is not a number"; done
+      THETA="[$val]"; shift ;;
+    --bags) [ -n "$val" ] || die "--bags needs a directory"; BAGS="$val"; shift ;;
+    --run-id) [[ "$val" =~ ^[A-Za-z0-9_.-]+$ && "$val" != .* ]] || die "--run-id needs a plain name ([A-Za-z0-9_.-]), got '$val'"; RUN_ID="$val"; shift ;;
+    --domain) is_uint "$val" && ((val <= 232)) || die "--domain needs a ROS domain id 0..232, got '$val'"; DOMAIN="$val"; shift ;;
+    --params-file) [ -f "$val" ] || die "--params-file: no such file '$val'"; PARAMS_FILE="$(cd "$(dirname "$val")" && pwd)/$(basename "$val")"; shift ;;
+    --no-record) RECORD=false ;;
+    --no-respawn) RESPAWN=0 ;;
+    --release) PROFILE=release ;;
+    --check-only) CHECK_ONLY=1 ;;
+    -h|--help) sed -n '2,30p' "$0"; exit 0 ;;
+    *) die "unknown option '$opt' (see --help)" ;;
+  esac
+  shift
+done
+is_uint "$DOMAIN" && ((DOMAIN <= 232)) || die "ROS_DOMAIN_ID must be 0..232, got '$DOMAIN'"
+[ -n "$RUN_ID" ] || RUN_ID="seed$SEED"
+((CHECK_ONLY)) && exit 0
+mkdir -p "$BAGS" || die "cannot create $BAGS"
+BAGS="$(cd "$BAGS" && pwd)"
+RUN_DIR="$BAGS/$RUN_ID"
+mkdir -p "$RUN_DIR" || die "cannot create $RUN_DIR"
+
+BIN="${TODDLER_BIN:-$ROOT/target/$PROFILE}"
+NODES=(nao_sim learner stability_indicator supervisor)
+missing=()
+for n in "${NODES[@]}"; do [ -x "$BIN/$n" ] || missing+=("$n"); done
+if ((${#missing[@]})); then
+  if [ -z "${TODDLER_BIN:-}" ] && [ "$PROFILE" = debug ]; then
+    echo "[launch] building the nodes (first run; later runs reuse the build)"
+    bash "$ROOT/launch-scripts/setup.sh" >&2 || die "setup failed"
+  fi
+  missing=()
+  for n in "${NODES[@]}"; do [ -x "$BIN/$n" ] || missing+=("$n"); done
+  ((${#missing[@]})) && die "missing node binaries in $BIN: ${missing[*]} (run launch-scripts/setup.sh, or cargo build --release for --release)"
+fi
+
+export ROS_DOMAIN_ID="$DOMAIN"
+COMMON=(--ros-args -p use_sim_time:=true)
+[ -n "$PARAMS_FILE" ] && COMMON+=(--params-file "$PARAMS_FILE")
+args_for() {
+  case "$1" in
+    nao_sim) echo "" ;;
+    learner) echo "-p seed:=$SEED -p run_dir:=$RUN_DIR${THETA:+ -p theta_init:=$THETA}" ;;
+    stability_indicator) echo "" ;;
+    supervisor) echo "-p seed:=$SEED -p run_id:=$RUN_ID -p bags_dir:=$BAGS -p episodes:=$EPISODES -p episode_secs:=$SECS -p slopes:=$SLOPES -p episodes_per_slope:=$PER_SLOPE -p record:=$RECORD" ;;
+  esac
+}
+
+declare -A PID STARTED RESPAWNS
+STOPPING=0
+start() {
+  local n="$1" extra
+  read -ra extra <<< "$(args_for "$n")"
+  if [ "$n" = supervisor ] && [ -t 2 ]; then
+    # Its progress bar needs the terminal: stderr unprefixed.
+    "$BIN/$n" "${COMMON[@]}" "${extra[@]}" > >(sed -u "s/^/[$n] /") &
+  else
+    "$BIN/$n" "${COMMON[@]}" "${extra[@]}" > >(sed -u "s/^/[$n] /") 2> >(sed -u "s/^/[$n] /" >&2) &
+  fi
+  PID[$n]=$!
+  STARTED[$n]=$SECONDS
+  echo "[launch] started $n (pid ${PID[$n]})"
+}
+
+stop_all() {
+  STOPPING=1
+  local n alive
+  for n in "${NODES[@]}"; do [ -n "${PID[$n]:-}" ] && kill -TERM "${PID[$n]}" 2>/dev/null; done
+  for _ in $(seq 40); do
+    alive=0
+    for n in "${NODES[@]}"; do [ -n "${PID[$n]:-}" ] && kill -0 "${PID[$n]}" 2>/dev/null && alive=1; done
+    ((alive)) || break
+    sleep 0.1
+  done
+  for n in "${NODES[@]}"; do
+    if [ -n "${PID[$n]:-}" ] && kill -0 "${PID[$n]}" 2>/dev/null; then
+      echo "[launch] $n did not stop within 4 s; killing it" >&2
+      kill -KILL "${PID[$n]}" 2>/dev/null
+    fi
+  done
+  wait 2>/dev/null
+}
+on_signal() { echo "[launch] stopping (signal)"; stop_all; exit 130; }
+trap on_signal INT TERM
+
+echo "[launch] run $RUN_ID: seed $SEED, $EPISODES episodes of $SECS s, slopes $SLOPES, ROS_DOMAIN_ID=$DOMAIN, bags in $RUN_DIR"
+for n in "${NODES[@]}"; do start "$n"; done
+
+while :; do
+  wait -n -p DONE "${PID[@]}"
+  rc=$?
+  ((STOPPING)) && break
+  [ -n "${DONE:-}" ] || continue
+  for n in "${NODES[@]}"; do [ "${PID[$n]}" = "$DONE" ] && break; done
+  if [ "$n" = supervisor ]; then
+    stop_all
+    if [ "$rc" -eq 0 ]; then echo "[launch] run complete: $RUN_DIR/summary.jsonl"; else echo "[launch] supervisor failed (exit $rc)" >&2; fi
+    exit "$rc"
+  fi
+  up=$((SECONDS - STARTED[$n]))
+  if ((RESPAWN == 0)) || ((up < 2)) || ((${RESPAWNS[$n]:-0} >= 5)); then
+    why="exited with code $rc"
+    ((up < 2)) && why="$why within ${up} s of starting"
+    ((${RESPAWNS[$n]:-0} >= 5)) && why="$why after 5 restarts"
+    echo "[launch] $n $why; stopping the run" >&2
+    stop_all
+    exit 1
+  fi
+  RESPAWNS[$n]=$((${RESPAWNS[$n]:-0} + 1))
+  echo "[launch] $n exited with code $rc after ${up} s; restarting it (restart ${RESPAWNS[$n]} of 5)" >&2
+  start "$n"
+done

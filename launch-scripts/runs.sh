@@ -1,0 +1,65 @@
+#!/usr/bin/env bash
+# Several independent runs in parallel on one machine, each on its own ROS
+# domain, each a full launch-scripts/learn.sh (four processes).
+#
+#   launch-scripts/runs.sh -j 2 --seeds 1,2,3,4 --episodes 50
+#   launch-scripts/runs.sh -j 2 --seeds 1 --slope-runs 0.02,0.05,-0.05 --episodes 30
+#
+#   -j N             runs at a time (default 1; each run uses about one core)
+#   --seeds LIST     comma-separated seeds (default 1)
+#   --slope-runs L   one run per slope and seed (run ids slope<s>_seed<n>)
+#   --domain-base N  first ROS_DOMAIN_ID (default 10); run i uses base + i
+# Every other option is passed to learn.sh unchanged (--episodes, --bags, ...).
+# Logs go to <bags>/<run-id>.log; the exit code is non-zero if any run failed.
+set -uo pipefail
+ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+die() { echo "runs.sh: $*" >&2; exit 2; }
+
+JOBS=1 SEEDS=1 SLOPE_RUNS="" BASE=10 BAGS=bags PASS=()
+while (($#)); do
+  case "$1" in
+    -j) [[ "${2-}" =~ ^[1-9][0-9]*$ ]] || die "-j needs a positive integer"; JOBS="$2"; shift ;;
+    --seeds) [[ "${2-}" =~ ^[0-9]+(,[0-9]+)*$ ]] || die "--seeds needs a comma list of integers"; SEEDS="$2"; shift ;;
+    --slope-runs) [[ "${2-}" =~ ^[-+0-9.eE]+(,[-+0-9.eE]+)*$ ]] || die "--slope-runs needs a comma list of slopes"; SLOPE_RUNS="$2"; shift ;;
+    --domain-base) [[ "${2-}" =~ ^[0-9]+$ ]] || die "--domain-base needs an integer"; BASE="$2"; shift ;;
+    --bags) BAGS="${2-}"; PASS+=(--bags "$BAGS"); shift ;;
+    --seed|--run-id|--domain|--slope) die "$1 is set per run by runs.sh; use --seeds / --slope-runs" ;;
+    -h|--help) sed -n '2,14p' "$0"; exit 0 ;;
+    *) PASS+=("$1") ;;
+  esac
+  shift
+done
+
+IFS=',' read -ra SEED_LIST <<< "$SEEDS"
+RUNS=()
+if [ -n "$SLOPE_RUNS" ]; then
+  IFS=',' read -ra SLOPE_LIST <<< "$SLOPE_RUNS"
+  for s in "${SLOPE_LIST[@]}"; do for n in "${SEED_LIST[@]}"; do RUNS+=("$n $s"); done; done
+else
+  for n in "${SEED_LIST[@]}"; do RUNS+=("$n -"); done
+fi
+((BASE + ${#RUNS[@]} <= 232)) || die "too many runs for domain base $BASE (ROS domains end at 232)"
+mkdir -p "$BAGS" || die "cannot create $BAGS"
+
+# Refuse bad learn.sh options before anything starts.
+check="$(bash "$ROOT/launch-scripts/learn.sh" --check-only "${PASS[@]}" 2>&1)" || die "invalid run options: $check"
+declare -A PIDS
+cleanup() { echo "[runs] stopping all runs"; for p in "${!PIDS[@]}"; do kill -TERM "$p" 2>/dev/null; done; wait; exit 130; }
+trap cleanup INT TERM
+
+failed=0 i=0
+for run in "${RUNS[@]}"; do
+  read -r seed slope <<< "$run"
+  while (( $(jobs -rp | wc -l) >= JOBS )); do
+    wait -n; ((failed += $? != 0))
+  done
+  if [ "$slope" = - ]; then id="seed$seed"; extra=(); else id="slope${slope}_seed$seed"; extra=(--slope "$slope"); fi
+  domain=$((BASE + i)); i=$((i + 1))
+  echo "[runs] $id on ROS_DOMAIN_ID=$domain (log $BAGS/$id.log)"
+  bash "$ROOT/launch-scripts/learn.sh" --seed "$seed" --run-id "$id" --domain "$domain" "${extra[@]}" "${PASS[@]}" \
+    > "$BAGS/$id.log" 2>&1 &
+  PIDS[$!]=$id
+done
+while (( $(jobs -rp | wc -l) > 0 )); do wait -n; ((failed += $? != 0)); done
+echo "[runs] ${#RUNS[@]} runs, $failed failed"
+((failed == 0))
