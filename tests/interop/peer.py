@@ -1,0 +1,148 @@
+"""Cyclone DDS peer that checks the Rust interop node (nodes/kit/src/bin/interop_node.rs).
+
+(a) receives every standard and project message the node publishes and
+    compares it field by field with the canonical value from the .msg files;
+(b) publishes a JointState to the Rust subscriber, which reports its verdict;
+(c) calls the Rust Reset service over rq/.../resetRequest, rr/.../resetReply
+    with the rmw_cyclonedds framing (u64 client guid, i64 sequence number);
+(d) decodes ros_discovery_info and finds the node's name.
+Prints one PASS/FAIL line per check, then "N passed, M failed".
+"""
+
+import dataclasses
+import os
+import sys
+import time
+
+from cyclonedds.core import Qos, Policy
+from cyclonedds.domain import DomainParticipant
+from cyclonedds.idl import IdlStruct
+from cyclonedds.idl import types as t
+from cyclonedds.pub import DataWriter
+from cyclonedds.sub import DataReader
+from cyclonedds.topic import Topic
+
+from rosidl import ROOT, Registry, diff
+
+NS = os.environ.get("INTEROP_NS", "/interop")
+NODE = os.environ.get("INTEROP_NODE", "interop_node")
+TIMEOUT = float(os.environ.get("INTEROP_TIMEOUT", "20"))
+
+RELIABLE = Qos(Policy.Reliability.Reliable(max_blocking_time=1_000_000_000), Policy.Durability.Volatile, Policy.History.KeepLast(10))
+LATCHED = Qos(Policy.Reliability.Reliable(max_blocking_time=1_000_000_000), Policy.Durability.TransientLocal, Policy.History.KeepLast(1))
+
+results = []
+
+
+def check(name, ok, detail=""):
+    results.append(ok)
+    print(f"{'PASS' if ok else 'FAIL'} {name}{': ' + detail if detail else ''}", flush=True)
+
+
+def first_sample(reader, accept=lambda s: True, timeout=TIMEOUT):
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        for s in reader.take(N=16):
+            if accept(s):
+                return s
+        time.sleep(0.02)
+    return None
+
+
+def message_types():
+    out = [f"toddler_msgs/{p.stem}" for p in sorted((ROOT / "msg").glob("*.msg"))]
+    out += [f"{p.parent.parent.name}/{p.stem}" for p in sorted((ROOT / "ros").glob("*/msg/*.msg"))]
+    return out
+
+
+def topic(ns, rel):
+    return "rt" + (ns if ns != "/" else "") + "/" + rel
+
+
+def main():
+    dp = DomainParticipant(int(os.environ.get("ROS_DOMAIN_ID", "0")))
+    reg = Registry()
+
+    # (a) Rust -> Cyclone, every message type
+    readers = {}
+    for full in message_types():
+        pkg, name = full.split("/")
+        cls = reg.get(full)
+        readers[full] = DataReader(dp, Topic(dp, topic(NS, f"interop/{pkg}_{name}"), cls), qos=RELIABLE)
+    for full, reader in readers.items():
+        got = first_sample(reader)
+        want = reg.canonical(full)
+        if got is None:
+            check(f"receive {full}", False, "no sample")
+        else:
+            d = diff(got, want)
+            check(f"receive {full}", d is None, d or "all fields equal")
+
+    # (b) Cyclone -> Rust: the node compares with its own canonical JointState
+    js = reg.get("sensor_msgs/JointState")
+    string = reg.get("std_msgs/String")
+    cmd_w = DataWriter(dp, Topic(dp, topic(NS, "interop/py_cmd"), js), qos=RELIABLE)
+    verdict_r = DataReader(dp, Topic(dp, topic(NS, "interop/py_verdict"), string), qos=RELIABLE)
+    verdict, end = None, time.monotonic() + TIMEOUT
+    while verdict is None and time.monotonic() < end:
+        cmd_w.write(reg.canonical("sensor_msgs/JointState"))
+        verdict = first_sample(verdict_r, timeout=0.2)
+    check("publish sensor_msgs/JointState to Rust", verdict is not None and verdict.data == "py_cmd ok",
+          verdict.data if verdict else "no verdict")
+
+    # (c) service call, Cyclone service mapping
+    guid, seq = 0x1122334455667788, 7
+    req_t = reg.get("toddler_msgs/srv/Reset_Request", (("guid", t.uint64), ("seq", t.int64)))
+    resp_t = reg.get("toddler_msgs/srv/Reset_Response", (("guid", t.uint64), ("seq", t.int64)))
+    service = (NS if NS != "/" else "") + f"/{NODE}/reset"
+    req_w = DataWriter(dp, Topic(dp, f"rq{service}Request", req_t), qos=RELIABLE)
+    resp_r = DataReader(dp, Topic(dp, f"rr{service}Reply", resp_t), qos=RELIABLE)
+    request = reg.canonical("toddler_msgs/srv/Reset_Request", {"guid": guid, "seq": seq})
+    reply, end = None, time.monotonic() + TIMEOUT
+    while reply is None and time.monotonic() < end:
+        req_w.write(request)  # re-sent until answered: the request may precede matching
+        reply = first_sample(resp_r, accept=lambda r: r.guid == guid, timeout=0.3)
+    if reply is None:
+        check(f"call {service} (toddler_msgs/srv/Reset)", False, "no reply")
+    else:
+        want = reg.canonical("toddler_msgs/srv/Reset_Response", {"guid": guid, "seq": seq})
+        d = diff(reply, want)
+        check(f"call {service} (toddler_msgs/srv/Reset)", d is None, d or "reply equals the canonical response")
+
+    # (d) ros_discovery_info (Jazzy layout: 16-byte Gid)
+    @dataclasses.dataclass
+    class Gid(IdlStruct, typename="rmw_dds_common::msg::dds_::Gid_"):
+        data: t.array[t.uint8, 16]
+
+    @dataclasses.dataclass
+    class NodeEntitiesInfo(IdlStruct, typename="rmw_dds_common::msg::dds_::NodeEntitiesInfo_"):
+        node_namespace: str
+        node_name: str
+        reader_gid_seq: t.sequence[Gid]
+        writer_gid_seq: t.sequence[Gid]
+
+    @dataclasses.dataclass
+    class ParticipantEntitiesInfo(IdlStruct, typename="rmw_dds_common::msg::dds_::ParticipantEntitiesInfo_"):
+        gid: Gid
+        node_entities_info_seq: t.sequence[NodeEntitiesInfo]
+
+    info_r = DataReader(dp, Topic(dp, "ros_discovery_info", ParticipantEntitiesInfo), qos=LATCHED)
+
+    def ours(s):
+        return any(n.node_namespace == NS and n.node_name == NODE for n in s.node_entities_info_seq)
+
+    info = first_sample(info_r, accept=ours)
+    if info is None:
+        check("ros_discovery_info lists our node", False, f"{NS} {NODE} not found")
+    else:
+        n = next(n for n in info.node_entities_info_seq if n.node_name == NODE)
+        check("ros_discovery_info lists our node", len(n.writer_gid_seq) >= len(readers),
+              f"ns={n.node_namespace} name={n.node_name} readers={len(n.reader_gid_seq)} writers={len(n.writer_gid_seq)}")
+
+    passed = sum(results)
+    print(f"{passed} passed, {len(results) - passed} failed")
+    return 0 if passed == len(results) and results else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,37 @@
+#!/usr/bin/env bash
+# Cyclone DDS interop harness, one command: sets up the venv, builds the Rust
+# interop node, runs it and the Python Cyclone peer on loopback (unicast-peer
+# Cyclone config, private ROS_DOMAIN_ID), kills everything it started, and
+# ends with "N passed, M failed"; exit status non-zero on any failure.
+set -uo pipefail
+here="$(cd "$(dirname "$0")" && pwd)"
+root="$(cd "$here/../.." && pwd)"
+
+fail() { echo "interop: $*" >&2; echo "0 passed, 1 failed"; exit 1; }
+
+"$here/setup.sh" >/dev/null || fail "setup.sh failed"
+cargo build --quiet --manifest-path "$root/Cargo.toml" -p toddler_kit --bin interop_node || fail "cargo build failed"
+target="${CARGO_TARGET_DIR:-$root/target}"
+node_bin="$target/debug/interop_node"
+
+export ROS_DOMAIN_ID="${INTEROP_DOMAIN_ID:-$(( 10 + ($$ * 7 + RANDOM) % 220 ))}"
+export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
+export CYCLONEDDS_URI="file://$here/cyclone-lo-unicast.xml"
+export INTEROP_NS=/interop INTEROP_NODE=interop_node
+
+log="$(mktemp)"
+"$node_bin" --ros-args -r __ns:=$INTEROP_NS -r __node:=$INTEROP_NODE >"$log" 2>&1 &
+node_pid=$!
+cleanup() {
+  kill "$node_pid" 2>/dev/null && wait "$node_pid" 2>/dev/null
+  rm -f "$log"
+}
+trap cleanup EXIT INT TERM
+
+echo "interop: ROS_DOMAIN_ID=$ROS_DOMAIN_ID, Rust node pid $node_pid, Cyclone config $CYCLONEDDS_URI"
+(cd "$here" && "$here/.venv/bin/python" peer.py)
+rc=$?
+if [ $rc -ne 0 ]; then
+  echo "--- Rust interop node log ---"; tail -n 20 "$log"
+fi
+exit $rc
