@@ -33,6 +33,10 @@ pub struct SimConfig {
     pub gravity: f64,
     /// Height of the soles above the ground at reset, m (so no contact starts penetrated).
     pub spawn_clearance: f64,
+    /// A joint's limit constraint is armed only while the joint is within this angle of the
+    /// limit, rad (checked every control period; `f64::INFINITY` = always armed). Unarmed
+    /// limits save a constraint row each (~7 % of a step with all 12 leg limits).
+    pub limit_margin: f64,
     /// How `<mimic>` joints (RHipYawPitch copies LHipYawPitch) are coupled. `false`: both
     /// joints keep their own motor and get the leader's target. `true`: a multibody DoF coupling
     /// constraint makes the angles equal and only the leader has a motor (one motor, as on NAO).
@@ -74,6 +78,7 @@ impl Default for SimConfig {
             contact_threshold: 1.0,
             gravity: 9.81,
             spawn_clearance: 0.0005,
+            limit_margin: 0.2,
             mimic_constraint: false,
             welded_joints: upper_body.iter().map(|s| s.to_string()).collect(),
         }

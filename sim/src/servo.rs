@@ -51,10 +51,21 @@ impl Servos {
         self.targets[self.leader[i]]
     }
 
-    /// Hands the current targets to the motors.
-    pub fn apply(&self, world: &mut World, cfg: &SimConfig) {
+    /// Hands the current targets to the motors, and arms the URDF limit of each joint only while
+    /// its angle (`last`, the latest sample) is within `cfg.limit_margin` of it: Rapier adds a
+    /// constraint row per armed limit every step, active or not, and a far limit cannot be
+    /// reached within one control period.
+    pub fn apply(&self, world: &mut World, model: &Model, cfg: &SimConfig, last: &JointSensors) {
         for (i, &j) in self.actuated.iter().enumerate() {
             world.set_target(j, self.target(i), cfg);
+            let rev = model.joints[j]
+                .revolute
+                .expect("actuated joints are revolute");
+            let q = last.position[i];
+            world.arm_limit(
+                j,
+                q - rev.lower < cfg.limit_margin || rev.upper - q < cfg.limit_margin,
+            );
         }
     }
 

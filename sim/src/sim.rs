@@ -166,7 +166,12 @@ impl NaoSim {
 
     /// Advances one control period (`steps_per_control` physics steps) and samples the sensors.
     pub fn step_control(&mut self) {
-        self.servos.apply(&mut self.world, &self.cfg);
+        self.servos.apply(
+            &mut self.world,
+            &self.model,
+            &self.cfg,
+            &self.sensors.joints,
+        );
         for _ in 0..self.steps_per_control {
             match &mut self.step_times_us {
                 Some(times) => {

@@ -219,6 +219,19 @@ impl World {
         }
     }
 
+    /// Switches a simulated joint's limit constraint on or off (limits stay as built).
+    pub fn arm_limit(&mut self, joint: usize, on: bool) {
+        if let Some(h) = self.joints[joint] {
+            let (mb, link) = self
+                .physics
+                .multibody_joints
+                .get_mut(h)
+                .expect("joint in multibody");
+            let data = &mut mb.link_mut(link).expect("link").joint.data;
+            data.limit_axes.set(JointAxesMask::ANG_X, on);
+        }
+    }
+
     /// Constant force on a body's centre of mass, world frame, N (replaces the previous one).
     pub fn set_body_force(&mut self, body: usize, force: [f64; 3]) {
         let rb = &mut self.physics.bodies[self.bodies[body]];
