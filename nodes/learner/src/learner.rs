@@ -134,6 +134,11 @@ pub(crate) struct LearnerState {
     enac: Enac,
     rule: UpdateRule,
     episode: Option<EpisodeRun>,
+    /// Opaque data of the node that drives the learner (the `learner` binary keeps
+    /// its last published decision here), saved in the same atomic write as the rest
+    /// so that the two can never disagree. Absent from the file when `None`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    annex: Option<serde_json::Value>,
 }
 
 /// CPG + actor + eNAC critic.
@@ -157,6 +162,7 @@ impl Learner {
             enac: Enac::new(N_POLICY, 1),
             rule: UpdateRule::default(),
             episode: None,
+            annex: None,
             cfg,
         };
         Ok(Self::from_state(state))
@@ -348,6 +354,17 @@ impl Learner {
 
     pub fn seed(&self) -> u64 {
         self.state.seed
+    }
+
+    /// Data of the driving node to be saved with the next [`save`](Self::save) (see
+    /// `LearnerState::annex`); the learner itself never reads it.
+    pub fn set_annex(&mut self, annex: serde_json::Value) {
+        self.state.annex = Some(annex);
+    }
+
+    /// The node data of the last [`set_annex`](Self::set_annex) or of the checkpoint.
+    pub fn annex(&self) -> Option<&serde_json::Value> {
+        self.state.annex.as_ref()
     }
 
     /// Writes the whole state to `run_dir`'s checkpoint file (atomic, versioned,

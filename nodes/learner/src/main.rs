@@ -1,1 +1,130 @@
-fn main() {}
+//! The `learner` node: the layered CPG + eNAC of `toddler_learner` on the ROS 2
+//! graph (docs/protocol.md).
+//!
+//! ```text
+//! learner [--ros-args -p seed:=1 -p run_dir:=bags/seed1 -p preset:=stepping ...]
+//! ```
+//! Parameters: see `params.rs` (each declaration carries its description).
+//! Topics: subscribes `joint_states`, `imu`, `foot_pressure` (sensor), `reward`
+//! (command), `episode` (event); publishes `joint_commands` (command),
+//! `cpg_state` (sensor), `policy` (event, transient local). All the protocol
+//! logic lives in `node.rs`; this file only moves messages.
+//!
+//! Exit: 0 on SIGINT/SIGTERM; 2 on a bad parameter; 1 on a corrupt or
+//! mismatched checkpoint (one line naming the file) or a failed checkpoint write.
+
+mod node;
+mod params;
+mod sensors;
+
+use std::process::ExitCode;
+
+use ros2_client::{Publisher, Subscription};
+use serde::de::DeserializeOwned;
+use toddler_kit::waiter::{MAX_WAIT, Waiter};
+use toddler_kit::{Kit, KitError, qos, run};
+use toddler_msgs::ros::{Imu, JointState};
+use toddler_msgs::{CpgState, EpisodeEvent, FootPressure, PolicyUpdate, StepReward};
+
+use crate::node::{Answer, LearnerNode, Sensor};
+
+fn main() -> ExitCode {
+    run(|| {
+        let mut kit = Kit::from_env("learner", params::decls())?;
+        let cfg = params::node_config(kit.params())?;
+        tracing::info!("run directory {}, seed {}", cfg.run_dir.display(), cfg.seed);
+        let (mut node, republish) = LearnerNode::start(cfg).map_err(KitError::Other)?;
+        if let Some(d) = node.last_decided() {
+            tracing::info!("resumed after episode {d} ({} updates so far)", republish.as_ref().map_or(0, |p| p.updates));
+        }
+
+        let commands: Publisher<JointState> = kit.publisher("joint_commands", qos::command())?;
+        let cpg: Publisher<CpgState> = kit.publisher("cpg_state", qos::sensor())?;
+        let policy: Publisher<PolicyUpdate> = kit.publisher("policy", qos::event())?;
+        let mut joints: Subscription<JointState> = kit.subscription("joint_states", qos::sensor())?;
+        let mut imu: Subscription<Imu> = kit.subscription("imu", qos::sensor())?;
+        let mut feet: Subscription<FootPressure> = kit.subscription("foot_pressure", qos::sensor())?;
+        let mut rewards: Subscription<StepReward> = kit.subscription("reward", qos::command())?;
+        let mut events: Subscription<EpisodeEvent> = kit.subscription("episode", qos::event())?;
+        let mut waiter = Waiter::new()?;
+        waiter.register(&mut events)?;
+        waiter.register(&mut rewards)?;
+        waiter.register(&mut joints)?;
+        waiter.register(&mut imu)?;
+        waiter.register(&mut feet)?;
+
+        // A supervisor waiting for this decision when the learner died gets it now
+        // (transient local: also one that subscribes later).
+        if let Some(p) = republish {
+            publish(&policy, p, "policy")?;
+        }
+
+        let answer = |a: Option<Answer>| -> Result<(), KitError> {
+            if let Some((cmd, state)) = a {
+                publish(&commands, cmd, "joint_commands")?;
+                publish(&cpg, state, "cpg_state")?;
+            }
+            Ok(())
+        };
+        let shutdown = kit.shutdown().clone();
+        while !shutdown.requested() {
+            waiter.wait(MAX_WAIT)?;
+            // Events first, so that a START and the episode's first sample that
+            // arrive together are handled in that order.
+            for ev in drain(&events, "episode") {
+                if let Some(p) = node.on_event(&ev).map_err(KitError::Other)? {
+                    publish(&policy, p, "policy")?;
+                }
+            }
+            for r in drain(&rewards, "reward") {
+                if let Some(p) = node.on_reward(&r).map_err(KitError::Other)? {
+                    publish(&policy, p, "policy")?;
+                }
+            }
+            for m in drain(&joints, "joint_states") {
+                answer(node.on_sensor(Sensor::Joints(m)))?;
+            }
+            for m in drain(&imu, "imu") {
+                answer(node.on_sensor(Sensor::Imu(m)))?;
+            }
+            for m in drain(&feet, "foot_pressure") {
+                answer(node.on_sensor(Sensor::Feet(m)))?;
+            }
+        }
+        let s = node.stats();
+        tracing::info!(
+            "stopping: answered {} samples ({} repeated from cache, {} refused, {} stale, {} outside an episode), \
+             {} rewards ({} ignored), {} replayed events",
+            s.answered,
+            s.repeated,
+            s.refused,
+            s.stale,
+            s.outside_episode,
+            s.rewards,
+            s.rewards_ignored,
+            s.replayed_events
+        );
+        Ok(())
+    })
+}
+
+/// Everything a subscription holds now (readers notify edge-triggered). A sample
+/// that cannot be read is logged and skipped.
+fn drain<M: DeserializeOwned + 'static>(sub: &Subscription<M>, topic: &str) -> Vec<M> {
+    let mut out = Vec::new();
+    loop {
+        match sub.take() {
+            Ok(Some((m, _))) => out.push(m),
+            Ok(None) => break,
+            Err(e) => {
+                tracing::warn!("{topic}: cannot read a sample: {e}");
+                break;
+            }
+        }
+    }
+    out
+}
+
+fn publish<M: serde::Serialize>(p: &Publisher<M>, m: M, topic: &str) -> Result<(), KitError> {
+    p.publish(m).map_err(|e| KitError::Dds(format!("publish {topic}: {e}")))
+}

@@ -1,0 +1,532 @@
+//! The `learner` node's logic, without DDS: messages in, messages out. `main.rs`
+//! only moves samples between DDS and a [`LearnerNode`]; the tests below drive it
+//! directly.
+//!
+//! Rules (docs/protocol.md):
+//! - A sensor sample is `joint_states` + `imu` + `foot_pressure` of one stamp
+//!   (joined with the kit's `ExactSync`). Each stamp is answered once
+//!   (`joint_commands` + `cpg_state`); a full duplicate of the last answered
+//!   stamp (a re-send of the simulator) is answered again from the kit's
+//!   `Responder` cache, never recomputed; older stamps get nothing.
+//! - Samples are answered only inside an episode, i.e. after its `PHASE_START`,
+//!   and in sequence: the n-th fresh sample of an episode must carry the stamp
+//!   n · control_period (± half a period). A sample that does not (the learner
+//!   joined an episode already under way, e.g. after a crash, or a late copy from
+//!   the previous episode) is not answered, so the supervisor sees no progress,
+//!   aborts the episode and retries it from step 0.
+//! - Rewards (`StepReward`) of the current episode are applied once per step, in
+//!   step order (early ones wait, duplicates are dropped).
+//! - `PHASE_END` with `steps`: once the rewards of all `steps` steps are in, the
+//!   learner's eNAC update runs, the checkpoint is written (atomically, with the
+//!   decision inside it) and the `PolicyUpdate` is returned for publishing. Its
+//!   stamp is that of the episode's last sample; `gar` is NaN until the first
+//!   evaluation has completed.
+//! - `PHASE_ABORT` drops the open episode (nothing of it is learned).
+//! - Idempotence over restarts and replays (transient-local `episode`): events
+//!   of episodes up to the last decided one never reach the learner again. A
+//!   START or END of the last decided episode returns its decision again (so a
+//!   supervisor that missed it gets it) and a START of it opens an answer-only
+//!   stream (mean policy, nothing learned) so that a re-run of that episode can
+//!   step; events of older episodes are ignored.
+
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+
+use serde::{Deserialize, Serialize};
+use toddler_kit::lockstep::Responder;
+use toddler_kit::sync::ExactSync;
+use toddler_learner::{Command, CpgSnapshot, Learner, PolicyDecision, checkpoint};
+use toddler_msgs::cdr::{from_cdr, to_cdr};
+use toddler_msgs::ros::{Header, Imu, JointState, Time};
+use toddler_msgs::{CpgState, EpisodeEvent, FootPressure, PolicyUpdate, StepReward};
+
+use crate::params::NodeConfig;
+use crate::sensors::sensor_input;
+
+/// One message of the three sensor topics, for the exact-time join.
+#[derive(Clone, Debug)]
+pub enum Sensor {
+    Joints(JointState),
+    Imu(Imu),
+    Feet(FootPressure),
+}
+
+impl Sensor {
+    fn slot_and_key(&self) -> (usize, u64) {
+        match self {
+            Sensor::Joints(m) => (0, m.header.stamp.as_nanos()),
+            Sensor::Imu(m) => (1, m.header.stamp.as_nanos()),
+            Sensor::Feet(m) => (2, m.header.stamp.as_nanos()),
+        }
+    }
+}
+
+/// The answer to one sample: `joint_commands` and `cpg_state`.
+pub type Answer = (JointState, CpgState);
+
+/// Counters, for logs and tests.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct NodeStats {
+    pub answered: u64,
+    pub repeated: u64,
+    /// Samples outside any episode (before its START, after its ABORT).
+    pub outside_episode: u64,
+    /// Stamps older than the last answered one.
+    pub stale: u64,
+    /// Samples not answered because they are not the episode's next step, come
+    /// after its last step, or lack a joint.
+    pub refused: u64,
+    pub rewards: u64,
+    pub rewards_ignored: u64,
+    /// Events of episodes already decided.
+    pub replayed_events: u64,
+}
+
+/// What the node saves in the learner's checkpoint beside the learner's state
+/// (same file, same atomic write): the last decision as published.
+#[derive(Serialize, Deserialize)]
+struct Annex {
+    last_decided: u32,
+    /// The `PolicyUpdate` as CDR (hex): every float bit for bit, NaN included.
+    policy_cdr: String,
+}
+
+fn hex(bytes: &[u8]) -> String {
+    bytes.iter().map(|b| format!("{b:02x}")).collect()
+}
+
+fn unhex(s: &str) -> Option<Vec<u8>> {
+    if s.len() % 2 != 0 {
+        return None;
+    }
+    (0..s.len()).step_by(2).map(|i| u8::from_str_radix(s.get(i..i + 2)?, 16).ok()).collect()
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Mode {
+    /// The learner's episode: explores, records, learns.
+    Learning,
+    /// A re-run of an already decided episode: mean policy, nothing recorded.
+    Replay,
+}
+
+/// The answering side of one episode.
+struct Stream {
+    episode: u32,
+    mode: Mode,
+    /// Fresh samples answered so far.
+    answered: u32,
+    last_key: Option<u64>,
+    /// Duplicate slots seen for `last_key` (a full set is answered again).
+    dup: [bool; 3],
+    /// After the decision: no fresh sample beyond the episode's `steps`.
+    limit: Option<u32>,
+    warned: bool,
+}
+
+impl Stream {
+    fn new(episode: u32, mode: Mode) -> Self {
+        Stream { episode, mode, answered: 0, last_key: None, dup: [false; 3], limit: None, warned: false }
+    }
+}
+
+/// The learner's open episode: rewards and the END.
+struct Open {
+    episode: u32,
+    next_reward: u32,
+    early: BTreeMap<u32, (f64, Time)>,
+    last_reward_stamp: Option<Time>,
+    /// `(steps, stamp)` of its PHASE_END.
+    end: Option<(u32, Time)>,
+    warned: bool,
+}
+
+struct Decided {
+    episode: u32,
+    policy: PolicyUpdate,
+}
+
+pub struct LearnerNode {
+    learner: Learner,
+    run_dir: PathBuf,
+    period_ns: u64,
+    sync: ExactSync<u64, Sensor>,
+    responder: Responder<u64, Answer>,
+    stream: Option<Stream>,
+    open: Option<Open>,
+    decided: Option<Decided>,
+    stats: NodeStats,
+}
+
+impl LearnerNode {
+    /// Resumes from `run_dir`'s checkpoint when there is one (any problem with it
+    /// is an error naming the file: the node never starts over silently), else
+    /// starts fresh. Also returns the last decision, to be published again.
+    pub fn start(cfg: NodeConfig) -> Result<(Self, Option<PolicyUpdate>), String> {
+        let path = checkpoint::path(&cfg.run_dir);
+        let period_ns = (cfg.learner.cpg.control_period * 1e9).round() as u64;
+        let learner = match Learner::resume(&cfg.run_dir, &cfg.learner).map_err(|e| e.to_string())? {
+            Some(l) if l.seed() != cfg.seed => {
+                return Err(format!(
+                    "checkpoint {} was written with seed {}, given seed {}; use a new run directory or the same seed",
+                    path.display(),
+                    l.seed(),
+                    cfg.seed
+                ));
+            }
+            Some(l) => l,
+            None => Learner::new(cfg.learner, cfg.seed).map_err(|e| e.to_string())?,
+        };
+        let decided = match learner.annex() {
+            None => None,
+            Some(v) => {
+                let bad = |what: &str| format!("corrupt checkpoint {}: node record: {what}", path.display());
+                let a: Annex = serde_json::from_value(v.clone()).map_err(|e| bad(&e.to_string()))?;
+                let bytes = unhex(&a.policy_cdr).ok_or_else(|| bad("policy_cdr is not hex"))?;
+                let policy: PolicyUpdate = from_cdr(&bytes).map_err(|e| bad(&format!("policy_cdr: {e}")))?;
+                if policy.episode != a.last_decided {
+                    return Err(bad("policy of another episode"));
+                }
+                Some(Decided { episode: a.last_decided, policy })
+            }
+        };
+        let republish = decided.as_ref().map(|d| d.policy.clone());
+        let node = LearnerNode {
+            learner,
+            run_dir: cfg.run_dir,
+            period_ns,
+            sync: ExactSync::new(3, 8),
+            responder: Responder::new(),
+            stream: None,
+            open: None,
+            decided,
+            stats: NodeStats::default(),
+        };
+        Ok((node, republish))
+    }
+
+    pub fn stats(&self) -> NodeStats {
+        self.stats
+    }
+
+    #[cfg(test)]
+    pub fn learner(&self) -> &Learner {
+        &self.learner
+    }
+
+    /// The last decided episode (from this run or the checkpoint).
+    pub fn last_decided(&self) -> Option<u32> {
+        self.decided.as_ref().map(|d| d.episode)
+    }
+
+    /// One message of `joint_states`, `imu` or `foot_pressure`. Returns the answer
+    /// to publish when it completes a sample (or a full re-send of the last one).
+    pub fn on_sensor(&mut self, msg: Sensor) -> Option<Answer> {
+        let (slot, key) = msg.slot_and_key();
+        let Some(st) = self.stream.as_mut() else {
+            self.stats.outside_episode += 1;
+            return None;
+        };
+        if let Some(last) = st.last_key {
+            if key == last {
+                st.dup[slot] = true;
+                if st.dup.iter().all(|d| *d) {
+                    st.dup = [false; 3];
+                    return self.repeat(key);
+                }
+                return None;
+            }
+            if key < last {
+                self.stats.stale += 1;
+                return None;
+            }
+        }
+        let (key, set) = self.sync.push(slot, key, msg)?;
+        let mut it = set.into_iter();
+        match (it.next(), it.next(), it.next()) {
+            (Some(Sensor::Joints(js)), Some(Sensor::Imu(imu)), Some(Sensor::Feet(feet))) => {
+                self.on_sample(key, &js, &imu, &feet)
+            }
+            _ => unreachable!("ExactSync returns the slots in order"),
+        }
+    }
+
+    fn repeat(&mut self, key: u64) -> Option<Answer> {
+        self.stats.repeated += 1;
+        self.responder.handle(key, || unreachable!("only the cached key is repeated")).answer().cloned()
+    }
+
+    /// One joined sample of stamp `key` (ns).
+    pub fn on_sample(&mut self, key: u64, js: &JointState, imu: &Imu, feet: &FootPressure) -> Option<Answer> {
+        let period = self.period_ns;
+        let Some(st) = self.stream.as_mut() else {
+            self.stats.outside_episode += 1;
+            return None;
+        };
+        match st.last_key.map(|last| key.cmp(&last)) {
+            Some(std::cmp::Ordering::Equal) => return self.repeat(key),
+            Some(std::cmp::Ordering::Less) => {
+                self.stats.stale += 1;
+                return None;
+            }
+            _ => {}
+        }
+        let refuse = |st: &mut Stream, why: String| {
+            if !st.warned {
+                tracing::warn!("episode {}: sample at t = {:.3} s not answered: {why}", st.episode, key as f64 * 1e-9);
+                st.warned = true;
+            }
+        };
+        if st.limit.is_some_and(|limit| st.answered >= limit) {
+            self.stats.refused += 1;
+            return None;
+        }
+        let expected = st.answered as u64 * period;
+        if key.abs_diff(expected) > period / 2 {
+            self.stats.refused += 1;
+            refuse(
+                st,
+                format!(
+                    "it is not the episode's next step (t = {:.3} s); the episode began without this learner, \
+                     the supervisor will abort and retry it",
+                    expected as f64 * 1e-9
+                ),
+            );
+            return None;
+        }
+        let input = match sensor_input(js, imu, feet) {
+            Ok(i) => i,
+            Err(e) => {
+                self.stats.refused += 1;
+                refuse(st, e);
+                return None;
+            }
+        };
+        let (cmd, mut snap) = self.learner.on_sensors(&input);
+        if st.mode == Mode::Replay || self.open.is_none() {
+            // Outside the learner's episode the library reports episode 0, step 0.
+            snap.episode = st.episode;
+            snap.step = st.answered;
+        }
+        let stamp = Time::from_nanos(key);
+        let answer = (command_msg(&cmd, stamp), cpg_msg(&snap, stamp));
+        st.answered += 1;
+        st.last_key = Some(key);
+        st.dup = [false; 3];
+        self.stats.answered += 1;
+        self.responder.handle(key, || answer).answer().cloned()
+    }
+
+    /// One `reward` sample. Returns the decision when it completes an ended episode.
+    pub fn on_reward(&mut self, r: &StepReward) -> Result<Option<PolicyUpdate>, String> {
+        let Some(open) = self.open.as_mut().filter(|o| o.episode == r.episode) else {
+            self.stats.rewards_ignored += 1;
+            return Ok(None);
+        };
+        let beyond_end = open.end.is_some_and(|(steps, _)| r.step >= steps);
+        if r.step < open.next_reward || open.early.contains_key(&r.step) || beyond_end {
+            self.stats.rewards_ignored += 1;
+            return Ok(None);
+        }
+        if !r.r.is_finite() {
+            if !open.warned {
+                tracing::error!("episode {}: reward of step {} is {}; not learned from", open.episode, r.step, r.r);
+                open.warned = true;
+            }
+            self.stats.rewards_ignored += 1;
+            return Ok(None);
+        }
+        open.early.insert(r.step, (r.r, r.header.stamp));
+        while let Some((value, stamp)) = open.early.remove(&open.next_reward) {
+            self.learner.on_reward(value);
+            self.stats.rewards += 1;
+            open.next_reward += 1;
+            open.last_reward_stamp = Some(stamp);
+        }
+        self.try_finish()
+    }
+
+    /// One `episode` event. Returns a decision to publish (new or repeated).
+    pub fn on_event(&mut self, ev: &EpisodeEvent) -> Result<Option<PolicyUpdate>, String> {
+        let e = ev.episode;
+        if let Some(d) = self.decided.as_ref().filter(|d| e <= d.episode) {
+            self.stats.replayed_events += 1;
+            if e < d.episode {
+                tracing::debug!("ignoring phase {} of episode {e}: episode {} is already decided", ev.phase, d.episode);
+                return Ok(None);
+            }
+            let policy = d.policy.clone();
+            match ev.phase {
+                EpisodeEvent::PHASE_START => {
+                    if self.stream.as_ref().is_none_or(|s| s.episode != e || s.mode != Mode::Replay) {
+                        tracing::info!(
+                            "episode {e} is already decided (its update is applied once): repeating the decision; \
+                             a re-run of it gets mean-policy answers and is not learned from"
+                        );
+                        self.open_stream(e, Mode::Replay);
+                    }
+                }
+                EpisodeEvent::PHASE_END | EpisodeEvent::PHASE_ABORT => {
+                    if self.stream.as_ref().is_some_and(|s| s.mode == Mode::Replay) {
+                        self.close_stream();
+                    }
+                    if ev.phase == EpisodeEvent::PHASE_ABORT {
+                        return Ok(None);
+                    }
+                }
+                _ => return Ok(None),
+            }
+            return Ok(Some(policy));
+        }
+        match ev.phase {
+            EpisodeEvent::PHASE_START => {
+                if let Some(open) = &self.open {
+                    let untouched = open.next_reward == 0
+                        && open.early.is_empty()
+                        && self.stream.as_ref().is_some_and(|s| s.answered == 0);
+                    if open.episode == e && untouched {
+                        return Ok(None); // the same START twice
+                    }
+                    tracing::warn!(
+                        "START of episode {e} while episode {} is open: dropping that one (nothing of it is learned)",
+                        open.episode
+                    );
+                }
+                self.learner.begin_episode(e);
+                self.open = Some(Open {
+                    episode: e,
+                    next_reward: 0,
+                    early: BTreeMap::new(),
+                    last_reward_stamp: None,
+                    end: None,
+                    warned: false,
+                });
+                self.open_stream(e, Mode::Learning);
+                tracing::debug!("episode {e} started");
+                Ok(None)
+            }
+            EpisodeEvent::PHASE_END => {
+                let Some(open) = self.open.as_mut().filter(|o| o.episode == e) else {
+                    tracing::warn!("END of episode {e}, which this learner did not start: ignored");
+                    return Ok(None);
+                };
+                if open.end.is_none() {
+                    open.end = Some((ev.steps, ev.header.stamp));
+                    open.early.retain(|step, _| *step < ev.steps);
+                    if open.next_reward > ev.steps {
+                        tracing::warn!("episode {e}: END says {} steps but {} rewards came", ev.steps, open.next_reward);
+                    }
+                }
+                self.try_finish()
+            }
+            EpisodeEvent::PHASE_ABORT => {
+                if self.open.as_ref().is_some_and(|o| o.episode == e) {
+                    self.learner.abort_episode();
+                    self.open = None;
+                    self.close_stream();
+                    tracing::info!("episode {e} aborted ({}): discarded", ev.end_reason);
+                } else if self.stream.as_ref().is_some_and(|s| s.episode == e) {
+                    self.close_stream();
+                }
+                Ok(None)
+            }
+            other => {
+                tracing::warn!("episode event with unknown phase {other}: ignored");
+                Ok(None)
+            }
+        }
+    }
+
+    /// Stamps restart with every episode: forget the previous episode's keys.
+    fn open_stream(&mut self, episode: u32, mode: Mode) {
+        self.stream = Some(Stream::new(episode, mode));
+        self.responder.reset();
+        self.sync.reset();
+    }
+
+    fn close_stream(&mut self) {
+        self.stream = None;
+        self.responder.reset();
+        self.sync.reset();
+    }
+
+    fn try_finish(&mut self) -> Result<Option<PolicyUpdate>, String> {
+        let Some(open) = &self.open else { return Ok(None) };
+        let Some((steps, end_stamp)) = open.end else { return Ok(None) };
+        if open.next_reward < steps {
+            return Ok(None);
+        }
+        let stamp = if steps > 0 { open.last_reward_stamp.unwrap_or(end_stamp) } else { end_stamp };
+        let episode = open.episode;
+        let d = self.learner.end_episode();
+        let policy = policy_msg(&d, stamp);
+        let annex = Annex { last_decided: episode, policy_cdr: hex(&to_cdr(&policy)) };
+        self.learner.set_annex(serde_json::to_value(annex).expect("annex serialises"));
+        self.learner.save(&self.run_dir).map_err(|e| {
+            format!("cannot write checkpoint {}: {e}", checkpoint::path(&self.run_dir).display())
+        })?;
+        tracing::info!(
+            "episode {episode}: {} AR {:.4} GAR {} updates {} failures {}{} θ {:?}",
+            policy.reason,
+            policy.ar,
+            d.gar.map_or("-".to_string(), |g| format!("{g:.4}")),
+            policy.updates,
+            policy.consecutive_failures,
+            if policy.converged { " converged" } else { "" },
+            policy.theta
+        );
+        self.decided = Some(Decided { episode, policy: policy.clone() });
+        self.open = None;
+        if let Some(st) = self.stream.as_mut().filter(|s| s.episode == episode) {
+            // The simulator may still want the answer to the last sample.
+            st.limit = Some(steps);
+        }
+        Ok(Some(policy))
+    }
+}
+
+pub fn command_msg(cmd: &Command, stamp: Time) -> JointState {
+    JointState {
+        header: Header::new(stamp, ""),
+        name: cmd.names.iter().map(|n| n.to_string()).collect(),
+        position: cmd.positions.to_vec(),
+        velocity: Vec::new(),
+        effort: Vec::new(),
+    }
+}
+
+pub fn cpg_msg(s: &CpgSnapshot, stamp: Time) -> CpgState {
+    CpgState {
+        header: Header::new(stamp, ""),
+        episode: s.episode,
+        step: s.step,
+        z: s.z,
+        s: s.s,
+        y: s.y,
+        tau: s.tau,
+        x: s.x,
+        u: s.u,
+        u_posture: s.u_posture,
+        offsets: s.offsets,
+    }
+}
+
+/// `PolicyUpdate` from the library's decision; `gar` is NaN while there is none.
+pub fn policy_msg(d: &PolicyDecision, stamp: Time) -> PolicyUpdate {
+    PolicyUpdate {
+        header: Header::new(stamp, ""),
+        episode: d.episode,
+        theta: d.theta.to_vec(),
+        w: d.w.to_vec(),
+        delta: d.delta.to_vec(),
+        ar: d.ar,
+        gar: d.gar.unwrap_or(f64::NAN),
+        accepted: d.accepted,
+        reason: d.reason.as_str().to_string(),
+        fisher_rank: d.fisher_rank,
+        fisher_condition: d.fisher_condition,
+        updates: d.updates,
+        consecutive_failures: d.consecutive_failures,
+        converged: d.converged,
+    }
+}

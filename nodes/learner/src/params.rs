@@ -1,0 +1,342 @@
+//! The `learner` node's ROS parameters and their mapping onto [`LearnerConfig`].
+//!
+//! The preset picks every structural choice (CPG forms, step rule, GAR window);
+//! the other parameters set numbers on top of it. Parameters whose meaning differs
+//! between the presets (`step_rule`, `gar_window`) default to "the preset's"
+//! (`""`, `-1`), so `-p preset:=paper` alone gives the paper's configuration. Every
+//! other default equals the value both presets share.
+//!
+//! A resumed run must be started with the same parameters: the checkpoint stores
+//! the configuration and the seed, and a difference stops the node naming the
+//! field (see `toddler_learner::checkpoint`).
+
+use std::path::PathBuf;
+
+use toddler_kit::KitError;
+use toddler_kit::params::{ParamDecl, Params};
+use toddler_learner::LearnerConfig;
+use toddler_learner::actor::N_THETA;
+use toddler_learner::config::{KneeChannel, ReturnKind, StepRule};
+
+/// What the node runs with.
+#[derive(Clone, Debug, PartialEq)]
+pub struct NodeConfig {
+    pub learner: LearnerConfig,
+    pub seed: u64,
+    pub run_dir: PathBuf,
+}
+
+/// Every parameter of the node, with its description (what `ros2 param describe`
+/// would show).
+pub fn decls() -> Vec<ParamDecl> {
+    let d = LearnerConfig::default();
+    vec![
+        ParamDecl::integer(
+            "seed",
+            1,
+            "Seed of the learner's random stream (exploration noise). A resumed run continues the \
+             checkpoint's stream and must be started with the same seed.",
+        )
+        .int_range(0, i64::MAX),
+        ParamDecl::string(
+            "run_dir",
+            "",
+            "Run directory. learner_checkpoint.json is written there (atomically) after every episode and \
+             resumed from at start; a corrupt or mismatched checkpoint stops the node. Empty: bags/seed<seed>, \
+             the supervisor's default run directory.",
+        ),
+        ParamDecl::string(
+            "preset",
+            "stepping",
+            "stepping: the measured configuration that steps (SPEC 10: Eq. 3 per the text, Appendix A.1 signs, \
+             swing-half knee, lateral-sway roll) with the normalised natural step and a 10-evaluation GAR. \
+             paper: the forms as printed in Li, Lowe & Ziemke 2013 (Eq. 3 as printed, A.2 signs, knee τE+τF, \
+             mirrored roll, θ += 0.01·w, GAR over all history).",
+        ),
+        ParamDecl::double_array(
+            "theta_init",
+            &d.actor.initial_theta,
+            "Starting θ = [θ1..θ6, θp1, θp2, θ9], 9 values (paper: 0 except θ5 = θ6 = 3). Used by a fresh run; \
+             a resumed run continues from the checkpoint's θ.",
+        )
+        .range(-100.0, 100.0),
+        ParamDecl::string(
+            "step_rule",
+            "",
+            "How θ moves along the natural gradient w on an accepted update: '' = the preset's (stepping: \
+             normalised, paper: alpha); normalised: θ += step_epsilon·w/√(wᵀF̄w) (invariant to the reward's \
+             scale); alpha: θ += step_alpha·w (Eq. 25); capped: θ += clip(step_alpha·w, ±step_cap).",
+        ),
+        ParamDecl::double("step_epsilon", 0.5, "ε of the normalised step (KL per update ≈ ε²/2)").range(1e-9, 100.0),
+        ParamDecl::double("step_alpha", 0.01, "α of the alpha and capped steps (paper: 0.01)").range(1e-12, 1e9),
+        ParamDecl::double("step_cap", 0.05, "Per-component bound of the capped step, rad").range(1e-9, 10.0),
+        ParamDecl::double(
+            "step_decay",
+            0.0,
+            "Step × 1/(1 + updates/k) with k = step_decay; 0 = constant step (default: the decay stalled the \
+             uphill task, SPEC 10.3)",
+        )
+        .range(0.0, 1e9),
+        ParamDecl::string(
+            "return_mode",
+            "sum",
+            "Regression target R of an episode: sum (Σ γ^l r_l, Schema 1) or mean (Eq. 29's form, = AR)",
+        ),
+        ParamDecl::double("gamma", d.learning.gamma, "Discount γ of the return, (0, 1]").range(1e-6, 1.0),
+        ParamDecl::integer(
+            "gar_window",
+            -1,
+            "GAR over the last N evaluations; 0 = over all history (paper); -1 = the preset's (stepping: 10, \
+             paper: all history)",
+        )
+        .int_range(-1, 1_000_000),
+        ParamDecl::integer(
+            "episodes_per_evaluation",
+            d.learning.episodes_per_evaluation as i64,
+            "Episodes per evaluated θ; the AR > GAR test uses their mean AR (paper: 1)",
+        )
+        .int_range(1, 10_000),
+        ParamDecl::integer(
+            "min_episodes",
+            d.learning.min_episodes as i64,
+            "No θ update before this many episodes are in the eNAC statistics (≥ 10 = parameters + 1)",
+        )
+        .int_range((N_THETA + 1) as i64, 1_000_000),
+        ParamDecl::integer(
+            "max_consecutive_failures",
+            d.learning.max_consecutive_failures as i64,
+            "K: converged after K consecutive evaluations that fail AR > GAR (θ frozen from then on)",
+        )
+        .int_range(1, 1_000_000),
+        ParamDecl::integer(
+            "max_episodes",
+            d.learning.max_episodes as i64,
+            "Cap on learning episodes; θ is frozen once it is reached",
+        )
+        .int_range(1, 100_000_000),
+        ParamDecl::double(
+            "forgetting",
+            d.learning.forgetting,
+            "eNAC statistics × λ before each new evaluation; 1 = all history (paper)",
+        )
+        .range(0.0, 1.0),
+        ParamDecl::double_array(
+            "sigma_feedback",
+            &d.actor.sigma_feedback,
+            "Exploration σ of the feedback terms U_E1, U_F1, U_E2, U_F2, U_E3, U_F3, drawn every control step \
+             (6 values, or 1 for all; paper 0.02)",
+        )
+        .range(0.0, 10.0),
+        ParamDecl::double_array(
+            "sigma_posture",
+            &d.actor.sigma_posture,
+            "Exploration σ of the posture terms U_p1 (knee), U_p2 (ankle), drawn once per episode (2 values, or \
+             1 for both; paper 0.05)",
+        )
+        .range(0.0, 10.0),
+        ParamDecl::double(
+            "omega_down_hz",
+            d.cpg.hopf.omega_down_hz,
+            "Hopf ω_down, Hz (ω_up = 5·ω_down); 1.2 Hz = 0.5 s CPG period (not in the paper, SPEC 10.1)",
+        )
+        .range(0.01, 20.0),
+        ParamDecl::double(
+            "output_strength",
+            d.cpg.output_strength,
+            "T of Eq. 9, rad of joint offset per unit of motorneuron output (not in the paper, SPEC 10.1)",
+        )
+        .range(0.0, 5.0),
+        ParamDecl::double(
+            "knee_gain",
+            0.5,
+            "Gain of the swing-half knee channel, rad per unit (preset stepping only; the paper's knee has none)",
+        )
+        .range(0.0, 5.0),
+        ParamDecl::bool(
+            "use_sim_time",
+            false,
+            "Take node time (log stamps) from /clock. Answers are stamped with their sample's stamp either way.",
+        ),
+    ]
+}
+
+fn param_err(name: &str, msg: impl std::fmt::Display) -> KitError {
+    KitError::Param(format!("parameter '{name}': {msg}"))
+}
+
+/// 1 value broadcast to `N`, or exactly `N` values.
+fn per_term<const N: usize>(p: &Params, name: &str) -> Result<[f64; N], KitError> {
+    match p.double_array(name) {
+        [v] => Ok([*v; N]),
+        v if v.len() == N => Ok(v.try_into().expect("length checked")),
+        v => Err(param_err(name, format!("{} values given, expected {N} (or 1 for all)", v.len()))),
+    }
+}
+
+/// Builds the configuration from validated parameters; a bad combination is a
+/// one-line error naming the parameter.
+pub fn node_config(p: &Params) -> Result<NodeConfig, KitError> {
+    let mut c = match p.string("preset") {
+        "stepping" => LearnerConfig::default(),
+        "paper" => LearnerConfig::paper(),
+        other => return Err(param_err("preset", format!("{other:?} is not a preset (allowed: stepping, paper)"))),
+    };
+    let theta = p.double_array("theta_init");
+    c.actor.initial_theta = theta.try_into().map_err(|_| {
+        param_err("theta_init", format!("{} values given, expected {N_THETA} ([θ1..θ6, θp1, θp2, θ9])", theta.len()))
+    })?;
+    c.actor.sigma_feedback = per_term::<6>(p, "sigma_feedback")?;
+    c.actor.sigma_posture = per_term::<2>(p, "sigma_posture")?;
+
+    let l = &mut c.learning;
+    let (epsilon, alpha, cap) = (p.double("step_epsilon"), p.double("step_alpha"), p.double("step_cap"));
+    let rule = match (p.string("step_rule"), &l.step) {
+        ("", StepRule::Normalised { .. }) | ("normalised", _) => "normalised",
+        ("", StepRule::Alpha { .. }) | ("alpha", _) => "alpha",
+        ("", StepRule::Capped { .. }) | ("capped", _) => "capped",
+        (other, _) => {
+            return Err(param_err(
+                "step_rule",
+                format!("{other:?} is not a step rule (allowed: '' for the preset's, normalised, alpha, capped)"),
+            ));
+        }
+    };
+    l.step = match rule {
+        "normalised" => StepRule::Normalised { epsilon },
+        "alpha" => StepRule::Alpha { alpha },
+        _ => StepRule::Capped { alpha, cap },
+    };
+    l.step_decay = Some(p.double("step_decay")).filter(|k| *k > 0.0);
+    l.return_kind = match p.string("return_mode") {
+        "sum" => ReturnKind::Sum,
+        "mean" => ReturnKind::Mean,
+        other => return Err(param_err("return_mode", format!("{other:?} is not a return mode (allowed: sum, mean)"))),
+    };
+    l.gamma = p.double("gamma");
+    match p.integer("gar_window") {
+        -1 => {}
+        0 => l.gar_window = None,
+        n => l.gar_window = Some(n as u32),
+    }
+    l.episodes_per_evaluation = p.integer("episodes_per_evaluation") as u32;
+    l.min_episodes = p.integer("min_episodes") as u32;
+    l.max_consecutive_failures = p.integer("max_consecutive_failures") as u32;
+    l.max_episodes = p.integer("max_episodes") as u32;
+    l.forgetting = p.double("forgetting");
+
+    c.cpg.hopf.omega_down_hz = p.double("omega_down_hz");
+    c.cpg.output_strength = p.double("output_strength");
+    if let KneeChannel::SwingHalf { gain } = &mut c.cpg.knee {
+        *gain = p.double("knee_gain");
+    }
+    c.validate().map_err(|e| KitError::Param(e.to_string()))?;
+
+    let seed = p.integer("seed") as u64;
+    let run_dir = match p.string("run_dir") {
+        "" => PathBuf::from("bags").join(format!("seed{seed}")),
+        dir => PathBuf::from(dir),
+    };
+    Ok(NodeConfig { learner: c, seed, run_dir })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use toddler_kit::args::RosArgs;
+    use toddler_learner::config::{Directions, FastHalf};
+
+    fn config(args: &[&str]) -> Result<NodeConfig, KitError> {
+        let mut all = vec!["--ros-args"];
+        for a in args {
+            all.extend(["-p", a]);
+        }
+        let params = Params::resolve(decls(), "/learner", &RosArgs::parse(all)?)?;
+        node_config(&params)
+    }
+
+    #[test]
+    fn defaults_are_the_stepping_preset() {
+        let c = config(&[]).unwrap();
+        assert_eq!(c.learner, LearnerConfig::default());
+        assert_eq!(c.seed, 1);
+        assert_eq!(c.run_dir, PathBuf::from("bags/seed1"));
+    }
+
+    #[test]
+    fn paper_preset_alone_is_the_paper() {
+        let c = config(&["preset:=paper"]).unwrap();
+        assert_eq!(c.learner, LearnerConfig::paper());
+        assert_eq!(c.learner.cpg.hopf.fast_half, FastHalf::Printed);
+        assert_eq!(c.learner.cpg.directions, Directions::PaperA2);
+    }
+
+    #[test]
+    fn every_parameter_reaches_its_field() {
+        let c = config(&[
+            "seed:=7",
+            "run_dir:=/tmp/r",
+            "theta_init:=[1, 2, 3, 4, 5, 6, 7, 8, 9]",
+            "step_rule:=capped",
+            "step_alpha:=0.2",
+            "step_cap:=0.1",
+            "step_decay:=50",
+            "return_mode:=mean",
+            "gamma:=0.99",
+            "gar_window:=0",
+            "episodes_per_evaluation:=3",
+            "min_episodes:=12",
+            "max_consecutive_failures:=5",
+            "max_episodes:=40",
+            "forgetting:=0.9",
+            "sigma_feedback:=[0.01]",
+            "sigma_posture:=[0.03, 0.04]",
+            "omega_down_hz:=1.0",
+            "output_strength:=0.25",
+            "knee_gain:=0.6",
+        ])
+        .unwrap();
+        assert_eq!((c.seed, c.run_dir), (7, PathBuf::from("/tmp/r")));
+        let (a, l, p) = (&c.learner.actor, &c.learner.learning, &c.learner.cpg);
+        assert_eq!(a.initial_theta, [1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0]);
+        assert_eq!(a.sigma_feedback, [0.01; 6]);
+        assert_eq!(a.sigma_posture, [0.03, 0.04]);
+        assert_eq!(l.step, StepRule::Capped { alpha: 0.2, cap: 0.1 });
+        assert_eq!(l.step_decay, Some(50.0));
+        assert_eq!(l.return_kind, ReturnKind::Mean);
+        assert_eq!(l.gamma, 0.99);
+        assert_eq!(l.gar_window, None);
+        assert_eq!((l.episodes_per_evaluation, l.min_episodes), (3, 12));
+        assert_eq!((l.max_consecutive_failures, l.max_episodes), (5, 40));
+        assert_eq!(l.forgetting, 0.9);
+        assert_eq!((p.hopf.omega_down_hz, p.output_strength), (1.0, 0.25));
+        assert_eq!(p.knee, KneeChannel::SwingHalf { gain: 0.6 });
+
+        let c = config(&["preset:=paper", "step_rule:=normalised", "step_epsilon:=0.3", "gar_window:=7"]).unwrap();
+        assert_eq!(c.learner.learning.step, StepRule::Normalised { epsilon: 0.3 });
+        assert_eq!(c.learner.learning.gar_window, Some(7));
+        assert_eq!(c.learner.cpg.knee, KneeChannel::PaperSum, "knee_gain does not touch the paper's knee");
+        let c = config(&["preset:=paper", "step_alpha:=0.02"]).unwrap();
+        assert_eq!(c.learner.learning.step, StepRule::Alpha { alpha: 0.02 });
+    }
+
+    #[test]
+    fn bad_values_are_one_line_errors_naming_the_parameter() {
+        for (arg, name) in [
+            ("preset:=walking", "'preset'"),
+            ("theta_init:=[1, 2]", "'theta_init'"),
+            ("theta_init:=[0, 0, 0, 0, 300, 3, 0, 0, 0]", "'theta_init'"),
+            ("step_rule:=fast", "'step_rule'"),
+            ("return_mode:=median", "'return_mode'"),
+            ("sigma_feedback:=[0.1, 0.2]", "'sigma_feedback'"),
+            ("min_episodes:=5", "'min_episodes'"),
+            ("gar_window:=-2", "'gar_window'"),
+            ("seed:=-1", "'seed'"),
+            ("sede:=1", "'sede'"),
+        ] {
+            let e = config(&[arg]).unwrap_err();
+            let msg = e.to_string();
+            assert!(matches!(e, KitError::Param(_)), "{arg}: {msg}");
+            assert!(msg.contains(name) && !msg.contains('\n'), "{arg}: {msg}");
+        }
+    }
+}
