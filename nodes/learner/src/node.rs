@@ -530,3 +530,282 @@ pub fn policy_msg(d: &PolicyDecision, stamp: Time) -> PolicyUpdate {
         converged: d.converged,
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::path::Path;
+    use toddler_learner::{JOINT_NAMES, LearnerConfig, SensorInput};
+    use toddler_msgs::ros::Quaternion;
+
+    const SEED: u64 = 3;
+    const MS10: u64 = 10_000_000;
+
+    fn cfg(dir: &Path) -> NodeConfig {
+        NodeConfig { learner: LearnerConfig::default(), seed: SEED, run_dir: dir.to_path_buf() }
+    }
+
+    fn start(dir: &Path) -> (LearnerNode, Option<PolicyUpdate>) {
+        LearnerNode::start(cfg(dir)).unwrap()
+    }
+
+    /// The three messages of step k and the `SensorInput` they stand for.
+    fn sample(k: u64) -> (JointState, Imu, FootPressure, SensorInput) {
+        let stamp = Time::from_nanos(k * MS10);
+        let x = k as f64 * 0.01;
+        let input = SensorInput {
+            hip_pitch: [-0.45 + x, -0.45 - x],
+            knee_pitch: [0.7 + x, 0.7],
+            ankle_pitch: [-0.35, -0.35 - x],
+            torso_pitch: 0.02 * (k as f64).sin(),
+            contact: [k % 3 != 0, true],
+        };
+        let mut position = vec![0.0; 12];
+        for leg in 0..2 {
+            position[6 * leg + 2] = input.hip_pitch[leg];
+            position[6 * leg + 3] = input.knee_pitch[leg];
+            position[6 * leg + 4] = input.ankle_pitch[leg];
+        }
+        let js = JointState {
+            header: Header::new(stamp, ""),
+            name: JOINT_NAMES.iter().rev().map(|n| n.to_string()).collect(),
+            position: position.into_iter().rev().collect(),
+            ..Default::default()
+        };
+        let (s, c) = (input.torso_pitch / 2.0).sin_cos();
+        let imu = Imu {
+            header: Header::new(stamp, "torso"),
+            orientation: Quaternion { x: 0.0, y: s, z: 0.0, w: c },
+            ..Default::default()
+        };
+        let feet = FootPressure {
+            header: Header::new(stamp, ""),
+            left_contact: input.contact[0],
+            right_contact: input.contact[1],
+            ..Default::default()
+        };
+        (js, imu, feet, input)
+    }
+
+    /// Feeds step k's three messages (imu first: arrival order is free).
+    fn feed(node: &mut LearnerNode, k: u64) -> Option<Answer> {
+        let (js, imu, feet, _) = sample(k);
+        assert!(node.on_sensor(Sensor::Imu(imu)).is_none());
+        assert!(node.on_sensor(Sensor::Feet(feet)).is_none());
+        node.on_sensor(Sensor::Joints(js))
+    }
+
+    fn event(phase: u8, episode: u32, steps: u32) -> EpisodeEvent {
+        let stamp = Time::from_nanos(steps.saturating_sub(1) as u64 * MS10);
+        EpisodeEvent { header: Header::new(stamp, ""), episode, phase, steps, ..Default::default() }
+    }
+
+    fn reward(episode: u32, step: u32) -> StepReward {
+        let r = 0.5 + 0.1 * step as f64;
+        StepReward { header: Header::new(Time::from_nanos(step as u64 * MS10), ""), episode, step, r, ..Default::default() }
+    }
+
+    fn bytes(p: &PolicyUpdate) -> Vec<u8> {
+        to_cdr(p)
+    }
+
+    /// Runs episode `e` of `steps` steps to its decision.
+    fn episode(node: &mut LearnerNode, e: u32, steps: u32) -> PolicyUpdate {
+        assert!(node.on_event(&event(EpisodeEvent::PHASE_START, e, 0)).unwrap().is_none());
+        for k in 0..steps {
+            feed(node, k as u64).expect("answered");
+            assert!(node.on_reward(&reward(e, k)).unwrap().is_none());
+        }
+        node.on_event(&event(EpisodeEvent::PHASE_END, e, steps)).unwrap().expect("decided")
+    }
+
+    #[test]
+    fn answers_each_stamp_once_and_repeats_from_cache() {
+        let dir = tempfile::tempdir().unwrap();
+        let (mut node, republish) = start(dir.path());
+        assert!(republish.is_none());
+        assert!(feed(&mut node, 0).is_none(), "before PHASE_START: not answered");
+        node.on_event(&event(EpisodeEvent::PHASE_START, 0, 0)).unwrap();
+        let a0 = feed(&mut node, 0).expect("answered after START (the sim's re-send)");
+        assert_eq!(a0.0.header.stamp, Time::from_nanos(0));
+        assert_eq!(a0.0.name, JOINT_NAMES.map(String::from).to_vec());
+        assert_eq!((a0.1.episode, a0.1.step, a0.1.header.stamp), (0, 0, Time::from_nanos(0)));
+        // One duplicate topic is not a re-send yet; the full set is, answered from cache.
+        let (js, imu, feet, _) = sample(0);
+        assert!(node.on_sensor(Sensor::Joints(js)).is_none());
+        assert!(node.on_sensor(Sensor::Imu(imu)).is_none());
+        assert_eq!(node.on_sensor(Sensor::Feet(feet)), Some(a0.clone()));
+        assert_eq!(feed(&mut node, 0), Some(a0.clone()));
+        let a1 = feed(&mut node, 1).expect("next step");
+        assert!(feed(&mut node, 0).is_none(), "older than the last answered stamp");
+        assert_eq!(feed(&mut node, 1), Some(a1.clone()));
+        let s = node.stats();
+        assert_eq!((s.answered, s.repeated, s.stale, s.outside_episode), (2, 3, 3, 3));
+
+        // The duplicates did not advance anything: the same as the library driven directly.
+        let mut reference = Learner::new(LearnerConfig::default(), SEED).unwrap();
+        reference.begin_episode(0);
+        for (k, a) in [(0, &a0), (1, &a1)] {
+            let (cmd, snap) = reference.on_sensors(&sample(k).3);
+            assert_eq!(a.0.position, cmd.positions.to_vec());
+            assert_eq!(a.1, cpg_msg(&snap, Time::from_nanos(k * MS10)));
+        }
+    }
+
+    #[test]
+    fn samples_out_of_sequence_are_not_answered() {
+        let dir = tempfile::tempdir().unwrap();
+        let (mut node, _) = start(dir.path());
+        node.on_event(&event(EpisodeEvent::PHASE_START, 0, 0)).unwrap();
+        // Joined an episode under way (a restart mid-episode): step 5 first.
+        assert!(feed(&mut node, 5).is_none());
+        assert_eq!(node.stats().refused, 1);
+        // A sample without the learner's joints is refused too.
+        node.on_event(&event(EpisodeEvent::PHASE_ABORT, 0, 0)).unwrap();
+        node.on_event(&event(EpisodeEvent::PHASE_START, 0, 0)).unwrap();
+        let (mut js, imu, feet, _) = sample(0);
+        let i = js.name.iter().position(|n| n == "LHipPitch").unwrap();
+        js.name[i] = "Other".into();
+        assert!(node.on_sample(0, &js, &imu, &feet).is_none());
+        assert_eq!(node.stats().refused, 2);
+    }
+
+    #[test]
+    fn decides_once_all_rewards_are_in_and_checkpoints() {
+        let dir = tempfile::tempdir().unwrap();
+        let (mut node, _) = start(dir.path());
+        node.on_event(&event(EpisodeEvent::PHASE_START, 0, 0)).unwrap();
+        for k in 0..3 {
+            feed(&mut node, k).unwrap();
+        }
+        // Out of order, duplicated, another episode's: each step counts once, in order.
+        for r in [reward(0, 2), reward(0, 0), reward(0, 0), reward(7, 1), reward(0, 2)] {
+            assert!(node.on_reward(&r).unwrap().is_none());
+        }
+        assert!(node.on_event(&event(EpisodeEvent::PHASE_END, 0, 3)).unwrap().is_none(), "reward of step 1 missing");
+        assert!(!checkpoint::path(dir.path()).exists());
+        let p = node.on_reward(&reward(0, 1)).unwrap().expect("decided");
+        assert_eq!((p.episode, p.header.stamp), (0, Time::from_nanos(2 * MS10)), "stamp of the last sample");
+        assert_eq!(p.reason, "too_few_episodes");
+        assert!(!p.accepted);
+        assert!((p.ar - (0.5 + 0.6 + 0.7) / 3.0).abs() < 1e-12, "{}", p.ar);
+        assert_eq!(p.theta, LearnerConfig::default().actor.initial_theta.to_vec());
+        assert!(checkpoint::path(dir.path()).exists());
+        assert_eq!(node.stats().rewards, 3);
+        // Late copies change nothing; the last sample is still answered from cache.
+        assert!(node.on_reward(&reward(0, 1)).unwrap().is_none());
+        assert!(feed(&mut node, 2).is_some());
+        assert!(feed(&mut node, 3).is_none(), "beyond the episode's steps");
+        assert!(node.learner().theta() == &LearnerConfig::default().actor.initial_theta);
+    }
+
+    #[test]
+    fn restart_repeats_the_decision_and_never_learns_twice() {
+        let dir = tempfile::tempdir().unwrap();
+        let (mut node, _) = start(dir.path());
+        episode(&mut node, 0, 4);
+        let p1 = episode(&mut node, 1, 5);
+        let file = fs_read(dir.path());
+        drop(node);
+
+        let (mut node, republish) = start(dir.path());
+        assert_eq!(bytes(&republish.expect("re-published at start")), bytes(&p1));
+        assert_eq!(node.last_decided(), Some(1));
+        // The transient-local replay of old events: nothing is learned again.
+        for (phase, e, steps) in [(EpisodeEvent::PHASE_START, 0, 0), (EpisodeEvent::PHASE_END, 0, 4)] {
+            assert!(node.on_event(&event(phase, e, steps)).unwrap().is_none());
+        }
+        let again = node.on_event(&event(EpisodeEvent::PHASE_START, 1, 0)).unwrap().expect("decision repeated");
+        assert_eq!(bytes(&again), bytes(&p1));
+        let again = node.on_event(&event(EpisodeEvent::PHASE_END, 1, 5)).unwrap().expect("decision repeated");
+        assert_eq!(bytes(&again), bytes(&p1));
+        assert!(node.on_reward(&reward(1, 0)).unwrap().is_none());
+        assert_eq!(fs_read(dir.path()), file, "checkpoint untouched");
+        assert_eq!(node.stats().replayed_events, 4);
+        assert!(feed(&mut node, 0).is_none(), "no episode open");
+
+        // The next episode learns as usual, its stamps starting at 0 again.
+        let p2 = episode(&mut node, 2, 3);
+        assert_eq!(p2.episode, 2);
+        assert_ne!(fs_read(dir.path()), file);
+    }
+
+    #[test]
+    fn rerun_of_a_decided_episode_steps_with_the_mean_policy() {
+        let dir = tempfile::tempdir().unwrap();
+        let (mut node, _) = start(dir.path());
+        let p = episode(&mut node, 0, 3);
+        let file = fs_read(dir.path());
+        // The supervisor retries episode 0 (it missed the decision).
+        let again = node.on_event(&event(EpisodeEvent::PHASE_START, 0, 0)).unwrap().expect("decision repeated");
+        assert_eq!(bytes(&again), bytes(&p));
+        let a = feed(&mut node, 0).expect("the re-run can step");
+        assert_eq!((a.1.episode, a.1.step), (0, 0));
+        assert_eq!(a.1.u_posture, [0.0, 0.0], "mean policy: θp = 0, no exploration");
+        assert!(node.on_reward(&reward(0, 0)).unwrap().is_none());
+        assert!(node.on_event(&event(EpisodeEvent::PHASE_END, 0, 1)).unwrap().is_some());
+        assert!(feed(&mut node, 1).is_none(), "stream closed");
+        assert_eq!(fs_read(dir.path()), file, "nothing learned twice");
+    }
+
+    #[test]
+    fn abort_discards_the_episode() {
+        let dir = tempfile::tempdir().unwrap();
+        let (mut node, _) = start(dir.path());
+        node.on_event(&event(EpisodeEvent::PHASE_START, 0, 0)).unwrap();
+        feed(&mut node, 0).unwrap();
+        node.on_reward(&reward(0, 0)).unwrap();
+        assert!(node.on_event(&event(EpisodeEvent::PHASE_ABORT, 0, 0)).unwrap().is_none());
+        assert!(feed(&mut node, 1).is_none());
+        assert!(node.on_event(&event(EpisodeEvent::PHASE_END, 0, 1)).unwrap().is_none(), "END after ABORT: ignored");
+        assert!(!checkpoint::path(dir.path()).exists());
+        // The retry, same index, from step 0.
+        let p = episode(&mut node, 0, 2);
+        assert!((p.ar - 0.55).abs() < 1e-12, "only the retry's rewards: {}", p.ar);
+    }
+
+    #[test]
+    fn duplicate_start_is_harmless_and_a_new_start_drops_the_open_episode() {
+        let dir = tempfile::tempdir().unwrap();
+        let (mut node, _) = start(dir.path());
+        node.on_event(&event(EpisodeEvent::PHASE_START, 0, 0)).unwrap();
+        node.on_event(&event(EpisodeEvent::PHASE_START, 0, 0)).unwrap();
+        let a = feed(&mut node, 0).unwrap();
+        let mut reference = Learner::new(LearnerConfig::default(), SEED).unwrap();
+        reference.begin_episode(0);
+        assert_eq!(a.0.position, reference.on_sensors(&sample(0).3).0.positions.to_vec(), "one begin_episode");
+        node.on_event(&event(EpisodeEvent::PHASE_START, 1, 0)).unwrap();
+        assert!(node.on_reward(&reward(0, 0)).unwrap().is_none());
+        assert!(feed(&mut node, 0).is_some(), "episode 1 from its step 0");
+        assert!(node.on_reward(&reward(1, 0)).unwrap().is_none());
+        let p = node.on_event(&event(EpisodeEvent::PHASE_END, 1, 1)).unwrap().unwrap();
+        assert_eq!(p.episode, 1);
+    }
+
+    #[test]
+    fn mismatched_or_corrupt_checkpoint_is_an_error_naming_the_file() {
+        let dir = tempfile::tempdir().unwrap();
+        let (mut node, _) = start(dir.path());
+        episode(&mut node, 0, 2);
+        let path = checkpoint::path(dir.path()).display().to_string();
+        let e = LearnerNode::start(NodeConfig { seed: SEED + 1, ..cfg(dir.path()) }).err().unwrap();
+        assert!(e.contains(&path) && e.contains("seed"), "{e}");
+        let other = NodeConfig { learner: LearnerConfig::paper(), ..cfg(dir.path()) };
+        let e = LearnerNode::start(other).err().unwrap();
+        assert!(e.contains(&path) && e.contains("different configuration"), "{e}");
+        std::fs::write(checkpoint::path(dir.path()), b"{}\n{}").unwrap();
+        let e = LearnerNode::start(cfg(dir.path())).err().unwrap();
+        assert!(e.contains(&path) && !e.contains('\n'), "{e}");
+    }
+
+    #[test]
+    fn hex_round_trips() {
+        let b: Vec<u8> = (0..=255).collect();
+        assert_eq!(unhex(&hex(&b)).unwrap(), b);
+        assert!(unhex("abc").is_none() && unhex("zz").is_none());
+    }
+
+    fn fs_read(dir: &Path) -> Vec<u8> {
+        std::fs::read(checkpoint::path(dir)).unwrap()
+    }
+}
