@@ -86,8 +86,12 @@ impl Default for SimConfig {
 }
 
 impl SimConfig {
-    /// Physics steps per control period (checks that `physics_dt` divides `control_period`).
+    /// Physics steps per control period; checks that `physics_dt` divides `control_period` and
+    /// that there is at least one solver iteration.
     pub fn steps_per_control(&self) -> Result<usize, String> {
+        if self.solver_iterations == 0 {
+            return Err("solver_iterations must be at least 1".to_string());
+        }
         let n = (self.control_period / self.physics_dt).round();
         if n.is_nan() || n < 1.0 || (n * self.physics_dt - self.control_period).abs() > 1e-9 {
             return Err(format!(

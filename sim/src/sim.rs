@@ -206,7 +206,8 @@ impl NaoSim {
         self.ticks as f64 * self.cfg.control_period
     }
 
-    /// The sample taken at the end of the last control period (or at reset).
+    /// The sample taken at the end of the last control period, or at reset (then: no contact
+    /// forces yet, since no physics step has run).
     pub fn sensors(&self) -> &Sensors {
         &self.sensors
     }
@@ -231,11 +232,6 @@ impl NaoSim {
             .filter_map(|b| b.inertial)
             .map(|i| i.mass)
             .sum()
-    }
-
-    /// Number of rigid bodies and of simulated joints (for reports).
-    pub fn size(&self) -> (usize, usize) {
-        (self.layout.bodies.len(), self.layout.active_joints.len())
     }
 
     pub fn config(&self) -> &SimConfig {
