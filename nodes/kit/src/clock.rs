@@ -19,18 +19,23 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use ros2_client::Subscription;
 use toddler_msgs::ros::{Clock, Time};
 
-/// The newest time a node knows, readable from any thread (the rosout logger
-/// stamps log records with it). Nanoseconds since the epoch (wall) or since
-/// sim start.
+/// The node's time, readable from any thread (the rosout logger stamps log
+/// records with it): the system time for a wall clock, else the newest
+/// `/clock` value received.
 #[derive(Clone, Debug, Default)]
-pub struct SharedTime(Arc<AtomicU64>);
+pub struct SharedTime(Option<Arc<AtomicU64>>);
 
 impl SharedTime {
     pub fn get(&self) -> Time {
-        Time::from_nanos(self.0.load(Ordering::Relaxed))
+        match &self.0 {
+            None => wall_now(),
+            Some(ns) => Time::from_nanos(ns.load(Ordering::Relaxed)),
+        }
     }
     fn set(&self, t: Time) {
-        self.0.store(t.as_nanos(), Ordering::Relaxed);
+        if let Some(ns) = &self.0 {
+            ns.store(t.as_nanos(), Ordering::Relaxed);
+        }
     }
 }
 
@@ -43,14 +48,12 @@ pub struct NodeClock {
 impl NodeClock {
     /// System time.
     pub fn wall() -> Self {
-        let c = NodeClock { sim: None, latest: SharedTime::default() };
-        c.latest.set(wall_now());
-        c
+        NodeClock { sim: None, latest: SharedTime(None) }
     }
 
     /// Sim time from a `/clock` subscription.
     pub fn sim(clock: Subscription<Clock>) -> Self {
-        NodeClock { sim: Some(clock), latest: SharedTime::default() }
+        NodeClock { sim: Some(clock), latest: SharedTime(Some(Arc::default())) }
     }
 
     pub fn is_sim(&self) -> bool {
@@ -61,11 +64,7 @@ impl NodeClock {
     /// (never goes backwards within one episode's clock stream).
     pub fn now(&self) -> Time {
         match &self.sim {
-            None => {
-                let t = wall_now();
-                self.latest.set(t.clone());
-                t
-            }
+            None => wall_now(),
             Some(sub) => {
                 while let Ok(Some((msg, _))) = sub.take() {
                     self.latest.set(msg.clock);
@@ -75,7 +74,8 @@ impl NodeClock {
         }
     }
 
-    /// A handle that follows this clock (updated whenever `now()` runs).
+    /// A handle that follows this clock (in sim mode it advances whenever
+    /// `now()` drains `/clock`).
     pub fn shared(&self) -> SharedTime {
         self.latest.clone()
     }
