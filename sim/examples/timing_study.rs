@@ -200,4 +200,13 @@ fn main() {
         line += &format!(" | {us:.1} {:.1}", dt_ms * 1e3 / us);
         println!("{line}");
     }
+    let mut sim = NaoSim::from_urdf_str(NaoSim::default_urdf(), base).unwrap();
+    let t0 = std::time::Instant::now();
+    for k in 0..1000 {
+        sim.reset(0.001 * (k % 80) as f64, 1.0);
+    }
+    println!(
+        "reset (world rebuild + first sample): {:.1} µs",
+        t0.elapsed().as_secs_f64() * 1e3
+    );
 }
