@@ -82,3 +82,9 @@ fn limits_hold_when_the_servos_go_limp() {
     );
     assert!(worst < 0.03, "limit violated by {worst} rad");
 }
+
+#[test]
+fn simulator_can_move_to_another_thread() {
+    fn send<T: Send>(_: &T) {}
+    send(&sim());
+}
