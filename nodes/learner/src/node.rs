@@ -96,7 +96,7 @@ fn hex(bytes: &[u8]) -> String {
 }
 
 fn unhex(s: &str) -> Option<Vec<u8>> {
-    if s.len() % 2 != 0 {
+    if !s.len().is_multiple_of(2) {
         return None;
     }
     (0..s.len()).step_by(2).map(|i| u8::from_str_radix(s.get(i..i + 2)?, 16).ok()).collect()
@@ -558,7 +558,7 @@ mod tests {
             knee_pitch: [0.7 + x, 0.7],
             ankle_pitch: [-0.35, -0.35 - x],
             torso_pitch: 0.02 * (k as f64).sin(),
-            contact: [k % 3 != 0, true],
+            contact: [!k.is_multiple_of(3), true],
         };
         let mut position = vec![0.0; 12];
         for leg in 0..2 {

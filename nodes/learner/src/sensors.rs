@@ -16,8 +16,8 @@ pub const ANKLE_PITCH: [&str; 2] = ["LAnklePitch", "RAnklePitch"];
 /// sign of NAOqi's AngleY.
 pub fn torso_pitch(q: &Quaternion) -> f64 {
     let n = (q.x * q.x + q.y * q.y + q.z * q.z + q.w * q.w).sqrt();
-    if !(n > 0.0) {
-        return 0.0;
+    if n.is_nan() || n == 0.0 {
+        return 0.0; // no orientation: no lean
     }
     (2.0 * (q.w * q.y - q.z * q.x) / (n * n)).clamp(-1.0, 1.0).asin()
 }
