@@ -1,6 +1,6 @@
 //! Checkpoints: the learner's whole state (configuration, seed, RNG stream position,
 //! θ, eNAC statistics, update-rule history and counters, CPG state, the open episode
-//! if any) in `<run_dir>/learner_checkpoint.json`.
+//! if any, and the driving node's opaque annex) in `<run_dir>/learner_checkpoint.json`.
 //!
 //! Format: a one-line JSON header `{"format":"toddler_learner checkpoint","version":1,
 //! "sha256":"<hex>"}`, a newline, then the state as JSON. The SHA-256 covers the
