@@ -174,11 +174,13 @@ impl SensorRig {
         self.sums = [FootSum::default(); 2];
         self.steps = 0;
         self.prev_accel_velocity = DVec3::ZERO;
-        self.distance_origin = world
-            .ground_frame
-            .inverse()
-            .point(link_pose(world, layout, self.torso).pos)
-            .x;
+        self.set_distance_origin(world, layout);
+    }
+
+    /// Walked distance counts from the torso's current position.
+    pub fn set_distance_origin(&mut self, world: &World, layout: &Layout) {
+        let torso = link_pose(world, layout, self.torso).pos;
+        self.distance_origin = world.ground_frame.inverse().point(torso).x;
     }
 
     /// Adds the contact forces of the physics step just taken.

@@ -31,6 +31,8 @@ pub struct NaoSim {
     rig: SensorRig,
     steps_per_control: usize,
     ticks: u64,
+    /// Physics steps since the simulator was built (all episodes).
+    physics_steps: u64,
     sensors: Sensors,
     /// Angle of every URDF joint at the last sample, for the transforms.
     angles: Vec<f64>,
@@ -113,6 +115,7 @@ impl NaoSim {
             rig,
             steps_per_control,
             ticks: 0,
+            physics_steps: 0,
             sensors: fresh.sensors,
             angles: fresh.angles,
             step_times_us: None,
@@ -183,6 +186,7 @@ impl NaoSim {
             }
             self.rig.accumulate(&self.world, self.cfg.physics_dt);
         }
+        self.physics_steps += self.steps_per_control as u64;
         self.ticks += 1;
         self.take_sample();
     }
@@ -201,7 +205,22 @@ impl NaoSim {
         );
     }
 
-    /// Simulated time since reset, s.
+    /// Makes the current state the episode start without touching the physics: time and walked
+    /// distance restart at 0 (e.g. after letting the robot settle following `reset`). The
+    /// current sample is relabelled accordingly.
+    pub fn restart_clock(&mut self) {
+        self.ticks = 0;
+        self.rig.set_distance_origin(&self.world, &self.layout);
+        self.sensors.time = 0.0;
+        self.sensors.truth.distance = 0.0;
+    }
+
+    /// Physics steps taken since the simulator was built (over all episodes).
+    pub fn physics_steps(&self) -> u64 {
+        self.physics_steps
+    }
+
+    /// Simulated time since reset (or `restart_clock`), s.
     pub fn time(&self) -> f64 {
         self.ticks as f64 * self.cfg.control_period
     }
