@@ -5,6 +5,8 @@
 //! limit). Targets are clamped to the URDF limits by `CommandFilter` before they arrive here.
 //! A joint with `<mimic>` (RHipYawPitch) is driven with its leader's target, as NAOqi drives the
 //! single HipYawPitch motor from LHipYawPitch; its own commanded value is stored but unused.
+//! With `SimConfig::mimic_constraint` the follower has no motor at all (a DoF coupling moves it)
+//! and reports 0 effort.
 
 use crate::config::SimConfig;
 use crate::frame::Frame;
