@@ -42,7 +42,7 @@ while (($#)); do
     --episodes) is_uint "$val" && ((val > 0)) || die "--episodes needs a positive integer, got '$val'"; EPISODES="$val"; shift ;;
     --episode-secs) is_num "$val" && awk "BEGIN{exit !($val > 0 && $val <= 3600)}" || die "--episode-secs needs a number in (0, 3600], got '$val'"; SECS="$val"; shift ;;
     --slope) is_num "$val" && awk "BEGIN{exit !($val >= -0.5 && $val <= 0.5)}" || die "--slope needs a number of radians in [-0.5, 0.5], got '$val'"; SLOPES="$val"; shift ;;
-    --slopes) [[ "$val" =~ ^[-+0-9.eE,:\ ]+$ ]] || die "--slopes needs a comma list or a:b:step of radians, got '$val'"; SLOPES="$val"; shift ;;
+    --slopes) [[ "$val" =~ ^[-+0-9.eE,:]+$ ]] || die "--slopes needs a comma list or a:b:step of radians, got '$val'"; SLOPES="$val"; shift ;;
     --episodes-per-slope) is_uint "$val" || die "--episodes-per-slope needs a non-negative integer, got '$val'"; PER_SLOPE="$val"; shift ;;
     --theta)
       IFS=',' read -ra T <<< "$val"
@@ -92,7 +92,7 @@ args_for() {
     nao_sim) echo "" ;;
     learner) echo "-p seed:=$SEED -p run_dir:=$RUN_DIR${THETA:+ -p theta_init:=$THETA}" ;;
     stability_indicator) echo "" ;;
-    supervisor) echo "-p seed:=$SEED -p run_id:=$RUN_ID -p bags_dir:=$BAGS -p episodes:=$EPISODES -p episode_secs:=$SECS -p slopes:=$SLOPES -p episodes_per_slope:=$PER_SLOPE -p record:=$RECORD" ;;
+    supervisor) echo "-p seed:=$SEED -p run_id:=$RUN_ID -p bags_dir:=$BAGS -p episodes:=$EPISODES -p episode_secs:=$SECS -p slopes:=\"$SLOPES\" -p episodes_per_slope:=$PER_SLOPE -p record:=$RECORD" ;;
   esac
 }
 

@@ -18,6 +18,8 @@ pub enum CdrError {
     Decode(#[from] cdr_encoding::Error),
     #[error("{0} trailing bytes after the message")]
     Trailing(usize),
+    #[error("no message type {0} in toddler_msgs")]
+    UnknownType(String),
 }
 
 /// Serialises `value` with the encapsulation header.
@@ -26,6 +28,18 @@ pub fn to_cdr<T: Serialize>(value: &T) -> Vec<u8> {
     cdr_encoding::to_writer::<T, LittleEndian, _>(&mut out, value)
         .expect("serialising into a Vec cannot fail for plain message structs");
     out
+}
+
+/// Length of the `T` message at the start of `payload`, header included.
+pub fn message_len<T: DeserializeOwned>(payload: &[u8]) -> Result<usize, CdrError> {
+    if payload.len() < 4 {
+        return Err(CdrError::TooShort(payload.len()));
+    }
+    if payload[..2] != CDR_LE_HEADER[..2] {
+        return Err(CdrError::Encapsulation([payload[0], payload[1]]));
+    }
+    let (_, used) = cdr_encoding::from_bytes::<T, LittleEndian>(&payload[4..])?;
+    Ok(4 + used)
 }
 
 /// Parses a payload written by [`to_cdr`] (or any ROS 2 peer). Up to 3 bytes

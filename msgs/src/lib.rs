@@ -16,14 +16,36 @@ mod toddler;
 pub use message::{RosMessage, RosType};
 pub use toddler::*;
 
+/// Calls `$m!` with every message type of this crate (one list for all
+/// per-type dispatch).
+macro_rules! with_all_types {
+    ($m:ident) => {
+        $m![
+            ros::Time, ros::Header, ros::StringMsg, ros::JointState, ros::Imu, ros::Vector3, ros::Quaternion,
+            ros::Point, ros::Pose, ros::Transform, ros::TransformStamped, ros::TFMessage, ros::Clock,
+            FootPressure, GroundTruth, StepReward, EpisodeSummary, CpgState, EpisodeEvent, PolicyUpdate,
+            SimStatus, ResetRequest, ResetResponse
+        ]
+    };
+}
+
 /// Every message type defined in this crate, as `pkg/msg/Type`, with its
 /// field list as Rust sees it: for tests and tools that walk all types.
 pub fn all_types() -> Vec<(&'static str, Vec<(&'static str, String)>)> {
-    macro_rules! list { ($($t:ty),* $(,)?) => { vec![$((<$t>::TYPE_NAME, <$t>::fields())),*] } }
-    use ros::*;
-    list![
-        Time, Header, StringMsg, JointState, Imu, Vector3, Quaternion, Point, Pose, Transform,
-        TransformStamped, TFMessage, Clock, FootPressure, GroundTruth, StepReward, EpisodeSummary,
-        CpgState, EpisodeEvent, PolicyUpdate, SimStatus, ResetRequest, ResetResponse,
-    ]
+    macro_rules! list { ($($t:ty),*) => { vec![$((<$t>::TYPE_NAME, <$t>::fields())),*] } }
+    with_all_types!(list)
+}
+
+/// The length of the CDR message at the start of `payload` (encapsulation
+/// header included), for a payload of type `type_name` (`pkg/msg/Type`).
+/// DDS transports may pad a payload to a multiple of 4 bytes; this tells the
+/// message from the padding without re-encoding anything.
+pub fn cdr_message_len(type_name: &str, payload: &[u8]) -> Result<usize, cdr::CdrError> {
+    macro_rules! dispatch {
+        ($($t:ty),*) => {
+            $(if type_name == <$t>::TYPE_NAME { return cdr::message_len::<$t>(payload); })*
+        };
+    }
+    with_all_types!(dispatch);
+    Err(cdr::CdrError::UnknownType(type_name.to_string()))
 }

@@ -71,3 +71,14 @@ fn truncated_payload_is_an_error() {
     assert!(cdr::from_cdr::<Clock>(&bytes[..bytes.len() - 1]).is_err());
     assert!(cdr::from_cdr::<Clock>(&[0, 1]).is_err());
 }
+
+#[test]
+fn message_length_separates_a_message_from_transport_padding() {
+    let s = StringMsg { data: "abcde".into() };
+    let mut bytes = cdr::to_cdr(&s);
+    let n = bytes.len();
+    bytes.extend_from_slice(&[0, 0, 0]);
+    assert_eq!(toddler_msgs::cdr_message_len("std_msgs/msg/String", &bytes).unwrap(), n);
+    assert!(toddler_msgs::cdr_message_len("no/msg/Such", &bytes).is_err());
+    assert!(toddler_msgs::cdr_message_len("std_msgs/msg/String", &bytes[..6]).is_err());
+}

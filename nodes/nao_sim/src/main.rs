@@ -1,1 +1,154 @@
-fn main() {}
+//! The `nao_sim` node: the simulated NAO on ROS 2 topics, stepping in
+//! lockstep with the learner and the stability indicator (docs/protocol.md).
+
+use std::process::ExitCode;
+use std::time::{Duration, Instant};
+
+use ros2_client::Publisher;
+use toddler_kit::params::{ParamDecl, Params};
+use toddler_kit::waiter::Waiter;
+use toddler_kit::{Kit, KitError, qos};
+use toddler_msgs::{ResetRequest, ResetResponse, SimStatus};
+use toddler_nao_sim::stepper::Progress;
+use toddler_nao_sim::{StepMessages, Stepper};
+use toddler_sim::{NaoSim, SimConfig};
+
+fn decls() -> Vec<ParamDecl> {
+    let d = SimConfig::default();
+    vec![
+        ParamDecl::double("physics_dt", d.physics_dt, "Physics step, s; must divide control_period (see sim/README.md)").range(1e-4, 0.05),
+        ParamDecl::double("control_period", d.control_period, "Control period, s (NAOqi DCM: 10 ms)").range(1e-3, 0.1),
+        ParamDecl::integer("solver_iterations", d.solver_iterations as i64, "Rapier substeps per physics step").int_range(1, 64),
+        ParamDecl::integer("stabilization_iterations", d.stabilization_iterations as i64, "Rapier stabilisation iterations (0 removes the creep)").int_range(0, 16),
+        ParamDecl::double("kp", d.kp, "Servo stiffness, N m/rad").range(0.0, 1e5),
+        ParamDecl::double("kd", d.kd, "Servo damping, N m s/rad").range(0.0, 1e4),
+        ParamDecl::double("armature", d.armature, "Armature per joint DoF, kg m^2").range(0.0, 1.0),
+        ParamDecl::double("contact_threshold", d.contact_threshold, "Foot contact when its normal force exceeds this, N").range(0.0, 100.0),
+        ParamDecl::bool("mimic_constraint", d.mimic_constraint, "Couple RHipYawPitch to LHipYawPitch by a constraint (else: same target)"),
+        ParamDecl::string("urdf_file", "", "Robot model; empty = the built-in sim/urdf/nao.urdf"),
+        ParamDecl::double("settle_secs", 0.2, "StandInit simulated after each reset, before t = 0 (not published)").range(0.0, 10.0),
+        ParamDecl::double("resend_timeout", 0.05, "Wall-clock seconds before an unanswered sample is sent again").range(0.001, 60.0),
+        ParamDecl::integer("status_every", 100, "Publish sim_status every this many steps (and at episode end)").int_range(1, 1_000_000),
+    ]
+}
+
+fn sim_config(p: &Params) -> Result<SimConfig, KitError> {
+    let cfg = SimConfig {
+        physics_dt: p.double("physics_dt"),
+        control_period: p.double("control_period"),
+        solver_iterations: p.integer("solver_iterations") as usize,
+        stabilization_iterations: p.integer("stabilization_iterations") as usize,
+        kp: p.double("kp"),
+        kd: p.double("kd"),
+        armature: p.double("armature"),
+        contact_threshold: p.double("contact_threshold"),
+        mimic_constraint: p.bool("mimic_constraint"),
+        ..SimConfig::default()
+    };
+    let steps = cfg.control_period / cfg.physics_dt;
+    if (steps - steps.round()).abs() > 1e-9 {
+        return Err(KitError::Param(format!(
+            "parameter 'physics_dt': {} s does not divide control_period {} s",
+            cfg.physics_dt, cfg.control_period
+        )));
+    }
+    Ok(cfg)
+}
+
+struct Outputs {
+    clock: Publisher<toddler_msgs::ros::Clock>,
+    joint_states: Publisher<toddler_msgs::ros::JointState>,
+    imu: Publisher<toddler_msgs::ros::Imu>,
+    foot_pressure: Publisher<toddler_msgs::FootPressure>,
+    ground_truth: Publisher<toddler_msgs::GroundTruth>,
+    tf: Publisher<toddler_msgs::ros::TFMessage>,
+    status: Publisher<SimStatus>,
+}
+
+impl Outputs {
+    fn send(&self, m: &StepMessages) -> Result<(), KitError> {
+        let e = |what: &str, err: &dyn std::fmt::Display| KitError::Dds(format!("publish {what}: {err}"));
+        self.clock.publish(m.clock.clone()).map_err(|x| e("clock", &x))?;
+        self.joint_states.publish(m.joint_states.clone()).map_err(|x| e("joint_states", &x))?;
+        self.imu.publish(m.imu.clone()).map_err(|x| e("imu", &x))?;
+        self.foot_pressure.publish(m.foot_pressure.clone()).map_err(|x| e("foot_pressure", &x))?;
+        self.ground_truth.publish(m.ground_truth.clone()).map_err(|x| e("ground_truth", &x))?;
+        self.tf.publish(m.tf.clone()).map_err(|x| e("tf", &x))
+    }
+}
+
+fn main() -> ExitCode {
+    toddler_kit::run(|| {
+        let mut kit = Kit::from_env("nao_sim", decls())?;
+        let cfg = sim_config(kit.params())?;
+        let urdf = match kit.params().string("urdf_file") {
+            "" => NaoSim::default_urdf().to_string(),
+            path => std::fs::read_to_string(path)
+                .map_err(|e| KitError::Param(format!("parameter 'urdf_file': cannot read {path:?}: {e}")))?,
+        };
+        let sim = NaoSim::from_urdf_str(&urdf, cfg).map_err(|e| KitError::Other(format!("robot model: {e}")))?;
+        let resend = Duration::from_secs_f64(kit.params().double("resend_timeout"));
+        let status_every = kit.params().integer("status_every") as u32;
+        let mut stepper = Stepper::new(sim, &urdf, resend, kit.params().double("settle_secs")).map_err(KitError::Other)?;
+
+        let out = Outputs {
+            clock: kit.publisher("/clock", qos::clock())?,
+            joint_states: kit.publisher("joint_states", qos::sensor())?,
+            imu: kit.publisher("imu", qos::sensor())?,
+            foot_pressure: kit.publisher("foot_pressure", qos::sensor())?,
+            ground_truth: kit.publisher("ground_truth", qos::sensor())?,
+            tf: kit.publisher("tf", qos::sensor())?,
+            status: kit.publisher("sim_status", qos::sensor())?,
+        };
+        let description = kit.publisher("robot_description", qos::latched())?;
+        let tf_static = kit.publisher("tf_static", qos::latched())?;
+        let dds = |e: &dyn std::fmt::Display| KitError::Dds(e.to_string());
+        description.publish(stepper.robot_description()).map_err(|e| dds(&e))?;
+        tf_static.publish(stepper.tf_static()).map_err(|e| dds(&e))?;
+
+        let mut commands = kit.subscription("joint_commands", qos::command())?;
+        let mut rewards = kit.subscription("reward", qos::command())?;
+        let mut reset = kit.server::<ResetRequest, ResetResponse>("~/reset", "toddler_msgs/srv/Reset")?;
+        let mut waiter = Waiter::new()?;
+        waiter.register(&mut commands)?;
+        waiter.register(&mut rewards)?;
+        waiter.register(&mut reset)?;
+        tracing::info!("nao_sim ready, control period {} s; waiting for ~/reset", kit.params().double("control_period"));
+
+        let send = |m: &StepMessages| out.send(m);
+        while !kit.shutdown().requested() {
+            while let Some((id, req)) = reset.receive_request().map_err(|e| dds(&e))? {
+                let (resp, fresh) = stepper.reset(&req);
+                if !resp.success {
+                    tracing::warn!("{}", resp.message);
+                }
+                reset.send_response(id, resp).map_err(|e| KitError::Dds(format!("reset response: {e:?}")))?;
+                if fresh {
+                    tracing::info!("episode {} (attempt {}): slope {} rad, {} steps", req.episode, req.attempt, req.slope, req.max_steps);
+                    stepper.start(Instant::now(), send)?;
+                }
+            }
+            let mut progress = Vec::new();
+            while let Some((cmd, _)) = commands.take().map_err(|e| dds(&e))? {
+                progress.push(stepper.on_command(cmd, Instant::now(), send)?);
+            }
+            while let Some((r, _)) = rewards.take().map_err(|e| dds(&e))? {
+                progress.push(stepper.on_reward(r, Instant::now(), send)?);
+            }
+            for p in progress {
+                match p {
+                    Progress::Ended(status) => out.status.publish(status).map_err(|e| dds(&e))?,
+                    Progress::Stepped if stepper.step().is_some_and(|k| k % status_every == 0) => {
+                        out.status.publish(stepper.status()).map_err(|e| dds(&e))?
+                    }
+                    _ => {}
+                }
+            }
+            let now = Instant::now();
+            stepper.poll(now, send)?;
+            let wait = stepper.deadline().map_or(Duration::from_millis(100), |d| d.saturating_duration_since(now));
+            waiter.wait(wait)?;
+        }
+        Ok(())
+    })
+}

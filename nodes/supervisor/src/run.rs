@@ -42,8 +42,9 @@ struct Seen {
     policy: Option<PolicyUpdate>,
 }
 
+/// Field order is drop order: every reader and writer goes before the
+/// node kit that owns the DDS participant.
 pub struct Run {
-    kit: Kit,
     cfg: SupervisorConfig,
     waiter: Waiter,
     events: Publisher<EpisodeEvent>,
@@ -59,6 +60,7 @@ pub struct Run {
     summary: RunSummary,
     rows: Vec<EpisodeRow>,
     progress: ProgressBar,
+    kit: Kit,
 }
 
 impl Run {
@@ -247,7 +249,7 @@ impl Run {
         // The learner's decision and the indicator's summary for this episode.
         let wait_from = Instant::now();
         while seen.policy.is_none() || seen.summary.is_none() {
-            self.drain(&mut seen)?;
+            self.drain_for(episode, &mut seen)?;
             if self.kit.shutdown().requested() {
                 return Ok(self.interrupted(episode));
             }
@@ -380,6 +382,20 @@ impl Run {
 
     /// Takes everything that has arrived: recorder samples and the typed
     /// topics the lifecycle watches.
+    /// Takes everything that has arrived (`episode`: the one being run; a
+    /// summary or policy of another episode, e.g. a restarted learner's
+    /// re-published last decision, is not this episode's).
+    fn drain_for(&mut self, episode: u32, seen: &mut Seen) -> Result<(), KitError> {
+        self.drain(seen)?;
+        if seen.summary.as_ref().is_some_and(|s| s.episode != episode) {
+            seen.summary = None;
+        }
+        if seen.policy.as_ref().is_some_and(|p| p.episode != episode) {
+            seen.policy = None;
+        }
+        Ok(())
+    }
+
     fn drain(&mut self, seen: &mut Seen) -> Result<(), KitError> {
         let dds = |e: &dyn std::fmt::Display| KitError::Dds(e.to_string());
         for i in 0..self.readers.len() {
@@ -397,16 +413,31 @@ impl Run {
         while let Some((t, _)) = self.truth.take().map_err(|e| dds(&e))? {
             seen.distance = t.distance;
         }
+        // Keep the newest episode's; a late copy of an older one must not
+        // displace it.
         while let Some((s, _)) = self.summaries.take().map_err(|e| dds(&e))? {
-            seen.summary = Some(s);
+            if seen.summary.as_ref().is_none_or(|old| s.episode >= old.episode) {
+                seen.summary = Some(s);
+            }
         }
         while let Some((p, _)) = self.policies.take().map_err(|e| dds(&e))? {
-            seen.policy = Some(p);
+            if seen.policy.as_ref().is_none_or(|old| p.episode >= old.episode) {
+                seen.policy = Some(p);
+            }
         }
         Ok(())
     }
 
-    fn record(&mut self, spec: &TopicSpec, topic: &str, bytes: Vec<u8>) -> Result<(), KitError> {
+    fn record(&mut self, spec: &TopicSpec, topic: &str, mut bytes: Vec<u8>) -> Result<(), KitError> {
+        // Drop the DDS transport's alignment padding after the message (the
+        // payload itself is kept as received).
+        match toddler_msgs::cdr_message_len(spec.type_name, &bytes) {
+            Ok(n) => bytes.truncate(n),
+            Err(e) => {
+                tracing::warn!("{topic}: undecodable {} sample not recorded: {e}", spec.type_name);
+                return Ok(());
+            }
+        }
         if spec.kind == Kind::Latched {
             self.latched.insert(spec.name, bytes);
             return Ok(());

@@ -1,0 +1,252 @@
+//! Lockstep stepping (docs/protocol.md): publish the sample of step k, wait
+//! for the learner's command and the indicator's reward for t_k, apply the
+//! command, advance one control period. Re-sends on a wall-clock timeout;
+//! late or duplicated answers are ignored; a repeated reset request gets the
+//! first answer again.
+
+use std::time::{Duration, Instant};
+
+use toddler_kit::lockstep::{Requester, Verdict};
+use toddler_msgs::ros::{Clock, Header, Imu, JointState, StringMsg, TFMessage, Time};
+use toddler_msgs::{FootPressure, GroundTruth, ResetRequest, ResetResponse, SimStatus, StepReward};
+use toddler_sim::{NaoSim, Rejection};
+
+use crate::convert::{self, TfSplit};
+
+/// Lockstep parties.
+const LEARNER: usize = 0;
+const INDICATOR: usize = 1;
+
+/// Everything published for one control step, all with the step's stamp.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StepMessages {
+    pub clock: Clock,
+    pub joint_states: JointState,
+    pub imu: Imu,
+    pub foot_pressure: FootPressure,
+    pub ground_truth: GroundTruth,
+    pub tf: TFMessage,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Episode {
+    episode: u32,
+    max_steps: u32,
+    step: u32,
+    slope: f64,
+}
+
+/// What [`Stepper::on_command`] / [`Stepper::on_reward`] led to.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Progress {
+    /// Still waiting for an answer for the current step.
+    Waiting,
+    /// Both answers arrived; the next step's sample was sent.
+    Stepped,
+    /// The episode is over (time limit or fall); the final status.
+    Ended(SimStatus),
+}
+
+pub struct Stepper {
+    sim: NaoSim,
+    tf: TfSplit,
+    urdf: String,
+    requester: Requester<Time, StepMessages>,
+    episode: Option<Episode>,
+    last_reset: Option<((u32, u32), ResetResponse)>,
+    command: Option<JointState>,
+    reward: Option<StepReward>,
+    rejected_stale: u64,
+    settle_periods: u32,
+    logged: [bool; 3],
+}
+
+impl Stepper {
+    /// `settle_secs` of StandInit are simulated after every reset, before t = 0.
+    pub fn new(sim: NaoSim, urdf: &str, resend_timeout: Duration, settle_secs: f64) -> Result<Self, String> {
+        let settle_periods = (settle_secs / sim.config().control_period).round() as u32;
+        Ok(Stepper {
+            tf: TfSplit::from_urdf(urdf)?,
+            urdf: urdf.to_string(),
+            sim,
+            requester: Requester::new(2, resend_timeout),
+            episode: None,
+            last_reset: None,
+            command: None,
+            reward: None,
+            rejected_stale: 0,
+            settle_periods,
+            logged: [false; 3],
+        })
+    }
+
+    pub fn robot_description(&self) -> StringMsg {
+        StringMsg { data: self.urdf.clone() }
+    }
+
+    /// The URDF's fixed joints (stamp 0: they never change).
+    pub fn tf_static(&self) -> TFMessage {
+        self.tf.fixed(&self.sim.transforms(), Time::default())
+    }
+
+    pub fn running(&self) -> bool {
+        self.episode.is_some()
+    }
+
+    /// Handles a reset request. A repeat of the last (episode, attempt) is a
+    /// re-sent request: it gets the same answer and resets nothing. The
+    /// first sample of the new episode is sent by the next
+    /// [`start`](Self::start) (after the caller has answered the request).
+    pub fn reset(&mut self, req: &ResetRequest) -> (ResetResponse, bool) {
+        let id = (req.episode, req.attempt);
+        if let Some((last, resp)) = &self.last_reset {
+            if *last == id {
+                return (resp.clone(), false);
+            }
+        }
+        if !(req.slope.is_finite() && req.slope.abs() <= 0.5 && req.friction.is_finite() && req.friction >= 0.0 && req.max_steps > 0) {
+            let resp = ResetResponse {
+                success: false,
+                message: format!(
+                    "invalid reset: slope {} (|slope| <= 0.5 rad), friction {} (>= 0), max_steps {} (> 0)",
+                    req.slope, req.friction, req.max_steps
+                ),
+                ..Default::default()
+            };
+            return (resp, false);
+        }
+        self.sim.reset(req.slope, req.friction);
+        if self.settle_periods > 0 {
+            for _ in 0..self.settle_periods {
+                self.sim.step_control();
+            }
+            self.sim.restart_clock();
+        }
+        self.requester.reset();
+        self.command = None;
+        self.reward = None;
+        self.episode = Some(Episode { episode: req.episode, max_steps: req.max_steps, step: 0, slope: req.slope });
+        let resp = ResetResponse {
+            success: true,
+            message: format!("episode {} attempt {} on slope {} rad", req.episode, req.attempt, req.slope),
+            stamp: Time::default(),
+            com_height: self.sim.sensors().truth.com_height,
+        };
+        self.last_reset = Some((id, resp.clone()));
+        (resp, true)
+    }
+
+    /// Sends the first sample of the episode set up by [`reset`](Self::reset).
+    pub fn start<E>(&mut self, now: Instant, send: impl FnMut(&StepMessages) -> Result<(), E>) -> Result<(), E> {
+        let msgs = self.messages();
+        self.requester.send(msgs.clock.clock, msgs, now, send)
+    }
+
+    fn stamp(&self) -> Time {
+        Time::from_secs_f64(self.sim.time())
+    }
+
+    fn messages(&self) -> StepMessages {
+        let (s, stamp) = (self.sim.sensors(), self.stamp());
+        let slope = self.episode.map_or(0.0, |e| e.slope);
+        StepMessages {
+            clock: Clock { clock: stamp },
+            joint_states: convert::joint_states(self.sim.joint_names(), s, stamp),
+            imu: convert::imu(s, stamp),
+            foot_pressure: convert::foot_pressure(s, stamp),
+            ground_truth: convert::ground_truth(s, slope, stamp),
+            tf: self.tf.dynamic(&self.sim.transforms(), stamp),
+        }
+    }
+
+    /// A `joint_commands` sample (the learner's answer).
+    pub fn on_command<E>(&mut self, cmd: JointState, now: Instant, send: impl FnMut(&StepMessages) -> Result<(), E>) -> Result<Progress, E> {
+        if self.accept(LEARNER, cmd.header.stamp) {
+            self.command = Some(cmd);
+        }
+        self.advance(now, send)
+    }
+
+    /// A `reward` sample (the indicator's answer).
+    pub fn on_reward<E>(&mut self, r: StepReward, now: Instant, send: impl FnMut(&StepMessages) -> Result<(), E>) -> Result<Progress, E> {
+        if self.accept(INDICATOR, r.header.stamp) {
+            self.reward = Some(r);
+        }
+        self.advance(now, send)
+    }
+
+    fn accept(&mut self, party: usize, stamp: Time) -> bool {
+        if self.episode.is_none() {
+            return false;
+        }
+        match self.requester.on_answer(party, stamp) {
+            Verdict::Completed | Verdict::Partial => true,
+            Verdict::Stale | Verdict::Unexpected => {
+                self.rejected_stale += 1;
+                false
+            }
+            Verdict::Duplicate => false,
+        }
+    }
+
+    fn advance<E>(&mut self, now: Instant, send: impl FnMut(&StepMessages) -> Result<(), E>) -> Result<Progress, E> {
+        let (Some(ep), Some(_), Some(_)) = (self.episode, &self.command, &self.reward) else {
+            return Ok(Progress::Waiting);
+        };
+        let cmd = self.command.take().expect("checked");
+        let reward = self.reward.take().expect("checked");
+        if let Err(why) = self.sim.command(&cmd.name, &cmd.position) {
+            self.log_rejection(&why);
+        }
+        if reward.fell || ep.step + 1 >= ep.max_steps {
+            self.episode = None;
+            return Ok(Progress::Ended(self.status()));
+        }
+        self.sim.step_control();
+        self.episode = Some(Episode { step: ep.step + 1, ..ep });
+        let msgs = self.messages();
+        self.requester.send(msgs.clock.clock, msgs, now, send)?;
+        Ok(Progress::Stepped)
+    }
+
+    /// Re-sends the current sample if an answer is overdue.
+    pub fn poll<E>(&mut self, now: Instant, send: impl FnMut(&StepMessages) -> Result<(), E>) -> Result<bool, E> {
+        self.requester.poll(now, send)
+    }
+
+    pub fn deadline(&self) -> Option<Instant> {
+        self.requester.deadline()
+    }
+
+    /// Steps of the current episode so far.
+    pub fn step(&self) -> Option<u32> {
+        self.episode.map(|e| e.step)
+    }
+
+    fn log_rejection(&mut self, why: &Rejection) {
+        let kind = match why {
+            Rejection::LengthMismatch { .. } => 0,
+            Rejection::UnknownJoint(_) => 1,
+            Rejection::NonFinite { .. } => 2,
+        };
+        if !self.logged[kind] {
+            self.logged[kind] = true;
+            tracing::warn!("joint command rejected (previous targets hold; counted in sim_status, logged once per kind): {why}");
+        }
+    }
+
+    /// The command filter's counters (`sim_status`), stamped now.
+    pub fn status(&self) -> SimStatus {
+        let c = self.sim.counters();
+        SimStatus {
+            header: Header::new(self.stamp(), ""),
+            physics_steps: self.sim.physics_steps(),
+            commands_applied: c.accepted,
+            rejected_non_finite: c.rejected_non_finite,
+            rejected_unknown_joint: c.rejected_unknown_joint,
+            rejected_length_mismatch: c.rejected_length_mismatch,
+            rejected_stale: self.rejected_stale,
+            clamped_to_limits: c.clamped_targets,
+        }
+    }
+}
