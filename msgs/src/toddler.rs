@@ -143,6 +143,7 @@ ros_message! {
         pub episode: u32,
         pub attempt: u32,
         pub max_steps: u32,
+        pub start: Time,
     }
 }
 

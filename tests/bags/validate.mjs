@@ -250,7 +250,8 @@ async function validate(bag, args, nBags, decompressHandlers) {
         if (ch.reader.lastReadHadTrailingBytes()) {
           throw new Failure(`${where}: ${m.data.byteLength - ch.reader.lastReadByteLength()} trailing bytes after ${ch.schema} (payload and schema disagree)`);
         }
-        for (const [p, ns] of stamps(msg)) if (ns !== m.logTime) throw new Failure(`${where}: ${p} = ${ns} != log_time`);
+        // Static transforms are timeless (stamp 0); each file carries a copy at its episode's start.
+        if (!ch.topic.endsWith("/tf_static")) for (const [p, ns] of stamps(msg)) if (ns !== m.logTime) throw new Failure(`${where}: ${p} = ${ns} != log_time`);
         counts.set(ch.topic, (counts.get(ch.topic) ?? 0) + 1);
         if (!decoded.has(ch.topic)) decoded.set(ch.topic, []);
         decoded.get(ch.topic).push([m.logTime, msg]);

@@ -219,7 +219,9 @@ def validate(bag: Path, args: Any) -> str:
                 raise Failure(f"{where}: publish_time {message.publish_time} != log_time")
             if message.data[:4] != CDR_LE:
                 raise Failure(f"{where}: CDR header {message.data[:4].hex(' ')}, expected 00 01 00 00")
-            for path, ns in stamps(msg):
+            # Static transforms are timeless (stamp 0, published once by
+            # nao_sim); each file carries a copy at its episode's start.
+            for path, ns in ([] if channel.topic.endswith("/tf_static") else stamps(msg)):
                 if ns != message.log_time:
                     raise Failure(f"{where}: {path} = {ns} != log_time")
             if schema.id not in encoders:

@@ -10,7 +10,8 @@
 //!   `Responder` cache, never recomputed; older stamps get nothing.
 //! - Samples are answered only inside an episode, i.e. after its `PHASE_START`,
 //!   and in sequence: the n-th fresh sample of an episode must carry the stamp
-//!   n · control_period (± half a period). A sample that does not (the learner
+//!   start + n · control_period (± half a period), start being the stamp of
+//!   the episode's START event. A sample that does not (the learner
 //!   joined an episode already under way, e.g. after a crash, or a late copy from
 //!   the previous episode) is not answered, so the supervisor sees no progress,
 //!   aborts the episode and retries it from step 0.
@@ -114,6 +115,8 @@ enum Mode {
 struct Stream {
     episode: u32,
     mode: Mode,
+    /// Stamp of the episode's first sample (its START's stamp), ns.
+    start_ns: u64,
     /// Fresh samples answered so far.
     answered: u32,
     last_key: Option<u64>,
@@ -125,8 +128,8 @@ struct Stream {
 }
 
 impl Stream {
-    fn new(episode: u32, mode: Mode) -> Self {
-        Stream { episode, mode, answered: 0, last_key: None, dup: [false; 3], limit: None, warned: false }
+    fn new(episode: u32, mode: Mode, start_ns: u64) -> Self {
+        Stream { episode, mode, start_ns, answered: 0, last_key: None, dup: [false; 3], limit: None, warned: false }
     }
 }
 
@@ -281,7 +284,7 @@ impl LearnerNode {
             self.stats.refused += 1;
             return None;
         }
-        let expected = st.answered as u64 * period;
+        let expected = st.start_ns + st.answered as u64 * period;
         if key.abs_diff(expected) > period / 2 {
             self.stats.refused += 1;
             refuse(
@@ -363,7 +366,7 @@ impl LearnerNode {
                             "episode {e} is already decided (its update is applied once): repeating the decision; \
                              a re-run of it gets mean-policy answers and is not learned from"
                         );
-                        self.open_stream(e, Mode::Replay);
+                        self.open_stream(e, Mode::Replay, ev.header.stamp.as_nanos());
                     }
                 }
                 EpisodeEvent::PHASE_END | EpisodeEvent::PHASE_ABORT => {
@@ -401,7 +404,7 @@ impl LearnerNode {
                     end: None,
                     warned: false,
                 });
-                self.open_stream(e, Mode::Learning);
+                self.open_stream(e, Mode::Learning, ev.header.stamp.as_nanos());
                 tracing::debug!("episode {e} started");
                 Ok(None)
             }
@@ -438,8 +441,8 @@ impl LearnerNode {
     }
 
     /// Stamps restart with every episode: forget the previous episode's keys.
-    fn open_stream(&mut self, episode: u32, mode: Mode) {
-        self.stream = Some(Stream::new(episode, mode));
+    fn open_stream(&mut self, episode: u32, mode: Mode, start_ns: u64) {
+        self.stream = Some(Stream::new(episode, mode, start_ns));
         self.responder.reset();
         self.sync.reset();
     }

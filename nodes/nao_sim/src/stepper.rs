@@ -34,6 +34,8 @@ struct Episode {
     max_steps: u32,
     step: u32,
     slope: f64,
+    /// Stamp of the episode's first sample, ns.
+    start_ns: u64,
 }
 
 /// What [`Stepper::on_command`] / [`Stepper::on_reward`] led to.
@@ -53,6 +55,8 @@ pub struct Stepper {
     urdf: String,
     requester: Requester<Time, StepMessages>,
     episode: Option<Episode>,
+    /// The episode that ended last (its stamps label the final status).
+    finished: Option<Episode>,
     last_reset: Option<((u32, u32), ResetResponse)>,
     command: Option<JointState>,
     reward: Option<StepReward>,
@@ -71,6 +75,7 @@ impl Stepper {
             sim,
             requester: Requester::new(2, resend_timeout),
             episode: None,
+            finished: None,
             last_reset: None,
             command: None,
             reward: None,
@@ -125,11 +130,17 @@ impl Stepper {
         self.requester.reset();
         self.command = None;
         self.reward = None;
-        self.episode = Some(Episode { episode: req.episode, max_steps: req.max_steps, step: 0, slope: req.slope });
+        self.episode = Some(Episode {
+            episode: req.episode,
+            max_steps: req.max_steps,
+            step: 0,
+            slope: req.slope,
+            start_ns: req.start.as_nanos(),
+        });
         let resp = ResetResponse {
             success: true,
             message: format!("episode {} attempt {} on slope {} rad", req.episode, req.attempt, req.slope),
-            stamp: Time::default(),
+            stamp: req.start,
             com_height: self.sim.sensors().truth.com_height,
         };
         self.last_reset = Some((id, resp.clone()));
@@ -142,8 +153,11 @@ impl Stepper {
         self.requester.send(msgs.clock.clock, msgs, now, send)
     }
 
+    /// The episode's start plus the simulator's time since its reset: the
+    /// run's timeline continues across episodes.
     fn stamp(&self) -> Time {
-        Time::from_secs_f64(self.sim.time())
+        let start = self.episode.or(self.finished).map_or(0, |e| e.start_ns);
+        Time::from_nanos(start + (self.sim.time() * 1e9).round() as u64)
     }
 
     fn messages(&self) -> StepMessages {
@@ -200,6 +214,7 @@ impl Stepper {
         }
         if reward.fell || ep.step + 1 >= ep.max_steps {
             self.episode = None;
+            self.finished = Some(ep);
             return Ok(Progress::Ended(self.status()));
         }
         self.sim.step_control();

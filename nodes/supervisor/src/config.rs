@@ -84,6 +84,15 @@ impl SupervisorConfig {
         (self.episode_secs / self.control_period).round().max(1.0) as u32
     }
 
+    /// Simulated time of episode `episode`'s first sample. The run keeps one
+    /// timeline: episode k starts at k · (⌈episode_secs⌉ + 1) s, so `/clock`
+    /// never runs backwards, a retried episode keeps its times, and several
+    /// bags of a run opened together in Foxglove line up one after another.
+    pub fn episode_start(&self, episode: u32) -> toddler_msgs::ros::Time {
+        let stride = self.episode_secs.ceil() as u64 + 1;
+        toddler_msgs::ros::Time::from_nanos(episode as u64 * stride * 1_000_000_000)
+    }
+
     /// The seed of episode `episode` (drives the simulator's reset).
     pub fn episode_seed(&self, episode: u32) -> u64 {
         self.seed.wrapping_mul(1_000_003).wrapping_add(episode as u64)

@@ -11,7 +11,7 @@ use toddler_bag::EpisodeBag;
 use toddler_kit::waiter::Waiter;
 use toddler_kit::{Kit, KitError, qos};
 use toddler_msgs::cdr::to_cdr;
-use toddler_msgs::ros::{Header, Time};
+use toddler_msgs::ros::Header;
 use toddler_msgs::{EpisodeEvent, EpisodeSummary, GroundTruth, PolicyUpdate, ResetRequest, ResetResponse, StepReward};
 use toddler_supervisor::SupervisorConfig;
 use toddler_supervisor::recording::{Dedup, Kind, TOPICS, TopicSpec, stamp_ns};
@@ -56,6 +56,8 @@ pub struct Run {
     readers: Vec<(TopicSpec, String, RawReader)>,
     latched: HashMap<&'static str, Vec<u8>>,
     dedup: Dedup,
+    /// Log time for recorded messages without a stamp (the episode's start).
+    start_ns: u64,
     bag: Option<EpisodeBag>,
     summary: RunSummary,
     rows: Vec<EpisodeRow>,
@@ -118,6 +120,7 @@ impl Run {
             readers,
             latched: HashMap::new(),
             dedup: Dedup::default(),
+            start_ns: 0,
             bag: None,
             summary,
             rows,
@@ -188,6 +191,8 @@ impl Run {
         let max_steps = self.cfg.max_steps();
         let seed = self.cfg.episode_seed(episode);
         self.dedup.clear();
+        let start_time = self.cfg.episode_start(episode);
+        self.start_ns = start_time.as_nanos();
         if self.cfg.record {
             self.open_bag(episode, attempt, slope, seed, max_steps)?;
         }
@@ -204,10 +209,10 @@ impl Run {
             end_reason: reason.to_string(),
             steps,
         };
-        let start = event(EpisodeEvent::PHASE_START, Time::default(), 0, "");
+        let start = event(EpisodeEvent::PHASE_START, start_time, 0, "");
         self.publish_event(start)?;
 
-        let request = ResetRequest { slope, friction: self.cfg.friction, seed, episode, attempt, max_steps };
+        let request = ResetRequest { slope, friction: self.cfg.friction, seed, episode, attempt, max_steps, start: start_time };
         let mut seen = Seen::default();
         match self.call_reset(&request, &mut seen)? {
             Some(resp) if resp.success => {}
@@ -234,7 +239,7 @@ impl Run {
             if progress_at.elapsed().as_secs_f64() > self.cfg.episode_timeout {
                 let at = seen.last_reward.as_ref().map_or("before its first step".to_string(), |r| format!("after step {}", r.step));
                 let why = format!("no progress for {:.1} s {at} (a node died?)", self.cfg.episode_timeout);
-                let stamp = seen.last_reward.as_ref().map(|r| r.header.stamp).unwrap_or_default();
+                let stamp = seen.last_reward.as_ref().map_or(start_time, |r| r.header.stamp);
                 self.publish_event(event(EpisodeEvent::PHASE_ABORT, stamp, 0, &why))?;
                 self.close_aborted(episode, attempt, &why)?;
                 return Ok(Outcome::Aborted(why));
@@ -339,7 +344,7 @@ impl Run {
         for spec in TOPICS.iter().filter(|t| t.kind == Kind::Latched) {
             let (_, topic, _) = self.readers.iter().find(|(s, ..)| s.name == spec.name).expect("latched topics have readers");
             let bytes = &self.latched[spec.name];
-            bag.write(topic, spec.type_name, spec.qos, 0, bytes).map_err(|e| KitError::Other(e.to_string()))?;
+            bag.write(topic, spec.type_name, spec.qos, self.start_ns, bytes).map_err(|e| KitError::Other(e.to_string()))?;
         }
         self.bag = Some(bag);
         Ok(())
@@ -450,7 +455,7 @@ impl Run {
                 _ => return Ok(()),
             }
         }
-        bag.write(topic, spec.type_name, spec.qos, stamp.unwrap_or(0), &bytes)
+        bag.write(topic, spec.type_name, spec.qos, stamp.unwrap_or(self.start_ns), &bytes)
             .map_err(|e| KitError::Other(e.to_string()))
     }
 
