@@ -1,0 +1,159 @@
+//! The simulator's lockstep: one step per pair of answers, re-sends on
+//! timeout, late/duplicate answers ignored, idempotent resets, bad commands
+//! counted and never applied.
+
+use std::convert::Infallible;
+use std::time::{Duration, Instant};
+
+use toddler_msgs::ros::{Header, JointState, Time};
+use toddler_msgs::{ResetRequest, StepReward};
+use toddler_nao_sim::stepper::Progress;
+use toddler_nao_sim::{StepMessages, Stepper};
+use toddler_sim::{NaoSim, SimConfig};
+
+fn stepper(resend: Duration) -> Stepper {
+    let sim = NaoSim::from_urdf_str(NaoSim::default_urdf(), SimConfig::default()).unwrap();
+    Stepper::new(sim, NaoSim::default_urdf(), resend, 0.0).unwrap()
+}
+
+fn reset_req(episode: u32, attempt: u32, max_steps: u32, start_s: u64) -> ResetRequest {
+    ResetRequest {
+        slope: 0.0,
+        friction: 1.0,
+        seed: 1,
+        episode,
+        attempt,
+        max_steps,
+        start: Time { sec: start_s as i32, nanosec: 0 },
+    }
+}
+
+fn cmd(stamp: Time, names: &[&str], pos: &[f64]) -> JointState {
+    JointState {
+        header: Header::new(stamp, ""),
+        name: names.iter().map(|s| s.to_string()).collect(),
+        position: pos.to_vec(),
+        ..Default::default()
+    }
+}
+
+fn reward(stamp: Time, fell: bool) -> StepReward {
+    StepReward { header: Header::new(stamp, ""), fell, ..Default::default() }
+}
+
+/// Collects what the stepper publishes.
+fn sink(out: &mut Vec<StepMessages>) -> impl FnMut(&StepMessages) -> Result<(), Infallible> + '_ {
+    |m| {
+        out.push(m.clone());
+        Ok(())
+    }
+}
+
+#[test]
+fn steps_only_when_both_answers_for_the_current_stamp_arrived() {
+    let mut st = stepper(Duration::from_secs(60));
+    let mut sent = Vec::new();
+    let (resp, fresh) = st.reset(&reset_req(0, 0, 3, 31));
+    assert!(resp.success && fresh);
+    assert_eq!(resp.stamp, Time { sec: 31, nanosec: 0 });
+    let now = Instant::now();
+    st.start(now, sink(&mut sent)).unwrap();
+    assert_eq!(sent.len(), 1);
+    let t0 = sent[0].clock.clock;
+    assert_eq!(t0, Time { sec: 31, nanosec: 0 }, "the run's timeline: episode start");
+    for m in [&sent[0].joint_states.header.stamp, &sent[0].imu.header.stamp, &sent[0].ground_truth.header.stamp] {
+        assert_eq!(*m, t0);
+    }
+    assert_eq!(sent[0].joint_states.name.len(), 26);
+    // Only the command: wait.
+    assert_eq!(st.on_command(cmd(t0, &[], &[]), now, sink(&mut sent)).unwrap(), Progress::Waiting);
+    // A late reward of another stamp is not this step's.
+    assert_eq!(st.on_reward(reward(Time { sec: 30, nanosec: 0 }, false), now, sink(&mut sent)).unwrap(), Progress::Waiting);
+    assert_eq!(st.on_reward(reward(t0, false), now, sink(&mut sent)).unwrap(), Progress::Stepped);
+    assert_eq!(sent.len(), 2);
+    let t1 = sent[1].clock.clock;
+    assert_eq!(t1.as_nanos() - t0.as_nanos(), 10_000_000);
+    // A duplicate answer for step 0 changes nothing.
+    assert_eq!(st.on_command(cmd(t0, &[], &[]), now, sink(&mut sent)).unwrap(), Progress::Waiting);
+    st.on_command(cmd(t1, &[], &[]), now, sink(&mut sent)).unwrap();
+    st.on_reward(reward(t1, false), now, sink(&mut sent)).unwrap();
+    let t2 = sent[2].clock.clock;
+    st.on_reward(reward(t2, false), now, sink(&mut sent)).unwrap();
+    match st.on_command(cmd(t2, &[], &[]), now, sink(&mut sent)).unwrap() {
+        Progress::Ended(status) => {
+            assert_eq!(status.header.stamp, t2, "max_steps = 3: the third step is the last");
+            assert_eq!(status.rejected_stale, 2, "the late reward and the late duplicate command");
+        }
+        other => panic!("expected the end, got {other:?}"),
+    }
+    assert_eq!(sent.len(), 3);
+    assert!(!st.running());
+}
+
+#[test]
+fn an_unanswered_sample_is_sent_again_after_the_timeout() {
+    let mut st = stepper(Duration::from_millis(10));
+    let mut sent = Vec::new();
+    st.reset(&reset_req(0, 0, 10, 0));
+    let t = Instant::now();
+    st.start(t, sink(&mut sent)).unwrap();
+    assert!(!st.poll(t + Duration::from_millis(5), sink(&mut sent)).unwrap());
+    assert!(st.poll(t + Duration::from_millis(11), sink(&mut sent)).unwrap());
+    assert_eq!(sent.len(), 2);
+    assert_eq!(sent[0], sent[1], "a re-send repeats the very same sample");
+}
+
+#[test]
+fn a_repeated_reset_request_is_answered_without_resetting_again() {
+    let mut st = stepper(Duration::from_secs(60));
+    let mut sent = Vec::new();
+    let (first, fresh) = st.reset(&reset_req(4, 0, 10, 0));
+    assert!(fresh);
+    let t = Instant::now();
+    st.start(t, sink(&mut sent)).unwrap();
+    let t0 = sent[0].clock.clock;
+    st.on_command(cmd(t0, &[], &[]), t, sink(&mut sent)).unwrap();
+    st.on_reward(reward(t0, false), t, sink(&mut sent)).unwrap();
+    let (again, fresh) = st.reset(&reset_req(4, 0, 10, 0));
+    assert_eq!((again, fresh), (first, false));
+    assert_eq!(st.step(), Some(1), "the episode went on");
+    let (_, fresh) = st.reset(&reset_req(4, 1, 10, 0));
+    assert!(fresh, "a new attempt resets");
+    assert_eq!(st.step(), Some(0));
+    let (bad, fresh) = st.reset(&ResetRequest { slope: f64::NAN, ..reset_req(5, 0, 10, 0) });
+    assert!(!bad.success && !fresh && bad.message.contains("slope"));
+}
+
+#[test]
+fn a_fall_ends_the_episode_and_garbage_commands_are_counted_not_applied() {
+    let mut st = stepper(Duration::from_secs(60));
+    let mut sent = Vec::new();
+    st.reset(&reset_req(0, 0, 1000, 0));
+    let t = Instant::now();
+    st.start(t, sink(&mut sent)).unwrap();
+    let garbage = [
+        cmd(sent[0].clock.clock, &["LHipPitch"], &[f64::NAN]),
+        cmd(sent[0].clock.clock, &["NoSuchJoint"], &[0.0]),
+        cmd(sent[0].clock.clock, &["LHipPitch", "RHipPitch"], &[0.0]),
+    ];
+    for (k, g) in garbage.into_iter().enumerate() {
+        let stamp = sent[k].clock.clock;
+        let g = JointState { header: Header::new(stamp, ""), ..g };
+        st.on_command(g, t, sink(&mut sent)).unwrap();
+        st.on_reward(reward(stamp, false), t, sink(&mut sent)).unwrap();
+    }
+    let stamp = sent[3].clock.clock;
+    st.on_command(cmd(stamp, &["LHipPitch"], &[9.0]), t, sink(&mut sent)).unwrap();
+    let status = match st.on_reward(reward(stamp, true), t, sink(&mut sent)).unwrap() {
+        Progress::Ended(s) => s,
+        other => panic!("a fall ends the episode, got {other:?}"),
+    };
+    assert_eq!(
+        (status.rejected_non_finite, status.rejected_unknown_joint, status.rejected_length_mismatch),
+        (1, 1, 1)
+    );
+    assert_eq!((status.commands_applied, status.clamped_to_limits), (1, 1), "9 rad is clamped to the limit");
+    // The robot still stands on its StandInit targets after the garbage.
+    let last = sent.last().unwrap();
+    assert!(last.ground_truth.tilt < 0.15);
+}
