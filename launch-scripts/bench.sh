@@ -1,0 +1,132 @@
+#!/usr/bin/env bash
+# Every benchmark of the project, one `name: value unit` line per figure on
+# stdout (nothing else); progress and logs go to stderr.
+#
+#   launch-scripts/bench.sh                  build release binaries, run everything
+#   launch-scripts/bench.sh --episodes 5     episodes per end-to-end run (default 5)
+#   launch-scripts/bench.sh --no-build       reuse target/release as it is
+#   launch-scripts/bench.sh --only sim,controller,lockstep,episodes
+#
+# Figures (docs/results/benchmarks.md says how each is measured):
+#   load_avg_1m_start / load_avg_1m_end       machine load around the run (2 cores)
+#   sim_step_us_p50 / _p99, sim_rtf           target/release/sim_bench (physics only, standing)
+#   controller_step_us_p50 / _p99             target/release/controller_bench (CPG + actor)
+#   lockstep_rtt_*                            target/release/lockstep_peer bench (two processes, DDS)
+#   episode_rtf_dds                           learn.sh --release, N × 30 s flat episodes, seed 1:
+#                                             median over episodes of simulated s / wall_secs
+#   episode_rtf_dds_norecord                  the same with --no-record
+#   episode_rtf_inprocess                     episodes_inprocess, the same episodes, no DDS
+#   episode_rtf_inprocess_record              episodes_inprocess --record (CDR + MCAP in process)
+#   dds_overhead_ratio                        median wall per episode DDS / in-process
+#   dds_overhead_ratio_norecord               the same, both without recording
+#   dds_cost_per_step_us                      median over episodes of (wall_dds − wall_inproc) / steps
+#                                             (DDS run as launched: recording; in-process: none)
+#   dds_cost_per_step_us_norecord             DDS --no-record vs in-process: the transport alone
+#   dds_cost_per_step_us_both_record          DDS vs in-process --record: recorder's DDS side
+#   bag_bytes_per_episode                     mean size of the DDS run's MCAP files
+#   recording_overhead_pct                    (median wall DDS / median wall DDS --no-record − 1) · 100
+#   inprocess_dds_identical_episodes          episodes whose AR, θ, steps, distance are bit-equal in both
+# ROS_DOMAIN_ID 60–63 are used (override the base with BENCH_DOMAIN_BASE).
+set -uo pipefail
+ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+die() { echo "bench.sh: $*" >&2; exit 2; }
+log() { echo "[bench] $*" >&2; }
+
+EPISODES=5 SECS=30 BUILD=1 ONLY="sim,controller,lockstep,episodes" BASE="${BENCH_DOMAIN_BASE:-60}"
+while (($#)); do
+  case "$1" in
+    --episodes) [[ "${2-}" =~ ^[1-9][0-9]*$ ]] || die "--episodes needs a positive integer"; EPISODES="$2"; shift ;;
+    --episode-secs) [[ "${2-}" =~ ^[0-9]+(\.[0-9]+)?$ ]] || die "--episode-secs needs a number"; SECS="$2"; shift ;;
+    --no-build) BUILD=0 ;;
+    --only) ONLY="${2-}"; shift ;;
+    -h|--help) sed -n '2,28p' "$0"; exit 0 ;;
+    *) die "unknown option '$1' (see --help)" ;;
+  esac
+  shift
+done
+want() { [[ ",$ONLY," == *",$1,"* ]]; }
+BIN="$ROOT/target/release"
+load1() { cut -d' ' -f1 /proc/loadavg; }
+emit() { printf '%s: %s %s\n' "$1" "$2" "$3"; }
+# Passes through a benchmark's `name: value unit` lines, everything else to stderr.
+figures() { while IFS= read -r line; do
+  if [[ "$line" =~ ^[A-Za-z0-9_.]+:\ [-+0-9.eE]+\ [^\ ]+$ ]]; then echo "$line"; else echo "  $line" >&2; fi
+done; }
+
+if ((BUILD)); then
+  log "building release binaries (cargo build --release --workspace --bins)"
+  (cd "$ROOT" && cargo build --release --workspace --bins) >&2 || die "release build failed"
+fi
+for b in sim_bench controller_bench lockstep_peer nao_sim learner stability_indicator supervisor episodes_inprocess; do
+  [ -x "$BIN/$b" ] || die "missing $BIN/$b (run without --no-build)"
+done
+
+WORK="$(mktemp -d /tmp/toddler-bench.XXXXXX)"
+trap 'rm -rf "$WORK"' EXIT
+emit load_avg_1m_start "$(load1)" load
+
+if want sim; then
+  log "sim_bench (30 s standing episode, physics only)"
+  "$BIN/sim_bench" 2>&2 | figures
+fi
+if want controller; then
+  log "controller_bench (CPG + actor per control step)"
+  "$BIN/controller_bench" 2>&2 | figures
+fi
+if want lockstep; then
+  log "lockstep_peer bench (two processes, 2 × 20000 round trips, ROS_DOMAIN_ID=$BASE)"
+  ROS_DOMAIN_ID="$BASE" "$BIN/lockstep_peer" bench 2>&2 | figures
+fi
+
+if want episodes; then
+  run_dds() { # name domain extra-args...
+    local name="$1" domain="$2"; shift 2
+    log "DDS run '$name': $EPISODES × $SECS s, seed 1, ROS_DOMAIN_ID=$domain $*"
+    "$ROOT/launch-scripts/learn.sh" --release --no-respawn --seed 1 --episodes "$EPISODES" --episode-secs "$SECS" \
+      --bags "$WORK" --run-id "$name" --domain "$domain" "$@" > "$WORK/$name.log" 2>&1 \
+      || { tail -20 "$WORK/$name.log" >&2; die "DDS run '$name' failed (log above)"; }
+  }
+  run_dds dds $((BASE + 1))
+  run_dds dds_norecord $((BASE + 2)) --no-record
+  log "in-process runs: $EPISODES × $SECS s, seed 1 (with and without recording)"
+  "$BIN/episodes_inprocess" --episodes "$EPISODES" --episode-secs "$SECS" --seed 1 \
+    --summary "$WORK/inproc.jsonl" >&2 || die "in-process run failed"
+  mkdir -p "$WORK/inproc_bags"
+  "$BIN/episodes_inprocess" --episodes "$EPISODES" --episode-secs "$SECS" --seed 1 \
+    --summary "$WORK/inproc_record.jsonl" --record "$WORK/inproc_bags" >&2 || die "in-process run (record) failed"
+  python3 - "$WORK" <<'EOF'
+import json, os, statistics, sys
+w = sys.argv[1]
+rows = lambda f: [json.loads(l) for l in open(os.path.join(w, f)) if l.strip()]
+dds, dnr = rows("dds/summary.jsonl"), rows("dds_norecord/summary.jsonl")
+inp, inr = rows("inproc.jsonl"), rows("inproc_record.jsonl")
+P = 0.01  # control period, s
+med = statistics.median
+rtf = lambda rs: med(r["steps"] * P / r["wall_secs"] for r in rs)
+wall = lambda rs: med(r["wall_secs"] for r in rs)
+out = []
+out.append(("episode_rtf_dds", rtf(dds), "x"))
+out.append(("episode_rtf_dds_norecord", rtf(dnr), "x"))
+out.append(("episode_rtf_inprocess", rtf(inp), "x"))
+out.append(("episode_rtf_inprocess_record", rtf(inr), "x"))
+out.append(("episode_wall_s_dds", wall(dds), "s"))
+out.append(("episode_wall_s_inprocess", wall(inp), "s"))
+out.append(("dds_overhead_ratio", wall(dds) / wall(inp), "x"))
+out.append(("dds_overhead_ratio_norecord", wall(dnr) / wall(inp), "x"))
+cost = lambda a, b: med((x["wall_secs"] - y["wall_secs"]) / x["steps"] * 1e6 for x, y in zip(a, b))
+out.append(("dds_cost_per_step_us", cost(dds, inp), "us"))
+out.append(("dds_cost_per_step_us_norecord", cost(dnr, inp), "us"))
+out.append(("dds_cost_per_step_us_both_record", cost(dds, inr), "us"))
+bags = [os.path.getsize(os.path.join(w, "dds", r["bag"])) for r in dds if r["bag"]]
+out.append(("bag_bytes_per_episode", statistics.mean(bags) if bags else 0, "bytes"))
+out.append(("recording_overhead_pct", (wall(dds) / wall(dnr) - 1) * 100, "%"))
+out.append(("recording_overhead_pct_inprocess", (wall(inr) / wall(inp) - 1) * 100, "%"))
+key = lambda r: (r["episode"], r["steps"], r["ar"], r["gar"] if r["gar"] == r["gar"] else None, r["accepted"], r["theta"], r["distance"], r["fell"])
+same = sum(key(a) == key(b) == key(c) for a, b, c in zip(dds, dnr, inp))
+out.append(("inprocess_dds_identical_episodes", same, f"of_{len(dds)}"))
+for name, v, unit in out:
+    print(f"{name}: {v:.6g} {unit}" if isinstance(v, float) else f"{name}: {v} {unit}")
+EOF
+  [ $? -eq 0 ] || die "summary statistics failed"
+fi
+emit load_avg_1m_end "$(load1)" load

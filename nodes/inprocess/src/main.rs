@@ -1,0 +1,379 @@
+//! The lockstep loop of docs/protocol.md in one process, without DDS: the
+//! node logic the four DDS nodes run, driven directly, passing the same
+//! messages in memory.
+//!
+//! - simulator: `toddler_nao_sim::Stepper` (what `nao_sim` runs), default
+//!   `SimConfig`, `settle_secs` 0.2 s, resend timeout 50 ms (never reached);
+//! - learner: the `learner` node's own `LearnerNode` (`nodes/learner/src/node.rs`,
+//!   with its `params.rs` and `sensors.rs`, included below by `#[path]`: they
+//!   are modules of the node binary, not of the library), configured from
+//!   the node's parameter declarations with their defaults;
+//! - stability indicator: `toddler_stability::node::IndicatorNode`, default config;
+//! - supervisor: its schedule (`toddler_supervisor::Schedule`), episode
+//!   seeds and `max_steps` from `SupervisorConfig`, the START / reset / END
+//!   sequence of the protocol, distance from the last `ground_truth`.
+//!
+//! ```text
+//! episodes_inprocess [--episodes 100] [--episode-secs 30] [--seed 1] [--slope 0]
+//!                    [--summary FILE] [--record DIR] [--profile]
+//! ```
+//! stdout: one row per episode (`episode AR GAR accepted distance fell steps
+//! wall_secs`), then totals. `--summary` writes JSON lines with the DDS run
+//! summary's fields (θ included) for comparing with a DDS run. `--record`
+//! also writes one MCAP file per episode (messages CDR-encoded in process: the
+//! recorder's cost without DDS). `--profile` adds the wall time per control
+//! step split by component.
+
+#[allow(dead_code)]
+#[path = "../../learner/src/node.rs"]
+mod node;
+#[allow(dead_code)]
+#[path = "../../learner/src/params.rs"]
+mod params;
+#[allow(dead_code)]
+#[path = "../../learner/src/sensors.rs"]
+mod sensors;
+
+use std::collections::BTreeMap;
+use std::io::Write;
+use std::path::PathBuf;
+use std::time::{Duration, Instant};
+
+use toddler_bag::EpisodeBag;
+use toddler_kit::args::RosArgs;
+use toddler_kit::params::Params;
+use toddler_msgs::cdr::to_cdr;
+use toddler_msgs::ros::Header;
+use toddler_msgs::{EpisodeEvent, ResetRequest, StepReward};
+use toddler_nao_sim::stepper::Progress;
+use toddler_nao_sim::{StepMessages, Stepper};
+use toddler_sim::{NaoSim, SimConfig};
+use toddler_stability::IndicatorConfig;
+use toddler_stability::node::{IndicatorNode, Part};
+use toddler_supervisor::recording::{TOPICS, TopicSpec};
+use toddler_supervisor::schedule::{Position, Schedule};
+use toddler_supervisor::summary::EpisodeRow;
+use toddler_supervisor::SupervisorConfig;
+
+use crate::node::{LearnerNode, Sensor};
+
+const USAGE: &str = "usage: episodes_inprocess [--episodes N] [--episode-secs S] [--seed N] [--slope RAD] \
+[--summary FILE] [--record DIR] [--run-dir DIR] [--profile]";
+
+struct Args {
+    episodes: u32,
+    episode_secs: f64,
+    seed: u64,
+    slope: f64,
+    /// Write one JSON line per episode (the DDS run summary's fields).
+    summary: Option<PathBuf>,
+    /// Also record one MCAP file per episode into this directory.
+    record: Option<PathBuf>,
+    /// Learner run directory (checkpoints); default: a fresh temporary one.
+    run_dir: Option<PathBuf>,
+    /// Print the wall time per control step split by component.
+    profile: bool,
+}
+
+impl Args {
+    fn parse() -> Result<Args, String> {
+        let mut a = Args { episodes: 100, episode_secs: 30.0, seed: 1, slope: 0.0, summary: None, record: None, run_dir: None, profile: false };
+        let mut it = std::env::args().skip(1);
+        while let Some(opt) = it.next() {
+            if opt == "--profile" {
+                a.profile = true;
+                continue;
+            }
+            if opt == "-h" || opt == "--help" {
+                return Err(USAGE.to_string());
+            }
+            let val = it.next().ok_or_else(|| format!("{opt} needs a value\n{USAGE}"))?;
+            let bad = |e: &dyn std::fmt::Display| format!("{opt} {val}: {e}");
+            match opt.as_str() {
+                "--episodes" => a.episodes = val.parse().map_err(|e| bad(&e))?,
+                "--episode-secs" => a.episode_secs = val.parse().map_err(|e| bad(&e))?,
+                "--seed" => a.seed = val.parse().map_err(|e| bad(&e))?,
+                "--slope" => a.slope = val.parse().map_err(|e| bad(&e))?,
+                "--summary" => a.summary = Some(val.into()),
+                "--record" => a.record = Some(val.into()),
+                "--run-dir" => a.run_dir = Some(val.into()),
+                _ => return Err(format!("unknown option {opt}\n{USAGE}")),
+            }
+        }
+        if a.episodes == 0 || !(a.episode_secs > 0.0) || a.slope.abs() > 0.5 {
+            return Err(format!("need episodes > 0, episode-secs > 0, |slope| <= 0.5\n{USAGE}"));
+        }
+        Ok(a)
+    }
+}
+
+/// Wall time per component over a run.
+#[derive(Default, Clone, Copy)]
+struct Split {
+    sim: Duration,
+    learner: Duration,
+    indicator: Duration,
+    record: Duration,
+    steps: u64,
+}
+
+struct Recorder {
+    bag: EpisodeBag,
+}
+
+impl Recorder {
+    fn spec(name: &str) -> &'static TopicSpec {
+        TOPICS.iter().find(|t| t.name == name).expect("known topic")
+    }
+
+    fn write<M: serde::Serialize>(&mut self, name: &str, stamp_ns: u64, m: &M) {
+        let spec = Self::spec(name);
+        let topic = if name == "clock" { "/clock".to_string() } else { format!("/{name}") };
+        self.bag.write(&topic, spec.type_name, spec.qos, stamp_ns, &to_cdr(m)).expect("bag write");
+    }
+
+    fn step(&mut self, m: &StepMessages) {
+        let t = m.clock.clock.as_nanos();
+        self.write("clock", t, &m.clock);
+        self.write("joint_states", t, &m.joint_states);
+        self.write("imu", t, &m.imu);
+        self.write("foot_pressure", t, &m.foot_pressure);
+        self.write("ground_truth", t, &m.ground_truth);
+        self.write("tf", t, &m.tf);
+    }
+}
+
+fn learner_node(seed: u64, run_dir: PathBuf) -> LearnerNode {
+    // The node's own parameter declarations and mapping, all defaults.
+    let args = RosArgs::parse(["inprocess", "--ros-args", "-p", &format!("seed:={seed}")]).expect("args");
+    let p = Params::resolve(params::decls(), "/learner", &args).expect("learner parameters");
+    let mut cfg = params::node_config(&p).expect("learner config");
+    cfg.run_dir = run_dir;
+    let (node, republish) = LearnerNode::start(cfg).expect("learner start");
+    assert!(republish.is_none(), "the learner run directory must be fresh");
+    node
+}
+
+fn main() {
+    let a = match Args::parse() {
+        Ok(a) => a,
+        Err(e) => {
+            eprintln!("episodes_inprocess: {e}");
+            std::process::exit(2);
+        }
+    };
+    toddler_kit::logging::init(Some("warn"));
+    let tmp = tempfile::tempdir().expect("temp dir");
+    let run_dir = a.run_dir.clone().unwrap_or_else(|| tmp.path().to_path_buf());
+    let sup = SupervisorConfig {
+        run_id: "inprocess".into(),
+        bags_dir: PathBuf::new(),
+        seed: a.seed,
+        schedule: Schedule { slopes: vec![a.slope], episodes_per_slope: 0, advance_on_convergence: true, max_episodes: a.episodes },
+        episode_secs: a.episode_secs,
+        control_period: SimConfig::default().control_period,
+        friction: 1.0,
+        record: a.record.is_some(),
+        episode_timeout: 10.0,
+        progress: false,
+    };
+
+    let urdf = NaoSim::default_urdf().to_string();
+    let sim = NaoSim::from_urdf_str(&urdf, SimConfig::default()).expect("robot model");
+    let mut stepper = Stepper::new(sim, &urdf, Duration::from_millis(50), 0.2).expect("stepper");
+    let mut learner = learner_node(a.seed, run_dir);
+    let mut indicator = IndicatorNode::new(IndicatorConfig::default());
+    let latched = (to_cdr(&stepper.robot_description()), to_cdr(&stepper.tf_static()));
+    let mut summary_file = a.summary.as_ref().map(|p| std::fs::File::create(p).expect("summary file"));
+
+    let mut out = std::io::stdout().lock();
+    writeln!(out, "{:>7} {:>9} {:>9} {:>8} {:>9} {:>5} {:>6} {:>9}", "episode", "AR", "GAR", "accepted", "distance", "fell", "steps", "wall_secs").unwrap();
+    let mut pos = Position::default();
+    let mut total = Split::default();
+    let (mut wall_total, mut sim_total, mut accepted_n, mut fell_n) = (0.0, 0.0, 0, 0);
+    let run_start = Instant::now();
+    while let Some(slope) = sup.schedule.next_slope(&pos) {
+        let episode = pos.done;
+        let wall_start = Instant::now();
+        let mut split = Split::default();
+        let (max_steps, seed) = (sup.max_steps(), sup.episode_seed(episode));
+        let event = |phase, stamp, steps, reason: &str| EpisodeEvent {
+            header: Header::new(stamp, ""),
+            run_id: sup.run_id.clone(),
+            episode,
+            seed,
+            phase,
+            slope,
+            friction: sup.friction,
+            max_steps,
+            end_reason: reason.to_string(),
+            steps,
+        };
+        let mut rec = a.record.as_ref().map(|dir| {
+            let meta = BTreeMap::from([("episode".to_string(), episode.to_string()), ("seed".to_string(), seed.to_string())]);
+            let mut bag = EpisodeBag::create(&dir.join(format!("episode_{episode:04}.mcap")), &meta).expect("bag");
+            let (d, s) = (Recorder::spec("robot_description"), Recorder::spec("tf_static"));
+            let t = sup.episode_start(episode).as_nanos();
+            bag.write("/robot_description", d.type_name, d.qos, t, &latched.0).expect("bag write");
+            bag.write("/tf_static", s.type_name, s.qos, t, &latched.1).expect("bag write");
+            Recorder { bag }
+        });
+
+        // Supervisor: announce, then reset the simulator.
+        let start_time = sup.episode_start(episode);
+        let start = event(EpisodeEvent::PHASE_START, start_time, 0, "");
+        if let Some(r) = &mut rec {
+            r.write("episode", start_time.as_nanos(), &start);
+        }
+        assert!(indicator.on_event(&start).is_none());
+        assert!(learner.on_event(&start).expect("learner").is_none());
+        let req = ResetRequest { slope, friction: sup.friction, seed, episode, attempt: 0, max_steps, start: start_time };
+        let t0 = Instant::now();
+        let (resp, fresh) = stepper.reset(&req);
+        assert!(resp.success && fresh, "{}", resp.message);
+        let mut pending: Option<StepMessages> = None;
+        let mut sent = |m: &StepMessages| -> Result<(), ()> {
+            pending = Some(m.clone());
+            Ok(())
+        };
+        stepper.start(Instant::now(), &mut sent).unwrap();
+        split.sim += t0.elapsed();
+
+        let (last, distance): (StepReward, f64) = loop {
+            let msgs = pending.take().expect("a sample was sent");
+            let distance = msgs.ground_truth.distance;
+            let t0 = Instant::now();
+            if let Some(r) = &mut rec {
+                r.step(&msgs);
+            }
+            let t1 = Instant::now();
+            let StepMessages { joint_states, imu, foot_pressure, ground_truth, .. } = msgs;
+            // Indicator: imu + ground_truth → reward.
+            let _ = indicator.on_part(Part::Truth(ground_truth));
+            let reward = indicator.on_part(Part::Imu(imu.clone())).expect("indicator answers");
+            let t2 = Instant::now();
+            // Learner: joint_states + imu + foot_pressure → joint_commands + cpg_state; then the reward.
+            let _ = learner.on_sensor(Sensor::Joints(joint_states));
+            let _ = learner.on_sensor(Sensor::Imu(imu));
+            let (cmd, cpg) = learner.on_sensor(Sensor::Feet(foot_pressure)).expect("learner answers");
+            assert!(learner.on_reward(&reward).expect("learner").is_none());
+            let t3 = Instant::now();
+            if let Some(r) = &mut rec {
+                let t = reward.header.stamp.as_nanos();
+                r.write("joint_commands", t, &cmd);
+                r.write("cpg_state", t, &cpg);
+                r.write("reward", t, &reward);
+            }
+            let t4 = Instant::now();
+            // Simulator: both answers → next sample (or the end).
+            let mut sent = |m: &StepMessages| -> Result<(), ()> {
+                pending = Some(m.clone());
+                Ok(())
+            };
+            let p1 = stepper.on_reward(reward.clone(), Instant::now(), &mut sent).unwrap();
+            let p2 = stepper.on_command(cmd, Instant::now(), &mut sent).unwrap();
+            let t5 = Instant::now();
+            split.record += (t1 - t0) + (t4 - t3);
+            split.indicator += t2 - t1;
+            split.learner += t3 - t2;
+            split.sim += t5 - t4;
+            split.steps += 1;
+            assert_eq!(p1, Progress::Waiting);
+            let status = stepper.status();
+            let ended = matches!(p2, Progress::Ended(_));
+            if let Some(r) = &mut rec {
+                if ended || stepper.step().is_some_and(|k| k % 100 == 0) {
+                    r.write("sim_status", status.header.stamp.as_nanos(), &status);
+                }
+            }
+            if ended {
+                break (reward, distance);
+            }
+            assert_eq!(p2, Progress::Stepped);
+        };
+        let steps = last.step + 1;
+        let end_reason = if last.fell { format!("fell:{}", last.fall_reason) } else { "time_limit".to_string() };
+        let end = event(EpisodeEvent::PHASE_END, last.header.stamp, steps, &end_reason);
+        let t0 = Instant::now();
+        let policy = learner.on_event(&end).expect("learner").expect("decision after the last reward");
+        split.learner += t0.elapsed();
+        let summary = indicator.on_event(&end).expect("episode summary");
+        let wall = wall_start.elapsed().as_secs_f64();
+        if let Some(mut r) = rec.take() {
+            r.write("episode", end.header.stamp.as_nanos(), &end);
+            r.write("episode_summary", summary.header.stamp.as_nanos(), &summary);
+            r.write("policy", policy.header.stamp.as_nanos(), &policy);
+            r.bag.finish(&BTreeMap::from([("complete".to_string(), "true".to_string())])).expect("bag finish");
+        }
+        let row = EpisodeRow {
+            episode,
+            seed,
+            slope,
+            steps,
+            end_reason,
+            fell: last.fell,
+            distance,
+            ar: policy.ar,
+            gar: policy.gar,
+            accepted: policy.accepted,
+            decision: policy.reason.clone(),
+            theta: policy.theta.clone(),
+            updates: policy.updates,
+            converged: policy.converged,
+            wall_secs: wall,
+            bag: String::new(),
+        };
+        writeln!(
+            out,
+            "{:>7} {:>9.4} {:>9.4} {:>8} {:>+9.4} {:>5} {:>6} {:>9.3}",
+            row.episode, row.ar, row.gar, row.accepted, row.distance, row.fell, row.steps, row.wall_secs
+        )
+        .unwrap();
+        if let Some(f) = &mut summary_file {
+            writeln!(f, "{}", serde_json::to_string(&row).unwrap()).unwrap();
+        }
+        if a.profile {
+            let us = |d: Duration| d.as_secs_f64() * 1e6 / split.steps as f64;
+            eprintln!(
+                "episode {episode}: per step sim {:.1} us, learner {:.1} us, indicator {:.1} us, record {:.1} us, total {:.1} us",
+                us(split.sim),
+                us(split.learner),
+                us(split.indicator),
+                us(split.record),
+                wall * 1e6 / split.steps as f64
+            );
+        }
+        total.sim += split.sim;
+        total.learner += split.learner;
+        total.indicator += split.indicator;
+        total.record += split.record;
+        total.steps += split.steps;
+        wall_total += wall;
+        sim_total += steps as f64 * sup.control_period;
+        accepted_n += row.accepted as u32;
+        fell_n += row.fell as u32;
+        sup.schedule.advance(&mut pos, row.converged);
+    }
+    let n = pos.done;
+    writeln!(
+        out,
+        "total: {n} episodes, {} steps, {accepted_n} accepted, {fell_n} fell, {:.1} s simulated in {:.2} s wall ({:.2} s with setup), RTF {:.1}",
+        total.steps,
+        sim_total,
+        wall_total,
+        run_start.elapsed().as_secs_f64(),
+        sim_total / wall_total
+    )
+    .unwrap();
+    let us = |d: Duration| d.as_secs_f64() * 1e6 / total.steps.max(1) as f64;
+    writeln!(
+        out,
+        "total per step: {:.1} us wall (sim {:.1}, learner {:.1}, indicator {:.1}, record {:.1})",
+        wall_total * 1e6 / total.steps.max(1) as f64,
+        us(total.sim),
+        us(total.learner),
+        us(total.indicator),
+        us(total.record)
+    )
+    .unwrap();
+}
