@@ -16,6 +16,7 @@ pub mod lockstep_dds;
 pub mod logging;
 pub mod names;
 mod node;
+pub mod param_services;
 pub mod params;
 pub mod qos;
 pub mod service;

@@ -14,6 +14,7 @@ use crate::args::RosArgs;
 use crate::clock::NodeClock;
 use crate::context::ContextConfig;
 use crate::names::NameResolver;
+use crate::param_services::ParamServices;
 use crate::params::{ParamDecl, Params};
 use crate::service::SERVICE_MAPPING;
 use crate::shutdown::Shutdown;
@@ -22,8 +23,9 @@ use crate::{KitError, logging, qos};
 /// A running toddler node. Dropping it drops the participant, so peers see
 /// the node leave.
 pub struct Kit {
-    // Field order is drop order: the node (and its writers) before the
-    // context that owns the participant.
+    // Field order is drop order: the node's servers and readers, then the
+    // node, before the context that owns the participant.
+    param_services: ParamServices,
     clock: NodeClock,
     node: Node,
     context: Context,
@@ -31,6 +33,8 @@ pub struct Kit {
     params: Params,
     shutdown: Shutdown,
     user_args: Vec<String>,
+    /// When the parameter services were last polled (see `serve_parameters`).
+    param_poll: std::cell::Cell<std::time::Instant>,
 }
 
 impl Kit {
@@ -84,7 +88,29 @@ impl Kit {
             config.range,
             clock.is_sim()
         );
-        Ok(Kit { clock, node, context, names, params, shutdown, user_args: args.user_args })
+        let param_services = ParamServices::new(&mut node, &names)?;
+        Ok(Kit {
+            clock,
+            node,
+            context,
+            names,
+            params,
+            shutdown,
+            user_args: args.user_args,
+            param_services,
+            param_poll: std::cell::Cell::new(std::time::Instant::now()),
+        })
+    }
+
+    /// Answers `ros2 param list/get/describe` requests. Cheap to call from a
+    /// hot loop: it polls the services at most every 50 ms.
+    pub fn serve_parameters(&self) -> Result<(), KitError> {
+        let now = std::time::Instant::now();
+        if now.duration_since(self.param_poll.get()) < std::time::Duration::from_millis(50) {
+            return Ok(());
+        }
+        self.param_poll.set(now);
+        self.param_services.serve(&self.params).map(|_| ())
     }
 
     pub fn params(&self) -> &Params {

@@ -68,6 +68,7 @@ fn main() -> ExitCode {
         };
         let shutdown = kit.shutdown().clone();
         while !shutdown.requested() {
+            kit.serve_parameters()?;
             waiter.wait(MAX_WAIT)?;
             // Events first, so that a START and the episode's first sample that
             // arrive together are handled in that order.

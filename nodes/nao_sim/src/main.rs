@@ -147,6 +147,7 @@ fn main() -> ExitCode {
             let now = Instant::now();
             stepper.poll(now, send)?;
             let wait = stepper.deadline().map_or(Duration::from_millis(100), |d| d.saturating_duration_since(now));
+            kit.serve_parameters()?;
             waiter.wait(wait)?;
         }
         Ok(())

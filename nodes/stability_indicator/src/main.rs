@@ -68,6 +68,7 @@ fn main() -> ExitCode {
                     rewards.publish(r).map_err(|e| dds(&e))?;
                 }
             }
+            kit.serve_parameters()?;
             waiter.wait(Duration::from_millis(100))?;
         }
         Ok(())

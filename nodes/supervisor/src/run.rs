@@ -402,6 +402,7 @@ impl Run {
     }
 
     fn drain(&mut self, seen: &mut Seen) -> Result<(), KitError> {
+        self.kit.serve_parameters()?;
         let dds = |e: &dyn std::fmt::Display| KitError::Dds(e.to_string());
         for i in 0..self.readers.len() {
             loop {

@@ -34,6 +34,7 @@ fn main() -> ExitCode {
         let start = Instant::now();
         while start.elapsed() < linger && !kit.shutdown().requested() {
             chatter.publish(StringMsg { data: label.clone() }).map_err(|e| KitError::Dds(e.to_string()))?;
+            kit.serve_parameters()?;
             std::thread::sleep(Duration::from_millis(100));
         }
         tracing::info!("kit_demo done");

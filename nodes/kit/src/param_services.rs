@@ -1,0 +1,156 @@
+//! The rcl_interfaces parameter services (`~/list_parameters`,
+//! `~/get_parameters`, `~/get_parameter_types`, `~/describe_parameters`,
+//! `~/set_parameters`, `~/set_parameters_atomically`), so `ros2 param list`,
+//! `get` and `describe` work on our nodes. ros2-client serves them only from
+//! its Spinner, which the kit never runs (it would advertise `/clock` with
+//! the wrong type), so the kit serves them from the validated [`Params`].
+//! Parameters are fixed at start: a set request is refused with a reason.
+
+use ros2_client::parameters::raw;
+use ros2_client::rcl_interfaces::{
+    DescribeParametersRequest, DescribeParametersResponse, GetParameterTypesRequest, GetParameterTypesResponse,
+    GetParametersRequest, GetParametersResponse, ListParametersRequest, ListParametersResponse, ListParametersResult,
+    SetParametersAtomicallyResponse, SetParametersRequest, SetParametersResponse,
+};
+use ros2_client::{Node, Server};
+
+use crate::KitError;
+use crate::names::NameResolver;
+use crate::params::{ParamValue, Params, Range};
+use crate::qos;
+use crate::service::SERVICE_MAPPING;
+
+pub struct ParamServices {
+    list: Server<ListParametersRequest, ListParametersResponse>,
+    get: Server<GetParametersRequest, GetParametersResponse>,
+    types: Server<GetParameterTypesRequest, GetParameterTypesResponse>,
+    describe: Server<DescribeParametersRequest, DescribeParametersResponse>,
+    set: Server<SetParametersRequest, SetParametersResponse>,
+    /// SetParametersAtomically's request has SetParameters' fields.
+    set_atomic: Server<SetParametersRequest, SetParametersAtomicallyResponse>,
+}
+
+const READ_ONLY: &str = "toddler parameters are fixed at start; restart the node with -p name:=value";
+
+impl ParamServices {
+    pub fn new(node: &mut Node, names: &NameResolver) -> Result<Self, KitError> {
+        fn server<Q, P>(node: &mut Node, names: &NameResolver, srv: &str, ty: &str) -> Result<Server<Q, P>, KitError>
+        where
+            Q: ros2_client::Message + Clone + 'static,
+            P: ros2_client::Message + 'static,
+        {
+            node.create_server(
+                SERVICE_MAPPING,
+                &names.ros_name(&format!("~/{srv}"))?,
+                &ros2_client::ServiceTypeName::new("rcl_interfaces", ty),
+                qos::service(),
+                qos::service(),
+            )
+            .map_err(|e| KitError::Dds(format!("parameter service {srv}: {e}")))
+        }
+        Ok(ParamServices {
+            list: server(node, names, "list_parameters", "ListParameters")?,
+            get: server(node, names, "get_parameters", "GetParameters")?,
+            types: server(node, names, "get_parameter_types", "GetParameterTypes")?,
+            describe: server(node, names, "describe_parameters", "DescribeParameters")?,
+            set: server(node, names, "set_parameters", "SetParameters")?,
+            set_atomic: server(node, names, "set_parameters_atomically", "SetParametersAtomically")?,
+        })
+    }
+
+    /// Answers every waiting request; returns how many.
+    pub fn serve(&self, params: &Params) -> Result<usize, KitError> {
+        let dds = |e: &dyn std::fmt::Debug| KitError::Dds(format!("parameter service: {e:?}"));
+        let mut n = 0;
+        while let Some((id, req)) = self.list.receive_request().map_err(|e| dds(&e))? {
+            let names = params
+                .decls()
+                .iter()
+                .map(|d| d.name.clone())
+                .filter(|name| req.prefixes.is_empty() || req.prefixes.iter().any(|p| name.starts_with(p.as_str())))
+                .collect();
+            let result = ListParametersResult { names, prefixes: vec![] };
+            self.list.send_response(id, ListParametersResponse { result }).map_err(|e| dds(&e))?;
+            n += 1;
+        }
+        while let Some((id, req)) = self.get.receive_request().map_err(|e| dds(&e))? {
+            let values = req.names.iter().map(|name| value(params, name)).collect();
+            self.get.send_response(id, GetParametersResponse { values }).map_err(|e| dds(&e))?;
+            n += 1;
+        }
+        while let Some((id, req)) = self.types.receive_request().map_err(|e| dds(&e))? {
+            let values = req.names.iter().map(|name| value(params, name).ptype).collect();
+            self.types.send_response(id, GetParameterTypesResponse { values }).map_err(|e| dds(&e))?;
+            n += 1;
+        }
+        while let Some((id, req)) = self.describe.receive_request().map_err(|e| dds(&e))? {
+            let values = req.names.iter().map(|name| describe(params, name)).collect();
+            self.describe.send_response(id, DescribeParametersResponse { values }).map_err(|e| dds(&e))?;
+            n += 1;
+        }
+        let refused = || raw::SetParametersResult { successful: false, reason: READ_ONLY.to_string() };
+        while let Some((id, req)) = self.set.receive_request().map_err(|e| dds(&e))? {
+            let results = req.parameter.iter().map(|_| refused()).collect();
+            self.set.send_response(id, SetParametersResponse { results }).map_err(|e| dds(&e))?;
+            n += 1;
+        }
+        while let Some((id, _)) = self.set_atomic.receive_request().map_err(|e| dds(&e))? {
+            self.set_atomic.send_response(id, SetParametersAtomicallyResponse { result: refused() }).map_err(|e| dds(&e))?;
+            n += 1;
+        }
+        Ok(n)
+    }
+}
+
+fn empty() -> raw::ParameterValue {
+    raw::ParameterValue {
+        ptype: raw::ParameterType::NOT_SET,
+        boolean_value: false,
+        int_value: 0,
+        double_value: 0.0,
+        string_value: String::new(),
+        byte_array: vec![],
+        bool_array: vec![],
+        int_array: vec![],
+        double_array: vec![],
+        string_array: vec![],
+    }
+}
+
+/// The wire value of `name` (type NOT_SET for an undeclared name, as rcl does).
+pub fn value(params: &Params, name: &str) -> raw::ParameterValue {
+    let mut v = empty();
+    if !params.decls().iter().any(|d| d.name == name) {
+        return v;
+    }
+    match params.get(name).clone() {
+        ParamValue::Bool(b) => (v.ptype, v.boolean_value) = (raw::ParameterType::BOOL, b),
+        ParamValue::Integer(i) => (v.ptype, v.int_value) = (raw::ParameterType::INTEGER, i),
+        ParamValue::Double(d) => (v.ptype, v.double_value) = (raw::ParameterType::DOUBLE, d),
+        ParamValue::String(s) => (v.ptype, v.string_value) = (raw::ParameterType::STRING, s),
+        ParamValue::IntegerArray(a) => (v.ptype, v.int_array) = (raw::ParameterType::INTEGER_ARRAY, a),
+        ParamValue::DoubleArray(a) => (v.ptype, v.double_array) = (raw::ParameterType::DOUBLE_ARRAY, a),
+        ParamValue::StringArray(a) => (v.ptype, v.string_array) = (raw::ParameterType::STRING_ARRAY, a),
+    }
+    v
+}
+
+fn describe(params: &Params, name: &str) -> raw::ParameterDescriptor {
+    let decl = params.decls().iter().find(|d| d.name == name);
+    raw::ParameterDescriptor {
+        name: name.to_string(),
+        r#type: value(params, name).ptype,
+        description: decl.map(|d| d.description.clone()).unwrap_or_default(),
+        additional_constraints: String::new(),
+        read_only: true,
+        dynamic_typing: false,
+        floating_point_range: match decl.and_then(|d| d.range) {
+            Some(Range::Double { min, max }) => vec![raw::FloatingPointRange { from_value: min, to_value: max, step: 0.0 }],
+            _ => vec![],
+        },
+        integer_range: match decl.and_then(|d| d.range) {
+            Some(Range::Integer { min, max }) => vec![raw::IntegerRange { from_value: min, to_value: max, step: 0 }],
+            _ => vec![],
+        },
+    }
+}
