@@ -30,6 +30,14 @@ rc=${PIPESTATUS[0]}
 grep '^test result:' "$LOG/cargo.log" > "$LOG/cargo.sum"
 tally "cargo test" "$LOG/cargo.sum" "$rc"
 
+# Humble must stay buildable (24-byte Gids in ros_discovery_info).
+echo "== cargo check --no-default-features --features humble (the four nodes)"
+cargo check --quiet --no-default-features --features humble \
+  -p toddler_nao_sim -p toddler_learner -p toddler_stability -p toddler_supervisor 2>&1 | tee "$LOG/humble.log"
+rc=${PIPESTATUS[0]}
+if [ "$rc" -eq 0 ]; then echo "1 passed, 0 failed" > "$LOG/humble.sum"; else echo "0 passed, 1 failed" > "$LOG/humble.sum"; fi
+tally "humble build" "$LOG/humble.sum" "$rc"
+
 for suite in tests/interop/run.sh tests/bags/selftest.sh; do
   [ -f "$suite" ] || continue
   echo "== $suite"
