@@ -32,6 +32,24 @@ ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 die() { echo "learn.sh: $*" >&2; exit 2; }
 is_uint() { [[ "$1" =~ ^[0-9]+$ ]]; }
 is_num() { [[ "$1" =~ ^[+-]?([0-9]+\.?[0-9]*|\.[0-9]+)([eE][+-]?[0-9]+)?$ ]]; }
+# The supervisor's slope-schedule rules (a:b:step with step != 0 heading from a
+# to b, or a comma list; every slope within [-0.5, 0.5] rad), checked here so a
+# bad schedule is refused before any node starts.
+is_slopes() {
+  awk -v s="$1" 'BEGIN {
+    num = "^[+-]?([0-9]+\\.?[0-9]*|\\.[0-9]+)([eE][+-]?[0-9]+)?$"
+    n = split(s, p, ":")
+    if (n == 3) {
+      for (i = 1; i <= 3; i++) if (p[i] !~ num) exit 1
+      a = p[1] + 0; b = p[2] + 0; st = p[3] + 0
+      exit !(st != 0 && (b - a) * st >= 0 && a >= -0.5 && a <= 0.5 && b >= -0.5 && b <= 0.5)
+    }
+    if (n != 1) exit 1
+    m = split(s, q, ",")
+    for (i = 1; i <= m; i++) if (q[i] !~ num || q[i] + 0 < -0.5 || q[i] + 0 > 0.5) exit 1
+    exit 0
+  }'
+}
 
 SEED=1 EPISODES=100 SECS=30 SLOPES=0 PER_SLOPE=0 THETA="" BAGS="bags" RUN_ID="" DOMAIN="${ROS_DOMAIN_ID:-0}"
 PARAMS_FILE="" RECORD=true RESPAWN=1 PROFILE=debug CHECK_ONLY=0
@@ -42,7 +60,7 @@ while (($#)); do
     --episodes) is_uint "$val" && ((val > 0)) || die "--episodes needs a positive integer, got '$val'"; EPISODES="$val"; shift ;;
     --episode-secs) is_num "$val" && awk "BEGIN{exit !($val > 0 && $val <= 3600)}" || die "--episode-secs needs a number in (0, 3600], got '$val'"; SECS="$val"; shift ;;
     --slope) is_num "$val" && awk "BEGIN{exit !($val >= -0.5 && $val <= 0.5)}" || die "--slope needs a number of radians in [-0.5, 0.5], got '$val'"; SLOPES="$val"; shift ;;
-    --slopes) [[ "$val" =~ ^[-+0-9.eE,:]+$ ]] || die "--slopes needs a comma list or a:b:step of radians, got '$val'"; SLOPES="$val"; shift ;;
+    --slopes) is_slopes "$val" || die "--slopes needs a comma list or a:b:step (step != 0, towards b) of radians in [-0.5, 0.5], got '$val'"; SLOPES="$val"; shift ;;
     --episodes-per-slope) is_uint "$val" || die "--episodes-per-slope needs a non-negative integer, got '$val'"; PER_SLOPE="$val"; shift ;;
     --theta)
       IFS=',' read -ra T <<< "$val"
@@ -65,11 +83,6 @@ done
 is_uint "$DOMAIN" && ((DOMAIN <= 232)) || die "ROS_DOMAIN_ID must be 0..232, got '$DOMAIN'"
 [ -n "$RUN_ID" ] || RUN_ID="seed$SEED"
 ((CHECK_ONLY)) && exit 0
-mkdir -p "$BAGS" || die "cannot create $BAGS"
-BAGS="$(cd "$BAGS" && pwd)"
-RUN_DIR="$BAGS/$RUN_ID"
-mkdir -p "$RUN_DIR" || die "cannot create $RUN_DIR"
-
 BIN="${TODDLER_BIN:-$ROOT/target/$PROFILE}"
 NODES=(nao_sim learner stability_indicator supervisor)
 missing=()
@@ -83,6 +96,11 @@ if ((${#missing[@]})); then
   for n in "${NODES[@]}"; do [ -x "$BIN/$n" ] || missing+=("$n"); done
   ((${#missing[@]})) && die "missing node binaries in $BIN: ${missing[*]} (run launch-scripts/setup.sh, or cargo build --release for --release)"
 fi
+
+mkdir -p "$BAGS" || die "cannot create $BAGS"
+BAGS="$(cd "$BAGS" && pwd)"
+RUN_DIR="$BAGS/$RUN_ID"
+mkdir -p "$RUN_DIR" || die "cannot create $RUN_DIR"
 
 export ROS_DOMAIN_ID="$DOMAIN"
 COMMON=(--ros-args -p use_sim_time:=true)

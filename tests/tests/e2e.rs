@@ -1,0 +1,605 @@
+//! End-to-end tests of issue 5: the four real node binaries, started by
+//! `launch-scripts/learn.sh`, talking over DDS (loopback), writing one MCAP
+//! file per episode.
+//!
+//! Needs `cargo build --workspace --bins` beforehand (launch-scripts/test.sh
+//! does it); the bag validators of `tests/bags/run.sh` install their own venv
+//! and npm packages on first use.
+//!
+//! Every run has its own temp directory and its own ROS_DOMAIN_ID in
+//! 201..=209 (the kit's and the learner's tests use 100..=199 and pid-derived
+//! ids); the tests run one at a time (`serial()`), and every launch script
+//! runs in its own process group, killed when the test ends, pass or fail.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::time::{Duration, Instant};
+
+use serde_json::Value;
+use toddler_msgs::cdr::from_cdr;
+use toddler_msgs::{EpisodeEvent, PolicyUpdate};
+use toddler_tests::{
+    Launch, alive, exact_arrays, file_names, process_age_secs, read_checkpoint, read_summary, require_binaries, root, serial, wait_for,
+};
+
+/// A run of a few short episodes takes a few seconds; this is only the
+/// give-up limit for a hung run.
+const RUN_LIMIT: Duration = Duration::from_secs(150);
+/// The learner's default starting θ (`theta_init`).
+const THETA_INIT: [f64; 9] = [0.0, 0.0, 0.0, 0.0, 3.0, 3.0, 0.0, 0.0, 0.0];
+/// Topics with one message per control step.
+const PER_STEP: [&str; 9] =
+    ["/clock", "/joint_states", "/imu", "/foot_pressure", "/ground_truth", "/tf", "/joint_commands", "/cpg_state", "/reward"];
+/// nao_sim's `status_every` default.
+const STATUS_EVERY: u64 = 100;
+
+// ---------------------------------------------------------------- helpers
+
+/// Runs `learn.sh ARGS --bags <tmp>` to its end, asserts exit 0 and returns
+/// the run directory `<tmp>/<run id>`.
+fn run_ok(tmp: &Path, args: &[&str], run_id: &str) -> PathBuf {
+    let bags = tmp.join("bags");
+    let mut all = vec!["--bags", bags.to_str().unwrap()];
+    all.extend_from_slice(args);
+    let mut run = Launch::start(&all, &tmp.join("launch.log"));
+    let t0 = Instant::now();
+    let code = run.finish(RUN_LIMIT);
+    assert_eq!(code, 0, "learn.sh {all:?} exited {code}\n{}", run.log_text());
+    eprintln!("learn.sh {} finished in {:.1} s", args.join(" "), t0.elapsed().as_secs_f64());
+    bags.join(run_id)
+}
+
+struct Bag {
+    path: PathBuf,
+    bytes: Vec<u8>,
+}
+
+impl Bag {
+    fn open(path: &Path) -> Bag {
+        let bytes = std::fs::read(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        Bag { path: path.to_path_buf(), bytes }
+    }
+
+    /// Every message in file order: (topic, log time, payload).
+    fn messages(&self) -> Vec<(String, u64, Vec<u8>)> {
+        mcap::MessageStream::new(&self.bytes)
+            .unwrap_or_else(|e| panic!("{}: {e}", self.path.display()))
+            .map(|m| {
+                let m = m.unwrap_or_else(|e| panic!("{}: {e}", self.path.display()));
+                (m.channel.topic.clone(), m.log_time, m.data.into_owned())
+            })
+            .collect()
+    }
+
+    /// Per topic, the (log time, payload) sequence.
+    fn by_topic(&self) -> BTreeMap<String, Vec<(u64, Vec<u8>)>> {
+        let mut out: BTreeMap<String, Vec<(u64, Vec<u8>)>> = BTreeMap::new();
+        for (topic, t, data) in self.messages() {
+            out.entry(topic).or_default().push((t, data));
+        }
+        out
+    }
+
+    fn payloads(&self, topic: &str) -> Vec<Vec<u8>> {
+        self.messages().into_iter().filter(|(t, ..)| t == topic).map(|(.., d)| d).collect()
+    }
+
+    /// The metadata records, by name.
+    fn metadata(&self) -> BTreeMap<String, BTreeMap<String, String>> {
+        let mut out = BTreeMap::new();
+        for rec in mcap::read::LinearReader::new(&self.bytes).unwrap_or_else(|e| panic!("{}: {e}", self.path.display())) {
+            if let mcap::records::Record::Metadata(m) = rec.unwrap_or_else(|e| panic!("{}: {e}", self.path.display())) {
+                out.insert(m.name, m.metadata);
+            }
+        }
+        out
+    }
+
+    fn end_meta(&self, key: &str) -> Option<String> {
+        self.metadata().get("episode_end").and_then(|m| m.get(key).cloned())
+    }
+
+    fn summary(&self) -> mcap::Summary {
+        mcap::Summary::read(&self.bytes)
+            .unwrap_or_else(|e| panic!("{}: summary: {e}", self.path.display()))
+            .unwrap_or_else(|| panic!("{}: no summary section", self.path.display()))
+    }
+}
+
+/// Messages of `sim_status` in a bag of `steps` steps: nao_sim publishes it
+/// after stepping to every multiple of `status_every` and once at the
+/// episode's end, stamped with the current step; the recorder keeps one
+/// message per stamp, so an end at a multiple of `status_every` adds none.
+fn sim_status_count(steps: u64) -> u64 {
+    let last = steps - 1;
+    last / STATUS_EVERY + if last > 0 && last % STATUS_EVERY == 0 { 0 } else { 1 }
+}
+
+fn expected_counts(steps: u64) -> BTreeMap<String, u64> {
+    let mut m: BTreeMap<String, u64> = PER_STEP.iter().map(|t| (t.to_string(), steps)).collect();
+    m.insert("/sim_status".into(), sim_status_count(steps));
+    for (t, n) in [("/episode", 2), ("/policy", 1), ("/episode_summary", 1), ("/robot_description", 1), ("/tf_static", 1)] {
+        m.insert(t.into(), n);
+    }
+    m
+}
+
+/// No chunk index starts before the bag's first message (an empty first
+/// chunk makes Foxglove and Lichtblick play from 1970). Returns the chunk count.
+fn assert_chunks_start_at_first_message(bag: &Bag) -> usize {
+    let first = bag.messages().iter().map(|(_, t, _)| *t).min().unwrap_or_else(|| panic!("{}: no messages", bag.path.display()));
+    let summary = bag.summary();
+    assert!(!summary.chunk_indexes.is_empty(), "{}: no chunk indexes", bag.path.display());
+    for (i, c) in summary.chunk_indexes.iter().enumerate() {
+        assert!(
+            c.message_start_time >= first,
+            "{}: chunk {i} starts at {} ns, before the first message ({first} ns)",
+            bag.path.display(),
+            c.message_start_time
+        );
+        assert!(c.message_end_time >= c.message_start_time, "{}: chunk {i} ends before it starts", bag.path.display());
+    }
+    let earliest = summary.chunk_indexes.iter().map(|c| c.message_start_time).min().unwrap();
+    assert_eq!(earliest, first, "{}: no chunk starts at the first message", bag.path.display());
+    let stats = summary.stats.as_ref().unwrap_or_else(|| panic!("{}: no statistics", bag.path.display()));
+    assert_eq!(stats.message_start_time, first, "{}: statistics start", bag.path.display());
+    summary.chunk_indexes.len()
+}
+
+fn theta_of(v: &Value) -> Vec<f64> {
+    v.as_array().expect("theta is an array").iter().map(|x| x.as_f64().expect("theta entries are numbers")).collect()
+}
+
+/// θ changes exactly on accepted episodes, `updates` counts the accepted ones,
+/// and every finished bag holds the one `policy` message of its episode,
+/// identical to the summary row (θ, accepted, reason, updates), with
+/// θ_before + delta = θ_after; bag metadata names θ at start and the
+/// decision. Returns (accepted, rejected-after-evaluation) counts.
+fn assert_learning_consistent(run_dir: &Path, rows: &[Value]) -> (usize, usize) {
+    let mut prev = THETA_INIT.to_vec();
+    let (mut accepted_n, mut rejected_n) = (0usize, 0usize);
+    for (i, row) in rows.iter().enumerate() {
+        assert_eq!(row["episode"].as_u64(), Some(i as u64), "summary row {i}: {row}");
+        let theta = theta_of(&row["theta"]);
+        let accepted = row["accepted"].as_bool().unwrap();
+        let decision = row["decision"].as_str().unwrap();
+        assert_eq!(accepted, decision == "accepted", "episode {i}: accepted {accepted} but decision {decision}");
+        if accepted {
+            accepted_n += 1;
+            assert_ne!(theta, prev, "episode {i}: accepted but θ unchanged");
+        } else {
+            if decision == "ar_not_above_gar" {
+                rejected_n += 1;
+            }
+            assert_eq!(theta, prev, "episode {i}: not accepted ({decision}) but θ changed");
+        }
+        assert_eq!(row["updates"].as_u64(), Some(accepted_n as u64), "episode {i}: updates column vs accepted rows so far");
+
+        let bag = Bag::open(&run_dir.join(row["bag"].as_str().unwrap()));
+        let policies = bag.payloads("/policy");
+        assert_eq!(policies.len(), 1, "{}: /policy messages", bag.path.display());
+        let p: PolicyUpdate = from_cdr(&policies[0]).expect("decode /policy");
+        assert_eq!(p.episode, i as u32, "{}: policy of another episode", bag.path.display());
+        assert_eq!(p.theta, theta, "{}: /policy θ vs summary", bag.path.display());
+        assert_eq!(p.accepted, accepted, "{}: /policy accepted", bag.path.display());
+        assert_eq!(p.reason, decision, "{}: /policy reason", bag.path.display());
+        assert_eq!(p.updates as usize, accepted_n, "{}: /policy updates", bag.path.display());
+        if accepted {
+            assert!(p.delta.iter().any(|d| *d != 0.0), "{}: accepted with zero delta", bag.path.display());
+            for k in 0..9 {
+                let want = prev[k] + p.delta[k];
+                assert!((want - theta[k]).abs() <= 1e-12 * (1.0 + theta[k].abs()), "{}: θ[{k}] {} ≠ θ_before + delta {want}", bag.path.display(), theta[k]);
+            }
+        } else {
+            assert!(p.delta.iter().all(|d| *d == 0.0), "{}: not accepted but delta {:?}", bag.path.display(), p.delta);
+        }
+        let meta = bag.metadata();
+        let start = &meta["episode"]["theta_start"];
+        if i > 0 {
+            // `{:?}` of the previous θ: parse exactly.
+            let parsed: Vec<f64> = start
+                .trim_matches(|c| c == '[' || c == ']')
+                .split(',')
+                .map(|x| x.trim().parse().unwrap_or_else(|e| panic!("theta_start {start:?}: {e}")))
+                .collect();
+            assert_eq!(parsed, prev, "{}: theta_start metadata", bag.path.display());
+        }
+        assert_eq!(meta["episode_end"]["accepted"], accepted.to_string(), "{}: episode_end accepted", bag.path.display());
+        assert_eq!(meta["episode_end"]["complete"], "true", "{}: episode_end complete", bag.path.display());
+        prev = theta;
+    }
+    (accepted_n, rejected_n)
+}
+
+fn tmp(name: &str) -> tempfile::TempDir {
+    tempfile::Builder::new().prefix(&format!("toddler-e2e-{name}-")).tempdir().expect("temp dir")
+}
+
+fn file_size(p: &Path) -> u64 {
+    std::fs::metadata(p).map(|m| m.len()).unwrap_or(0)
+}
+
+fn params_file(dir: &Path, yaml: &str) -> PathBuf {
+    let p = dir.join("params.yaml");
+    std::fs::write(&p, yaml).unwrap();
+    p
+}
+
+// ------------------------------------------------------------------ tests
+
+/// 1. Three short episodes: three bags, every message decoded by the four
+/// validators of tests/bags/run.sh with exact per-topic counts derived from
+/// the run summary, URDF/TF check included. ROS_DOMAIN_ID 201.
+#[test]
+fn three_short_episodes_pass_all_bag_validators() {
+    let _serial = serial();
+    require_binaries();
+    let dir = tmp("three");
+    let run = run_ok(dir.path(), &["--episodes", "3", "--episode-secs", "2", "--domain", "201"], "seed1");
+    let rows = read_summary(&run);
+    assert_eq!(rows.len(), 3, "summary rows");
+    let names = file_names(&run);
+    assert_eq!(names, ["episode_0000.mcap", "episode_0001.mcap", "episode_0002.mcap", "learner_checkpoint.json", "summary.jsonl"]);
+
+    // Bags grouped by their expected counts, one run.sh per group.
+    let mut groups: BTreeMap<String, Vec<PathBuf>> = BTreeMap::new();
+    for row in &rows {
+        let steps = row["steps"].as_u64().unwrap();
+        let bag = Bag::open(&run.join(row["bag"].as_str().unwrap()));
+        let want = expected_counts(steps);
+        // Our own count first (clear message on mismatch), then the validators'.
+        let mut got: BTreeMap<String, u64> = BTreeMap::new();
+        for (t, ..) in bag.messages() {
+            *got.entry(t).or_default() += 1;
+        }
+        assert_eq!(got, want, "{}: per-topic counts ({steps} steps)", bag.path.display());
+        let expect = want.iter().map(|(t, n)| format!("{t}={n}")).collect::<Vec<_>>().join(",");
+        groups.entry(expect).or_default().push(bag.path.clone());
+    }
+    for (expect, bags) in &groups {
+        let out = Command::new("bash")
+            .arg(root().join("tests/bags/run.sh"))
+            .args(bags)
+            .args(["--expect", expect])
+            .output()
+            .expect("run tests/bags/run.sh");
+        let text = format!("{}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
+        eprintln!("tests/bags/run.sh --expect {expect}\n{text}");
+        assert!(out.status.success(), "tests/bags/run.sh failed on {bags:?}:\n{text}");
+        assert!(text.contains("OK run.sh: all 4 validators passed"), "{text}");
+        assert!(text.contains("OK check_urdf_tf"), "{text}");
+    }
+}
+
+/// 2. Determinism: the same command twice (seed 3, into two directories,
+/// ROS_DOMAIN_ID 202 and 203) gives, in every bag and on every topic, the
+/// same sequence of (log time, payload bytes), the same metadata, and the
+/// same run summary apart from `wall_secs`.
+#[test]
+fn same_seed_gives_identical_bags_and_summary() {
+    let _serial = serial();
+    require_binaries();
+    let (a, b) = (tmp("det-a"), tmp("det-b"));
+    let args = |domain: &'static str| ["--seed", "3", "--episodes", "3", "--episode-secs", "2", "--domain", domain];
+    let run_a = run_ok(a.path(), &args("202"), "seed3");
+    let run_b = run_ok(b.path(), &args("203"), "seed3");
+
+    let strip = |rows: Vec<Value>| -> Vec<Value> {
+        rows.into_iter()
+            .map(|mut r| {
+                assert!(r["wall_secs"].as_f64().is_some_and(|w| w > 0.0), "wall_secs in {r}");
+                r.as_object_mut().unwrap().remove("wall_secs");
+                r
+            })
+            .collect()
+    };
+    let (rows_a, rows_b) = (strip(read_summary(&run_a)), strip(read_summary(&run_b)));
+    assert_eq!(rows_a.len(), 3);
+    assert_eq!(rows_a, rows_b, "run summaries differ (apart from wall_secs)");
+
+    let bags: Vec<String> = file_names(&run_a).into_iter().filter(|n| n.ends_with(".mcap")).collect();
+    assert_eq!(bags.len(), 3);
+    assert_eq!(bags, file_names(&run_b).into_iter().filter(|n| n.ends_with(".mcap")).collect::<Vec<_>>());
+    let mut compared = 0usize;
+    for name in &bags {
+        let (ba, bb) = (Bag::open(&run_a.join(name)), Bag::open(&run_b.join(name)));
+        let (ta, tb) = (ba.by_topic(), bb.by_topic());
+        assert_eq!(ta.keys().collect::<Vec<_>>(), tb.keys().collect::<Vec<_>>(), "{name}: topics");
+        for (topic, seq_a) in &ta {
+            let seq_b = &tb[topic];
+            assert_eq!(seq_a.len(), seq_b.len(), "{name} {topic}: message count");
+            for (k, (x, y)) in seq_a.iter().zip(seq_b).enumerate() {
+                assert_eq!(x.0, y.0, "{name} {topic} message {k}: log time");
+                assert!(x.1 == y.1, "{name} {topic} message {k} (t = {} ns): payloads differ", x.0);
+            }
+            compared += seq_a.len();
+        }
+        assert_eq!(ba.metadata(), bb.metadata(), "{name}: metadata");
+        assert_chunks_start_at_first_message(&ba);
+    }
+    eprintln!("determinism: {compared} messages in {} bags identical (log time and payload)", bags.len());
+    assert!(compared > 3 * 1800);
+}
+
+/// 3. Ctrl-C during an episode (SIGINT to the launch script's process group,
+/// as a terminal sends it): the script and all four nodes are gone within
+/// 5 s; the open episode's bag is finished (renamed from .mcap.part), has a
+/// summary section and says `complete: false`. ROS_DOMAIN_ID 204.
+#[test]
+fn ctrl_c_during_an_episode_stops_everything_and_finishes_the_bag() {
+    let _serial = serial();
+    require_binaries();
+    let dir = tmp("ctrlc");
+    let bags = dir.path().join("bags");
+    let mut run = Launch::start(
+        &["--bags", bags.to_str().unwrap(), "--episodes", "2", "--episode-secs", "120", "--domain", "204"],
+        &dir.path().join("launch.log"),
+    );
+    let run_dir = bags.join("seed1");
+    let part = run_dir.join("episode_0000.mcap.part");
+    // 1 MiB (uncompressed) zstd chunks of ~150-260 kB: 600 kB on disk is a
+    // few hundred control steps.
+    let ok = wait_for(Duration::from_secs(60), || file_size(&part) > 600_000 || run.try_wait().is_some());
+    assert!(ok && run.try_wait().is_none(), "episode 0 never got going\n{}", run.log_text());
+    let nodes = run.node_pids();
+    assert_eq!(nodes.len(), 4, "node processes in the group: {nodes:?}\n{}", run.log_text());
+    let everyone = run.group_processes();
+
+    run.signal_group(libc::SIGINT);
+    let t0 = Instant::now();
+    let gone = wait_for(Duration::from_secs(5), || run.try_wait().is_some() && run.group_processes().is_empty());
+    let took = t0.elapsed();
+    assert!(gone, "still running 5 s after SIGINT: {:?}\n{}", run.group_processes(), run.log_text());
+    for (name, pid) in &nodes {
+        assert!(!alive(*pid), "{name} (pid {pid}) still alive");
+    }
+    let code = run.try_wait().unwrap().code();
+    eprintln!("SIGINT: {} processes ({} nodes) gone in {:.2} s; learn.sh exit {code:?}", everyone.len(), nodes.len(), took.as_secs_f64());
+    assert_eq!(code, Some(130), "learn.sh exit status after SIGINT\n{}", run.log_text());
+
+    let names = file_names(&run_dir);
+    assert!(!names.iter().any(|n| n.ends_with(".part")), "unfinished bag left: {names:?}");
+    let bag = Bag::open(&run_dir.join("episode_0000.mcap"));
+    let summary = bag.summary();
+    let stats = summary.stats.as_ref().expect("statistics in the summary");
+    let steps = bag.payloads("/clock").len();
+    assert!(steps >= 300, "only {steps} steps recorded before the interrupt");
+    assert_eq!(stats.message_count as usize, bag.messages().len());
+    assert!(!summary.chunk_indexes.is_empty());
+    assert_chunks_start_at_first_message(&bag);
+    assert_eq!(bag.end_meta("complete").as_deref(), Some("false"), "episode_end metadata: {:?}", bag.metadata());
+    assert_eq!(bag.end_meta("aborted").as_deref(), Some("interrupted"));
+    assert!(read_summary(&run_dir).is_empty(), "an interrupted episode must not get a summary row");
+    eprintln!("interrupted bag: {steps} steps, {} messages, {} chunks", stats.message_count, summary.chunk_indexes.len());
+}
+
+/// Shared by both simulator-kill tests: starts a run with the supervisor's
+/// `episode_timeout` at 2 s, waits until episode `episode` is recording
+/// (first chunk flushed, so it is mid-episode) and nao_sim has been up long
+/// enough for learn.sh to respawn it, SIGKILLs nao_sim, and waits for the
+/// run to complete. Returns the run directory and the launch log.
+fn run_and_kill_sim(dir: &Path, seed: &str, domain: &str, episodes: &str, secs: &str, episode: u32) -> (PathBuf, String) {
+    let bags = dir.join("bags");
+    let params = params_file(dir, "supervisor:\n  ros__parameters:\n    episode_timeout: 2.0\n");
+    let mut run = Launch::start(
+        &[
+            "--bags", bags.to_str().unwrap(), "--seed", seed, "--episodes", episodes, "--episode-secs", secs, "--domain", domain,
+            "--params-file", params.to_str().unwrap(),
+        ],
+        &dir.join("launch.log"),
+    );
+    let run_dir = bags.join(format!("seed{seed}"));
+    let part = run_dir.join(format!("episode_{episode:04}.mcap.part"));
+    let done = run_dir.join(format!("episode_{episode:04}.mcap"));
+    let sim_pid = || run.node_pids().into_iter().find(|(n, _)| n == "nao_sim").map(|(_, p)| p);
+    // learn.sh respawns a node only if it was up for 2 s (SECONDS, whole seconds).
+    let ready = wait_for(Duration::from_secs(90), || {
+        done.exists()
+            || (file_size(&part) > 100_000 && sim_pid().and_then(process_age_secs).is_some_and(|a| a > 3.2))
+    });
+    assert!(ready && !done.exists(), "missed episode {episode} (done: {})\n{}", done.exists(), run.log_text());
+    let pid = sim_pid().expect("nao_sim running");
+    unsafe {
+        libc::kill(pid, libc::SIGKILL);
+    }
+    let killed_at = file_size(&part);
+    eprintln!("SIGKILL nao_sim (pid {pid}) during episode {episode} ({killed_at} bytes recorded)");
+    let code = run.finish(RUN_LIMIT);
+    let log = run.log_text();
+    assert_eq!(code, 0, "the run did not complete after nao_sim was killed\n{log}");
+    assert!(log.contains("[launch] nao_sim exited") && log.contains("restarting it"), "no respawn in the log\n{log}");
+    (run_dir, log)
+}
+
+/// The aborted attempt's bag: finished, summary present, `complete: false`,
+/// an `aborted` reason, START then ABORT on /episode, no decision in it.
+fn assert_aborted_bag(path: &Path, episode: u32) {
+    let bag = Bag::open(path);
+    let summary = bag.summary();
+    assert!(summary.stats.is_some() && !summary.chunk_indexes.is_empty(), "{}: summary", path.display());
+    assert_eq!(bag.end_meta("complete").as_deref(), Some("false"), "{}: {:?}", path.display(), bag.metadata());
+    let why = bag.end_meta("aborted").unwrap_or_default();
+    assert!(why.contains("no progress"), "{}: aborted reason {why:?}", path.display());
+    assert_eq!(bag.metadata()["episode"]["attempt"], "0");
+    let events: Vec<EpisodeEvent> = bag.payloads("/episode").iter().map(|d| from_cdr(d).expect("decode /episode")).collect();
+    let phases: Vec<u8> = events.iter().map(|e| e.phase).collect();
+    assert_eq!(phases, [EpisodeEvent::PHASE_START, EpisodeEvent::PHASE_ABORT], "{}: /episode phases", path.display());
+    assert!(events.iter().all(|e| e.episode == episode));
+    assert!(bag.payloads("/policy").is_empty(), "{}: an aborted attempt has no learner decision", path.display());
+    assert!(bag.payloads("/episode_summary").is_empty(), "{}: an aborted attempt has no summary", path.display());
+    eprintln!("{}: aborted after {} steps: {why}", path.display(), bag.payloads("/clock").len());
+}
+
+/// The learner saw each episode once: its checkpoint counts exactly the
+/// summary's episodes and updates.
+fn assert_checkpoint_counts(run_dir: &Path, rows: &[Value]) {
+    let (ck, text) = read_checkpoint(run_dir);
+    let updates = rows.last().unwrap()["updates"].as_u64().unwrap();
+    assert_eq!(ck["rule"]["episodes"].as_u64(), Some(rows.len() as u64), "checkpoint rule.episodes");
+    assert_eq!(ck["enac"]["episodes"].as_u64(), Some(rows.len() as u64), "checkpoint enac.episodes");
+    assert_eq!(ck["rule"]["updates"].as_u64(), Some(updates), "checkpoint rule.updates");
+    // The state's θ and the annex's last PolicyUpdate θ.
+    let thetas = exact_arrays(&text, "theta");
+    assert!(!thetas.is_empty(), "no θ in the checkpoint");
+    for t in &thetas {
+        assert_eq!(*t, theta_of(&rows.last().unwrap()["theta"]), "checkpoint θ vs last summary row");
+    }
+}
+
+/// 4. Killing the simulator during episode 1 of a 3-episode run (20 s
+/// episodes): learn.sh respawns it, the supervisor aborts the attempt
+/// (`episode_0001.attempt0.aborted.mcap`, complete: false, aborted reason)
+/// and re-runs episode 1; the run completes with episodes 0, 1, 2 once each
+/// and the learner counted 3 episodes. ROS_DOMAIN_ID 205.
+#[test]
+fn killing_the_simulator_aborts_the_episode_and_the_run_resumes() {
+    let _serial = serial();
+    require_binaries();
+    let dir = tmp("kill");
+    let (run_dir, _log) = run_and_kill_sim(dir.path(), "1", "205", "3", "20", 1);
+    let names = file_names(&run_dir);
+    assert_eq!(
+        names,
+        [
+            "episode_0000.mcap", "episode_0001.attempt0.aborted.mcap", "episode_0001.mcap", "episode_0002.mcap",
+            "learner_checkpoint.json", "summary.jsonl"
+        ]
+    );
+    assert_aborted_bag(&run_dir.join("episode_0001.attempt0.aborted.mcap"), 1);
+    let rows = read_summary(&run_dir);
+    let eps: Vec<u64> = rows.iter().map(|r| r["episode"].as_u64().unwrap()).collect();
+    assert_eq!(eps, [0, 1, 2], "summary episodes");
+    let retry = Bag::open(&run_dir.join("episode_0001.mcap"));
+    assert_eq!(retry.metadata()["episode"]["attempt"], "1");
+    assert_eq!(retry.payloads("/clock").len() as u64, rows[1]["steps"].as_u64().unwrap());
+    assert_learning_consistent(&run_dir, &rows);
+    assert_checkpoint_counts(&run_dir, &rows);
+}
+
+/// 4b. The same with updates at stake: seed 3, 14 episodes of 4 s, nao_sim
+/// killed during episode 10 (episode 9 is the learner's first possible
+/// update, and seed 3 accepts it): no update lost or applied twice — the
+/// `updates` column equals the number of accepted rows, θ moved exactly on
+/// those, every bag's /policy agrees, and the checkpoint counts 14 episodes
+/// and the same updates. ROS_DOMAIN_ID 206.
+#[test]
+fn killing_the_simulator_after_updates_loses_no_update() {
+    let _serial = serial();
+    require_binaries();
+    let dir = tmp("kill-late");
+    let (run_dir, _log) = run_and_kill_sim(dir.path(), "3", "206", "14", "4", 10);
+    let names = file_names(&run_dir);
+    let aborted: Vec<&String> = names.iter().filter(|n| n.contains("aborted")).collect();
+    assert_eq!(aborted, ["episode_0010.attempt0.aborted.mcap"]);
+    assert_aborted_bag(&run_dir.join(aborted[0]), 10);
+    let rows = read_summary(&run_dir);
+    let eps: Vec<u64> = rows.iter().map(|r| r["episode"].as_u64().unwrap()).collect();
+    assert_eq!(eps, (0..14).collect::<Vec<u64>>(), "summary episodes");
+    let (accepted, rejected) = assert_learning_consistent(&run_dir, &rows);
+    assert_checkpoint_counts(&run_dir, &rows);
+    let decisions: Vec<&str> = rows.iter().map(|r| r["decision"].as_str().unwrap()).collect();
+    eprintln!("14 episodes, nao_sim killed in episode 10: {accepted} accepted, {rejected} rejected; {decisions:?}");
+    // Seed 3 accepts episode 9 (before the kill; runs without a kill: A r r A A r A from episode 9).
+    assert_eq!(rows[9]["decision"], "accepted", "episode 9 of seed 3");
+    assert!(accepted >= 1);
+}
+
+/// 5. Learning end to end: 16 episodes of 1 s (min_episodes 10 via a params
+/// file): θ changes exactly on the accepted episodes, per the run summary and
+/// the /policy topic of every bag; at least one accepted and one rejected
+/// evaluation. ROS_DOMAIN_ID 207.
+#[test]
+fn theta_changes_exactly_on_accepted_episodes() {
+    let _serial = serial();
+    require_binaries();
+    let dir = tmp("learn");
+    let params = params_file(dir.path(), "learner:\n  ros__parameters:\n    min_episodes: 10\n");
+    let run = run_ok(
+        dir.path(),
+        &["--episodes", "16", "--episode-secs", "1", "--domain", "207", "--params-file", params.to_str().unwrap()],
+        "seed1",
+    );
+    let rows = read_summary(&run);
+    assert_eq!(rows.len(), 16);
+    for row in &rows[..9] {
+        assert_eq!(row["decision"], "too_few_episodes", "{row}");
+    }
+    let (accepted, rejected) = assert_learning_consistent(&run, &rows);
+    let decisions: Vec<&str> = rows.iter().map(|r| r["decision"].as_str().unwrap()).collect();
+    eprintln!("16 episodes: {accepted} accepted, {rejected} rejected; decisions {decisions:?}");
+    assert!(accepted >= 1 && rejected >= 1, "need at least one accepted and one rejected episode: {decisions:?}");
+    for name in file_names(&run).iter().filter(|n| n.ends_with(".mcap")) {
+        assert_chunks_start_at_first_message(&Bag::open(&run.join(name)));
+    }
+}
+
+/// 6. No chunk index of any bag starts before the bag's first message (the
+/// run of test 1: seed 1, 3 episodes of 2 s). ROS_DOMAIN_ID 208.
+#[test]
+fn no_chunk_starts_before_the_first_message() {
+    let _serial = serial();
+    require_binaries();
+    let dir = tmp("chunks");
+    let run = run_ok(dir.path(), &["--episodes", "3", "--episode-secs", "2", "--domain", "208"], "seed1");
+    let mut n = 0;
+    for name in file_names(&run).iter().filter(|n| n.ends_with(".mcap")) {
+        let bag = Bag::open(&run.join(name));
+        let chunks = assert_chunks_start_at_first_message(&bag);
+        eprintln!("{name}: {chunks} chunks, first at the first message (t = 0)");
+        n += 1;
+    }
+    assert_eq!(n, 3);
+}
+
+/// 7. Invalid launch arguments are refused before anything starts: exit 2,
+/// one line on stderr, nothing else printed, no process left, no run or bags
+/// directory created. ROS_DOMAIN_ID 209 (never used: nothing starts).
+#[test]
+fn invalid_launch_arguments_are_refused_before_anything_starts() {
+    let _serial = serial();
+    require_binaries();
+    let dir = tmp("args");
+    let cases: &[&[&str]] = &[
+        &["--seed", "x"],
+        &["--seed", "-1"],
+        &["--theta", "1,2"],
+        &["--theta", "1,2,3,4,5,6,7,8,x"],
+        &["--episodes", "0"],
+        &["--episode-secs", "0"],
+        &["--episode-secs", "abc"],
+        &["--slope", "0.7"],
+        &["--slopes", "0.1:"],
+        &["--slopes", "0:0.1:0"],
+        &["--slopes", "0.01:0.08"],
+        &["--slopes", "0,0.9"],
+        &["--domain", "233"],
+        &["--run-id", "../escape"],
+        &["--params-file", "/nonexistent/params.yaml"],
+        &["--frobnicate"],
+        &["--seed"],
+    ];
+    for (i, case) in cases.iter().enumerate() {
+        let bags = dir.path().join(format!("bags{i}"));
+        let mut args = vec!["--bags", bags.to_str().unwrap(), "--domain", "209"];
+        args.extend_from_slice(case);
+        let mut run = Launch::start(&args, &dir.path().join(format!("launch{i}.log")));
+        let code = run.finish(Duration::from_secs(20));
+        let log = run.log_text();
+        assert_eq!(code, 2, "{case:?}: exit code\n{log}");
+        let lines: Vec<&str> = log.lines().collect();
+        assert_eq!(lines.len(), 1, "{case:?}: want one line, got {lines:?}");
+        assert!(lines[0].starts_with("learn.sh: "), "{case:?}: {lines:?}");
+        assert!(!bags.exists(), "{case:?}: {} was created", bags.display());
+        assert!(run.group_processes().is_empty(), "{case:?}: processes left: {:?}", run.group_processes());
+        eprintln!("{case:?} -> exit 2: {}", lines[0]);
+    }
+    // A valid command line passes the same checks (--check-only stops there).
+    let bags = dir.path().join("valid");
+    let mut run = Launch::start(
+        &["--bags", bags.to_str().unwrap(), "--slopes", "0.01:0.08:0.01", "--theta", "1,2,3,4,5,6,7,8,9", "--check-only"],
+        &dir.path().join("valid.log"),
+    );
+    assert_eq!(run.finish(Duration::from_secs(20)), 0, "{}", run.log_text());
+    assert!(!bags.exists());
+}
