@@ -82,9 +82,9 @@ impl<S: Subscriber> Layer<S> for RosoutLayer {
         if IN_ROSOUT.with(|f| f.replace(true)) {
             return;
         }
-        if let Ok(guard) = ROSOUT.try_lock() {
-            if let Some(t) = guard.as_ref() {
-                if let Some(w) = t.writer.as_ref() {
+        if let Ok(guard) = ROSOUT.try_lock()
+            && let Some(t) = guard.as_ref()
+                && let Some(w) = t.writer.as_ref() {
                     let mut msg = MessageText(String::new());
                     event.record(&mut msg);
                     let stamp = t.time.get();
@@ -98,8 +98,6 @@ impl<S: Subscriber> Layer<S> for RosoutLayer {
                         line: meta.line().unwrap_or_default(),
                     });
                 }
-            }
-        }
         IN_ROSOUT.with(|f| f.set(false));
     }
 }

@@ -104,10 +104,8 @@ impl Stepper {
     /// [`start`](Self::start) (after the caller has answered the request).
     pub fn reset(&mut self, req: &ResetRequest) -> (ResetResponse, bool) {
         let id = (req.episode, req.attempt);
-        if let Some((last, resp)) = &self.last_reset {
-            if *last == id {
-                return (resp.clone(), false);
-            }
+        if let Some((_, resp)) = self.last_reset.as_ref().filter(|(last, _)| *last == id) {
+            return (resp.clone(), false);
         }
         if !(req.slope.is_finite() && req.slope.abs() <= 0.5 && req.friction.is_finite() && req.friction >= 0.0 && req.max_steps > 0) {
             let resp = ResetResponse {

@@ -374,7 +374,7 @@ impl Run {
                 }
                 sent_at = Some(Instant::now());
             }
-            while let Some((_, resp)) = self.reset.receive_response().map_err(|e| KitError::Dds(format!("reset response: {e}")))? {
+            if let Some((_, resp)) = self.reset.receive_response().map_err(|e| KitError::Dds(format!("reset response: {e}")))? {
                 return Ok(Some(resp));
             }
             if self.kit.shutdown().requested() {
