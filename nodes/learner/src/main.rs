@@ -91,6 +91,10 @@ fn main() -> ExitCode {
             for m in drain(&feet, "foot_pressure") {
                 answer(node.on_sensor(Sensor::Feet(m)))?;
             }
+            // An END whose last sample was answered only now.
+            if let Some(p) = node.poll_decision().map_err(KitError::Other)? {
+                publish(&policy, p, "policy")?;
+            }
         }
         let s = node.stats();
         tracing::info!(

@@ -453,10 +453,24 @@ impl LearnerNode {
         self.sync.reset();
     }
 
+    /// The decision of the ended episode once it is complete: END, the
+    /// rewards of all its steps, and this learner's answers to all its
+    /// samples. Call after answering samples: the END and the last reward can
+    /// arrive before the last sample (the indicator's reward reaches the
+    /// supervisor, which sends END, while the learner's join of that sample
+    /// is still incomplete); updating then would close the episode before
+    /// its last step is learned, and answer that step with the mean policy.
+    pub fn poll_decision(&mut self) -> Result<Option<PolicyUpdate>, String> {
+        self.try_finish()
+    }
+
     fn try_finish(&mut self) -> Result<Option<PolicyUpdate>, String> {
         let Some(open) = &self.open else { return Ok(None) };
         let Some((steps, end_stamp)) = open.end else { return Ok(None) };
         if open.next_reward < steps {
+            return Ok(None);
+        }
+        if self.stream.as_ref().is_some_and(|s| s.episode == open.episode && s.mode == Mode::Learning && s.answered < steps) {
             return Ok(None);
         }
         let stamp = if steps > 0 { open.last_reward_stamp.unwrap_or(end_stamp) } else { end_stamp };
@@ -620,6 +634,45 @@ mod tests {
             assert!(node.on_reward(&reward(e, k)).unwrap().is_none());
         }
         node.on_event(&event(EpisodeEvent::PHASE_END, e, steps)).unwrap().expect("decided")
+    }
+
+    /// END and the last reward before the learner's join of the last sample
+    /// (the supervisor hears the indicator first): the decision waits for
+    /// that sample, which is answered by the exploring policy of the
+    /// episode, exactly as when it comes first.
+    #[test]
+    fn decision_waits_for_the_answer_to_the_last_sample() {
+        let steps = 5;
+        let in_order = {
+            let dir = tempfile::tempdir().unwrap();
+            let (mut node, _) = start(dir.path());
+            let last = {
+                assert!(node.on_event(&event(EpisodeEvent::PHASE_START, 0, 0)).unwrap().is_none());
+                let mut last = None;
+                for k in 0..steps {
+                    last = feed(&mut node, k as u64);
+                    assert!(node.on_reward(&reward(0, k)).unwrap().is_none());
+                }
+                last.unwrap()
+            };
+            let p = node.on_event(&event(EpisodeEvent::PHASE_END, 0, steps)).unwrap().expect("decided");
+            (last, bytes(&p))
+        };
+        let dir = tempfile::tempdir().unwrap();
+        let (mut node, _) = start(dir.path());
+        assert!(node.on_event(&event(EpisodeEvent::PHASE_START, 0, 0)).unwrap().is_none());
+        for k in 0..steps - 1 {
+            feed(&mut node, k as u64).expect("answered");
+            assert!(node.on_reward(&reward(0, k)).unwrap().is_none());
+        }
+        assert!(node.on_reward(&reward(0, steps - 1)).unwrap().is_none());
+        assert!(node.on_event(&event(EpisodeEvent::PHASE_END, 0, steps)).unwrap().is_none(), "decided before the last answer");
+        assert!(node.poll_decision().unwrap().is_none());
+        let last = feed(&mut node, (steps - 1) as u64).expect("last sample answered");
+        assert_eq!(last, in_order.0, "last answer as in order (exploring, same RNG draw)");
+        let p = node.poll_decision().unwrap().expect("decided after the last answer");
+        assert_eq!(bytes(&p), in_order.1, "same decision as in order");
+        assert!(node.poll_decision().unwrap().is_none(), "decided once");
     }
 
     #[test]
