@@ -461,7 +461,9 @@ impl Run {
     }
 
     /// Waits (briefly) until every per-step topic has delivered the last
-    /// step's sample; false if some never came.
+    /// step's sample; false if some never came. `sim_status` included: nao_sim
+    /// publishes one at the episode's end stamped with the last step, after
+    /// it holds both answers, which can be after the learner's decision.
     fn await_last_samples(&mut self, last_ns: u64, seen: &mut Seen) -> Result<bool, KitError> {
         if self.bag.is_none() {
             return Ok(true);
@@ -470,7 +472,7 @@ impl Run {
         loop {
             let missing: Vec<&str> = TOPICS
                 .iter()
-                .filter(|t| t.kind == Kind::PerStep && t.name != "sim_status")
+                .filter(|t| t.kind == Kind::PerStep)
                 .filter(|t| self.dedup.newest(t.name) != Some(last_ns))
                 .map(|t| t.name)
                 .collect();
