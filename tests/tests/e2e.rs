@@ -212,8 +212,14 @@ fn assert_learning_consistent(run_dir: &Path, rows: &[Value]) -> (usize, usize) 
     (accepted_n, rejected_n)
 }
 
+/// A temp directory per run; kept (and named on stderr) with TODDLER_E2E_KEEP=1.
 fn tmp(name: &str) -> tempfile::TempDir {
-    tempfile::Builder::new().prefix(&format!("toddler-e2e-{name}-")).tempdir().expect("temp dir")
+    let mut dir = tempfile::Builder::new().prefix(&format!("toddler-e2e-{name}-")).tempdir().expect("temp dir");
+    if std::env::var_os("TODDLER_E2E_KEEP").is_some_and(|v| v == "1") {
+        dir.disable_cleanup(true);
+        eprintln!("keeping {}", dir.path().display());
+    }
+    dir
 }
 
 fn file_size(p: &Path) -> u64 {

@@ -128,21 +128,24 @@ fn main() -> ExitCode {
                     stepper.start(Instant::now(), send)?;
                 }
             }
-            let mut progress = Vec::new();
+            // The status of a step is taken when that step is reached: one
+            // batch of answers can advance several steps.
+            let mut statuses = Vec::new();
+            let mut note = |p: Progress, stepper: &Stepper| match p {
+                Progress::Ended(status) => statuses.push(status),
+                Progress::Stepped if stepper.step().is_some_and(|k| k % status_every == 0) => statuses.push(stepper.status()),
+                _ => {}
+            };
             while let Some((cmd, _)) = commands.take().map_err(|e| dds(&e))? {
-                progress.push(stepper.on_command(cmd, Instant::now(), send)?);
+                let p = stepper.on_command(cmd, Instant::now(), send)?;
+                note(p, &stepper);
             }
             while let Some((r, _)) = rewards.take().map_err(|e| dds(&e))? {
-                progress.push(stepper.on_reward(r, Instant::now(), send)?);
+                let p = stepper.on_reward(r, Instant::now(), send)?;
+                note(p, &stepper);
             }
-            for p in progress {
-                match p {
-                    Progress::Ended(status) => out.status.publish(status).map_err(|e| dds(&e))?,
-                    Progress::Stepped if stepper.step().is_some_and(|k| k % status_every == 0) => {
-                        out.status.publish(stepper.status()).map_err(|e| dds(&e))?
-                    }
-                    _ => {}
-                }
+            for status in statuses {
+                out.status.publish(status).map_err(|e| dds(&e))?;
             }
             let now = Instant::now();
             stepper.poll(now, send)?;
