@@ -113,7 +113,7 @@ impl Bag {
 /// message per stamp, so an end at a multiple of `status_every` adds none.
 fn sim_status_count(steps: u64) -> u64 {
     let last = steps - 1;
-    last / STATUS_EVERY + if last > 0 && last % STATUS_EVERY == 0 { 0 } else { 1 }
+    last / STATUS_EVERY + if last > 0 && last.is_multiple_of(STATUS_EVERY) { 0 } else { 1 }
 }
 
 fn expected_counts(steps: u64) -> BTreeMap<String, u64> {
@@ -234,7 +234,7 @@ fn params_file(dir: &Path, yaml: &str) -> PathBuf {
 
 // ------------------------------------------------------------------ tests
 
-/// 1. Three short episodes: three bags, every message decoded by the four
+/// (1) Three short episodes: three bags, every message decoded by the four
 /// validators of tests/bags/run.sh with exact per-topic counts derived from
 /// the run summary, URDF/TF check included. ROS_DOMAIN_ID 201.
 #[test]
@@ -278,7 +278,7 @@ fn three_short_episodes_pass_all_bag_validators() {
     }
 }
 
-/// 2. Determinism: the same command twice (seed 3, into two directories,
+/// (2) Determinism: the same command twice (seed 3, into two directories,
 /// ROS_DOMAIN_ID 202 and 203) gives, in every bag and on every topic, the
 /// same sequence of (log time, payload bytes), the same metadata, and the
 /// same run summary apart from `wall_secs`. One exception: the
@@ -349,7 +349,7 @@ fn same_seed_gives_identical_bags_and_summary() {
     assert!(compared > 3 * 1800);
 }
 
-/// 3. Ctrl-C during an episode (SIGINT to the launch script's process group,
+/// (3) Ctrl-C during an episode (SIGINT to the launch script's process group,
 /// as a terminal sends it): the script and all four nodes are gone within
 /// 5 s; the open episode's bag is finished (renamed from .mcap.part), has a
 /// summary section and says `complete: false`. ROS_DOMAIN_ID 204.
@@ -474,7 +474,7 @@ fn assert_checkpoint_counts(run_dir: &Path, rows: &[Value]) {
     }
 }
 
-/// 4. Killing the simulator during episode 1 of a 3-episode run (20 s
+/// (4) Killing the simulator during episode 1 of a 3-episode run (20 s
 /// episodes): learn.sh respawns it, the supervisor aborts the attempt
 /// (`episode_0001.attempt0.aborted.mcap`, complete: false, aborted reason)
 /// and re-runs episode 1; the run completes with episodes 0, 1, 2 once each
@@ -504,7 +504,7 @@ fn killing_the_simulator_aborts_the_episode_and_the_run_resumes() {
     assert_checkpoint_counts(&run_dir, &rows);
 }
 
-/// 4b. The same with updates at stake: seed 3, 14 episodes of 4 s, nao_sim
+/// (4b) The same with updates at stake: seed 3, 14 episodes of 4 s, nao_sim
 /// killed during episode 10 (episode 9 is the learner's first possible
 /// update, and seed 3 accepts it): no update lost or applied twice — the
 /// `updates` column equals the number of accepted rows, θ moved exactly on
@@ -532,7 +532,7 @@ fn killing_the_simulator_after_updates_loses_no_update() {
     assert!(accepted >= 1);
 }
 
-/// 5. Learning end to end: 16 episodes of 1 s (min_episodes 10 via a params
+/// (5) Learning end to end: 16 episodes of 1 s (min_episodes 10 via a params
 /// file): θ changes exactly on the accepted episodes, per the run summary and
 /// the /policy topic of every bag; at least one accepted and one rejected
 /// evaluation. ROS_DOMAIN_ID 207.
@@ -561,7 +561,7 @@ fn theta_changes_exactly_on_accepted_episodes() {
     }
 }
 
-/// 6. No chunk index of any bag starts before the bag's first message (the
+/// (6) No chunk index of any bag starts before the bag's first message (the
 /// run of test 1: seed 1, 3 episodes of 2 s). ROS_DOMAIN_ID 208.
 #[test]
 fn no_chunk_starts_before_the_first_message() {
@@ -579,7 +579,7 @@ fn no_chunk_starts_before_the_first_message() {
     assert_eq!(n, 3);
 }
 
-/// 7. Invalid launch arguments are refused before anything starts: exit 2,
+/// (7) Invalid launch arguments are refused before anything starts: exit 2,
 /// one line on stderr, nothing else printed, no process left, no run or bags
 /// directory created. ROS_DOMAIN_ID 209 (never used: nothing starts).
 #[test]
