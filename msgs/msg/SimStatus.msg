@@ -6,5 +6,4 @@ uint64 commands_applied
 uint64 rejected_non_finite
 uint64 rejected_unknown_joint
 uint64 rejected_length_mismatch
-uint64 rejected_stale
 uint64 clamped_to_limits

@@ -129,7 +129,6 @@ ros_message! {
         pub rejected_non_finite: u64,
         pub rejected_unknown_joint: u64,
         pub rejected_length_mismatch: u64,
-        pub rejected_stale: u64,
         pub clamped_to_limits: u64,
     }
 }

@@ -17,8 +17,8 @@ use std::process::Command;
 use std::time::{Duration, Instant};
 
 use serde_json::Value;
-use toddler_msgs::cdr::{from_cdr, to_cdr};
-use toddler_msgs::{EpisodeEvent, PolicyUpdate, SimStatus};
+use toddler_msgs::cdr::from_cdr;
+use toddler_msgs::{EpisodeEvent, PolicyUpdate};
 use toddler_tests::{
     Launch, alive, exact_arrays, file_names, process_age_secs, read_checkpoint, read_summary, require_binaries, root, serial, wait_for,
 };
@@ -107,13 +107,12 @@ impl Bag {
     }
 }
 
-/// Messages of `sim_status` in a bag of `steps` steps: nao_sim publishes it
-/// after stepping to every multiple of `status_every` and once at the
-/// episode's end, stamped with the current step; the recorder keeps one
-/// message per stamp, so an end at a multiple of `status_every` adds none.
+/// Messages of `sim_status` in a bag of `steps` steps: nao_sim publishes one
+/// after completing every step k that is a multiple of `status_every` (other
+/// than the last, stamped t_k), and one at the episode's end (stamped with
+/// the last step).
 fn sim_status_count(steps: u64) -> u64 {
-    let last = steps - 1;
-    last / STATUS_EVERY + if last > 0 && last.is_multiple_of(STATUS_EVERY) { 0 } else { 1 }
+    (0..steps - 1).filter(|k| k % STATUS_EVERY == 0).count() as u64 + 1
 }
 
 fn expected_counts(steps: u64) -> BTreeMap<String, u64> {
@@ -281,9 +280,7 @@ fn three_short_episodes_pass_all_bag_validators() {
 /// (2) Determinism: the same command twice (seed 3, into two directories,
 /// ROS_DOMAIN_ID 202 and 203) gives, in every bag and on every topic, the
 /// same sequence of (log time, payload bytes), the same metadata, and the
-/// same run summary apart from `wall_secs`. One exception: the
-/// `rejected_stale` counter of /sim_status (late answers to a re-send, a
-/// wall-clock effect) — every other field of it must match.
+/// same run summary apart from `wall_secs`.
 #[test]
 fn same_seed_gives_identical_bags_and_summary() {
     let _serial = serial();
@@ -310,7 +307,6 @@ fn same_seed_gives_identical_bags_and_summary() {
     assert_eq!(bags.len(), 3);
     assert_eq!(bags, file_names(&run_b).into_iter().filter(|n| n.ends_with(".mcap")).collect::<Vec<_>>());
     let mut compared = 0usize;
-    let mut stale_counts = Vec::new();
     for name in &bags {
         let (ba, bb) = (Bag::open(&run_a.join(name)), Bag::open(&run_b.join(name)));
         let (ta, tb) = (ba.by_topic(), bb.by_topic());
@@ -320,21 +316,6 @@ fn same_seed_gives_identical_bags_and_summary() {
             assert_eq!(seq_a.len(), seq_b.len(), "{name} {topic}: message count");
             for (k, (x, y)) in seq_a.iter().zip(seq_b).enumerate() {
                 assert_eq!(x.0, y.0, "{name} {topic} message {k}: log time");
-                if topic == "/sim_status" {
-                    // `rejected_stale` counts late answers to a re-sent sample:
-                    // it depends on wall-clock timing by design (docs/protocol.md,
-                    // "Surviving a late, duplicated or lost message"). Every other
-                    // field must match.
-                    let mut without_stale = |d: &[u8]| {
-                        let mut m: SimStatus = from_cdr(d).expect("decode /sim_status");
-                        stale_counts.push(m.rejected_stale);
-                        m.rejected_stale = 0;
-                        to_cdr(&m)
-                    };
-                    let (ma, mb) = (without_stale(&x.1), without_stale(&y.1));
-                    assert!(ma == mb, "{name} {topic} message {k}: fields other than rejected_stale differ");
-                    continue;
-                }
                 assert!(x.1 == y.1, "{name} {topic} message {k} (t = {} ns): payloads differ", x.0);
             }
             compared += seq_a.len();
@@ -343,7 +324,7 @@ fn same_seed_gives_identical_bags_and_summary() {
         assert_chunks_start_at_first_message(&ba);
     }
     eprintln!(
-        "determinism: {compared} messages in {} bags identical (log time and payload; /sim_status but for rejected_stale, seen {stale_counts:?})",
+        "determinism: {compared} messages in {} bags identical (log time and payload)",
         bags.len()
     );
     assert!(compared > 3 * 1800);

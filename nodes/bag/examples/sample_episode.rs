@@ -437,7 +437,6 @@ fn main() {
                 rejected_non_finite: 0,
                 rejected_unknown_joint: 0,
                 rejected_length_mismatch: 0,
-                rejected_stale: k / 100,
                 clamped_to_limits: k / 7,
             },
         );

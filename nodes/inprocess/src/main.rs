@@ -180,7 +180,7 @@ fn main() {
 
     let urdf = NaoSim::default_urdf().to_string();
     let sim = NaoSim::from_urdf_str(&urdf, SimConfig::default()).expect("robot model");
-    let mut stepper = Stepper::new(sim, &urdf, Duration::from_millis(50), 0.2).expect("stepper");
+    let mut stepper = Stepper::new(sim, &urdf, Duration::from_millis(50), 0.2, 100).expect("stepper");
     let mut learner = learner_node(a.seed, run_dir);
     let mut indicator = IndicatorNode::new(IndicatorConfig::default());
     let latched = (to_cdr(&stepper.robot_description()), to_cdr(&stepper.tf_static()));
@@ -279,17 +279,17 @@ fn main() {
             split.sim += t5 - t4;
             split.steps += 1;
             assert_eq!(p1, Progress::Waiting);
-            let status = stepper.status();
-            let ended = matches!(p2, Progress::Ended(_));
-            if let Some(r) = &mut rec {
-                if ended || stepper.step().is_some_and(|k| k % 100 == 0) {
-                    r.write("sim_status", status.header.stamp.as_nanos(), &status);
-                }
+            let (status, ended) = match p2 {
+                Progress::Ended(s) => (Some(s), true),
+                Progress::Stepped(s) => (s, false),
+                Progress::Waiting => panic!("both answers were given"),
+            };
+            if let (Some(r), Some(status)) = (&mut rec, &status) {
+                r.write("sim_status", status.header.stamp.as_nanos(), status);
             }
             if ended {
                 break (reward, distance);
             }
-            assert_eq!(p2, Progress::Stepped);
         };
         let steps = last.step + 1;
         let end_reason = if last.fell { format!("fell:{}", last.fall_reason) } else { "time_limit".to_string() };

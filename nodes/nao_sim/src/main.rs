@@ -5,7 +5,10 @@ use std::process::ExitCode;
 use std::time::{Duration, Instant};
 
 use ros2_client::Publisher;
+use toddler_kit::args::RosArgs;
+use toddler_kit::context::ContextConfig;
 use toddler_kit::params::{ParamDecl, Params};
+use toddler_kit::shutdown::Shutdown;
 use toddler_kit::waiter::Waiter;
 use toddler_kit::{Kit, KitError, qos};
 use toddler_msgs::{ResetRequest, ResetResponse, SimStatus};
@@ -79,7 +82,15 @@ impl Outputs {
 
 fn main() -> ExitCode {
     toddler_kit::run(|| {
-        let mut kit = Kit::from_env("nao_sim", decls())?;
+        // nao_sim is the clock source: it never subscribes to /clock itself.
+        // A RustDDS reader in the writer's own participant never acknowledges,
+        // so with use_sim_time the reliable /clock writer held every sample
+        // unacknowledged and blocked for good once its 8192-sample window was
+        // full (every run stalled in its third 30 s episode, at step ~2185).
+        let mut argv: Vec<String> = std::env::args().skip(1).collect();
+        argv.extend(["--ros-args", "-p", "use_sim_time:=false"].map(String::from));
+        let args = RosArgs::parse(argv)?;
+        let mut kit = Kit::new("nao_sim", decls(), args, ContextConfig::from_env()?, Shutdown::install()?)?;
         let cfg = sim_config(kit.params())?;
         let urdf = match kit.params().string("urdf_file") {
             "" => NaoSim::default_urdf().to_string(),
@@ -89,7 +100,8 @@ fn main() -> ExitCode {
         let sim = NaoSim::from_urdf_str(&urdf, cfg).map_err(|e| KitError::Other(format!("robot model: {e}")))?;
         let resend = Duration::from_secs_f64(kit.params().double("resend_timeout"));
         let status_every = kit.params().integer("status_every") as u32;
-        let mut stepper = Stepper::new(sim, &urdf, resend, kit.params().double("settle_secs")).map_err(KitError::Other)?;
+        let mut stepper =
+            Stepper::new(sim, &urdf, resend, kit.params().double("settle_secs"), status_every).map_err(KitError::Other)?;
 
         let out = Outputs {
             clock: kit.publisher("/clock", qos::clock())?,
@@ -128,21 +140,16 @@ fn main() -> ExitCode {
                     stepper.start(Instant::now(), send)?;
                 }
             }
-            // The status of a step is taken when that step is reached: one
-            // batch of answers can advance several steps.
             let mut statuses = Vec::new();
-            let mut note = |p: Progress, stepper: &Stepper| match p {
-                Progress::Ended(status) => statuses.push(status),
-                Progress::Stepped if stepper.step().is_some_and(|k| k % status_every == 0) => statuses.push(stepper.status()),
-                _ => {}
+            let mut note = |p: Progress| match p {
+                Progress::Ended(status) | Progress::Stepped(Some(status)) => statuses.push(status),
+                Progress::Stepped(None) | Progress::Waiting => {}
             };
             while let Some((cmd, _)) = commands.take().map_err(|e| dds(&e))? {
-                let p = stepper.on_command(cmd, Instant::now(), send)?;
-                note(p, &stepper);
+                note(stepper.on_command(cmd, Instant::now(), send)?);
             }
             while let Some((r, _)) = rewards.take().map_err(|e| dds(&e))? {
-                let p = stepper.on_reward(r, Instant::now(), send)?;
-                note(p, &stepper);
+                note(stepper.on_reward(r, Instant::now(), send)?);
             }
             for status in statuses {
                 out.status.publish(status).map_err(|e| dds(&e))?;
@@ -153,6 +160,7 @@ fn main() -> ExitCode {
             kit.serve_parameters()?;
             waiter.wait(wait)?;
         }
+        tracing::info!("stopping: {} re-sends, {} late answers ignored", stepper.resends(), stepper.stale_answers());
         Ok(())
     })
 }

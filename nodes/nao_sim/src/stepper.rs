@@ -43,8 +43,10 @@ struct Episode {
 pub enum Progress {
     /// Still waiting for an answer for the current step.
     Waiting,
-    /// Both answers arrived; the next step's sample was sent.
-    Stepped,
+    /// Both answers arrived; the next step's sample was sent. Every
+    /// `status_every` completed steps this carries the status after the
+    /// completed step (stamped with it), so no two statuses share a stamp.
+    Stepped(Option<SimStatus>),
     /// The episode is over (time limit or fall); the final status.
     Ended(SimStatus),
 }
@@ -62,12 +64,14 @@ pub struct Stepper {
     reward: Option<StepReward>,
     rejected_stale: u64,
     settle_periods: u32,
+    status_every: u32,
     logged: [bool; 3],
 }
 
 impl Stepper {
-    /// `settle_secs` of StandInit are simulated after every reset, before t = 0.
-    pub fn new(sim: NaoSim, urdf: &str, resend_timeout: Duration, settle_secs: f64) -> Result<Self, String> {
+    /// `settle_secs` of StandInit are simulated after every reset, before the
+    /// episode's first sample; a status is reported every `status_every` steps.
+    pub fn new(sim: NaoSim, urdf: &str, resend_timeout: Duration, settle_secs: f64, status_every: u32) -> Result<Self, String> {
         let settle_periods = (settle_secs / sim.config().control_period).round() as u32;
         Ok(Stepper {
             tf: TfSplit::from_urdf(urdf)?,
@@ -81,6 +85,7 @@ impl Stepper {
             reward: None,
             rejected_stale: 0,
             settle_periods,
+            status_every: status_every.max(1),
             logged: [false; 3],
         })
     }
@@ -215,11 +220,12 @@ impl Stepper {
             self.finished = Some(ep);
             return Ok(Progress::Ended(self.status()));
         }
+        let status = (ep.step % self.status_every == 0).then(|| self.status());
         self.sim.step_control();
         self.episode = Some(Episode { step: ep.step + 1, ..ep });
         let msgs = self.messages();
         self.requester.send(msgs.clock.clock, msgs, now, send)?;
-        Ok(Progress::Stepped)
+        Ok(Progress::Stepped(status))
     }
 
     /// Re-sends the current sample if an answer is overdue.
@@ -248,6 +254,18 @@ impl Stepper {
         }
     }
 
+    /// Answers that came for an older step (late copies after a re-send).
+    /// Not in `sim_status`: it depends on wall-clock timing, and bags of two
+    /// runs with the same seed must be identical.
+    pub fn stale_answers(&self) -> u64 {
+        self.rejected_stale
+    }
+
+    /// Re-sends so far.
+    pub fn resends(&self) -> u64 {
+        self.requester.stats().resends
+    }
+
     /// The command filter's counters (`sim_status`), stamped now.
     pub fn status(&self) -> SimStatus {
         let c = self.sim.counters();
@@ -258,7 +276,6 @@ impl Stepper {
             rejected_non_finite: c.rejected_non_finite,
             rejected_unknown_joint: c.rejected_unknown_joint,
             rejected_length_mismatch: c.rejected_length_mismatch,
-            rejected_stale: self.rejected_stale,
             clamped_to_limits: c.clamped_targets,
         }
     }

@@ -13,7 +13,7 @@ use toddler_sim::{NaoSim, SimConfig};
 
 fn stepper(resend: Duration) -> Stepper {
     let sim = NaoSim::from_urdf_str(NaoSim::default_urdf(), SimConfig::default()).unwrap();
-    Stepper::new(sim, NaoSim::default_urdf(), resend, 0.0).unwrap()
+    Stepper::new(sim, NaoSim::default_urdf(), resend, 0.0, 2).unwrap()
 }
 
 fn reset_req(episode: u32, attempt: u32, max_steps: u32, start_s: u64) -> ResetRequest {
@@ -69,7 +69,10 @@ fn steps_only_when_both_answers_for_the_current_stamp_arrived() {
     assert_eq!(st.on_command(cmd(t0, &[], &[]), now, sink(&mut sent)).unwrap(), Progress::Waiting);
     // A late reward of another stamp is not this step's.
     assert_eq!(st.on_reward(reward(Time { sec: 30, nanosec: 0 }, false), now, sink(&mut sent)).unwrap(), Progress::Waiting);
-    assert_eq!(st.on_reward(reward(t0, false), now, sink(&mut sent)).unwrap(), Progress::Stepped);
+    match st.on_reward(reward(t0, false), now, sink(&mut sent)).unwrap() {
+        Progress::Stepped(Some(status)) => assert_eq!(status.header.stamp, t0, "status of the completed step 0"),
+        other => panic!("step 0 completes with a status (every 2 steps), got {other:?}"),
+    }
     assert_eq!(sent.len(), 2);
     let t1 = sent[1].clock.clock;
     assert_eq!(t1.as_nanos() - t0.as_nanos(), 10_000_000);
@@ -82,7 +85,7 @@ fn steps_only_when_both_answers_for_the_current_stamp_arrived() {
     match st.on_command(cmd(t2, &[], &[]), now, sink(&mut sent)).unwrap() {
         Progress::Ended(status) => {
             assert_eq!(status.header.stamp, t2, "max_steps = 3: the third step is the last");
-            assert_eq!(status.rejected_stale, 2, "the late reward and the late duplicate command");
+            assert_eq!(st.stale_answers(), 2, "the late reward and the late duplicate command");
         }
         other => panic!("expected the end, got {other:?}"),
     }
