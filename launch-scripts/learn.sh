@@ -162,8 +162,18 @@ while :; do
   for n in "${NODES[@]}"; do [ "${PID[$n]}" = "$DONE" ] && break; done
   if [ "$n" = supervisor ]; then
     stop_all
-    if [ "$rc" -eq 0 ]; then echo "[launch] run complete: $RUN_DIR/summary.jsonl"; else echo "[launch] supervisor failed (exit $rc)" >&2; fi
+    case "$rc" in
+      0) echo "[launch] run complete: $RUN_DIR/summary.jsonl" ;;
+      130) echo "[launch] run stopped before its end; run the same command again to resume" >&2 ;;
+      *) echo "[launch] supervisor failed (exit $rc)" >&2 ;;
+    esac
     exit "$rc"
+  fi
+  if [ "$rc" -eq 0 ]; then
+    # A node exits 0 only when asked to stop (SIGINT/SIGTERM): the run stops.
+    echo "[launch] $n stopped on a signal; stopping the run" >&2
+    stop_all
+    exit 130
   fi
   up=$((SECONDS - STARTED[$n]))
   if ((RESPAWN == 0)) || ((up < 2)) || ((${RESPAWNS[$n]:-0} >= 5)); then

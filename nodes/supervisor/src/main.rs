@@ -9,10 +9,17 @@ use std::process::ExitCode;
 use toddler_kit::Kit;
 use toddler_supervisor::SupervisorConfig;
 
+/// Exit code of a run stopped by SIGINT/SIGTERM before its end (128 + SIGINT,
+/// as a shell reports it), so a launcher can tell it from a completed run.
+const EXIT_INTERRUPTED: u8 = 130;
+
 fn main() -> ExitCode {
-    toddler_kit::run(|| {
+    let mut completed = true;
+    let code = toddler_kit::run(|| {
         let kit = Kit::from_env("supervisor", SupervisorConfig::decls())?;
         let cfg = SupervisorConfig::from_params(kit.params())?;
-        run::Run::new(kit, cfg)?.execute()
-    })
+        completed = run::Run::new(kit, cfg)?.execute()?;
+        Ok(())
+    });
+    if completed { code } else { ExitCode::from(EXIT_INTERRUPTED) }
 }

@@ -128,8 +128,9 @@ impl Run {
         })
     }
 
-    /// Runs the schedule to its end (or until SIGINT/SIGTERM).
-    pub fn execute(mut self) -> Result<(), KitError> {
+    /// Runs the schedule to its end: `Ok(true)`; or until SIGINT/SIGTERM:
+    /// `Ok(false)`.
+    pub fn execute(mut self) -> Result<bool, KitError> {
         let mut pos = Position::default();
         for row in &self.rows {
             self.cfg.schedule.advance(&mut pos, row.converged);
@@ -147,7 +148,7 @@ impl Run {
                     Outcome::Interrupted => {
                         self.progress.abandon();
                         tracing::info!("interrupted during episode {episode}");
-                        return Ok(());
+                        return Ok(false);
                     }
                     Outcome::Aborted(why) => {
                         tracing::warn!("episode {episode} attempt {attempt} aborted: {why}");
@@ -176,7 +177,7 @@ impl Run {
         }
         self.progress.finish();
         tracing::info!("run {} complete: {} episodes in {}", self.cfg.run_id, self.rows.len(), self.cfg.run_dir().display());
-        Ok(())
+        Ok(true)
     }
 
     fn bag_name(episode: u32) -> String {
