@@ -85,7 +85,9 @@ impl Run {
         waiter.register(&mut policies)?;
         let mut readers = Vec::new();
         // The supervisor writes its own `episode` events into the bag itself.
-        for spec in TOPICS.iter().filter(|t| t.name != "episode") {
+        // Without recording there is no recorder: its readers would only
+        // load the DDS fan-out.
+        for spec in TOPICS.iter().filter(|t| cfg.record && t.name != "episode") {
             let profile = match spec.kind {
                 Kind::Latched => qos::latched(),
                 Kind::Event => qos::event(),
@@ -186,7 +188,7 @@ impl Run {
 
     fn episode(&mut self, episode: u32, attempt: u32, slope: f64) -> Result<Outcome, KitError> {
         let wall_start = Instant::now();
-        if !self.wait_latched()? {
+        if self.cfg.record && !self.wait_latched()? {
             return Ok(Outcome::Interrupted);
         }
         let max_steps = self.cfg.max_steps();
