@@ -58,7 +58,7 @@ use toddler_supervisor::SupervisorConfig;
 use crate::node::{LearnerNode, Sensor};
 
 const USAGE: &str = "usage: episodes_inprocess [--episodes N] [--episode-secs S] [--seed N] [--slope RAD] \
-[--summary FILE] [--record DIR] [--run-dir DIR] [--profile]";
+[--summary FILE] [--record DIR] [--run-dir DIR] [--profile] [--learner-param name:=value ...]";
 
 struct Args {
     episodes: u32,
@@ -73,11 +73,13 @@ struct Args {
     run_dir: Option<PathBuf>,
     /// Print the wall time per control step split by component.
     profile: bool,
+    /// Learner parameters (`name:=value`, as `-p` takes them).
+    learner_params: Vec<String>,
 }
 
 impl Args {
     fn parse() -> Result<Args, String> {
-        let mut a = Args { episodes: 100, episode_secs: 30.0, seed: 1, slope: 0.0, summary: None, record: None, run_dir: None, profile: false };
+        let mut a = Args { episodes: 100, episode_secs: 30.0, seed: 1, slope: 0.0, summary: None, record: None, run_dir: None, profile: false, learner_params: vec![] };
         let mut it = std::env::args().skip(1);
         while let Some(opt) = it.next() {
             if opt == "--profile" {
@@ -97,6 +99,7 @@ impl Args {
                 "--summary" => a.summary = Some(val.into()),
                 "--record" => a.record = Some(val.into()),
                 "--run-dir" => a.run_dir = Some(val.into()),
+                "--learner-param" => a.learner_params.push(val),
                 _ => return Err(format!("unknown option {opt}\n{USAGE}")),
             }
         }
@@ -143,9 +146,14 @@ impl Recorder {
     }
 }
 
-fn learner_node(seed: u64, run_dir: PathBuf) -> LearnerNode {
-    // The node's own parameter declarations and mapping, all defaults.
-    let args = RosArgs::parse(["inprocess", "--ros-args", "-p", &format!("seed:={seed}")]).expect("args");
+fn learner_node(seed: u64, run_dir: PathBuf, extra: &[String]) -> LearnerNode {
+    // The node's own parameter declarations and mapping: defaults, plus any
+    // --learner-param overrides.
+    let mut argv = vec!["inprocess".to_string(), "--ros-args".into(), "-p".into(), format!("seed:={seed}")];
+    for p in extra {
+        argv.extend(["-p".to_string(), p.clone()]);
+    }
+    let args = RosArgs::parse(argv).expect("args");
     let p = Params::resolve(params::decls(), "/learner", &args).expect("learner parameters");
     let mut cfg = params::node_config(&p).expect("learner config");
     cfg.run_dir = run_dir;
@@ -181,7 +189,7 @@ fn main() {
     let urdf = NaoSim::default_urdf().to_string();
     let sim = NaoSim::from_urdf_str(&urdf, SimConfig::default()).expect("robot model");
     let mut stepper = Stepper::new(sim, &urdf, Duration::from_millis(50), 0.2, 100).expect("stepper");
-    let mut learner = learner_node(a.seed, run_dir);
+    let mut learner = learner_node(a.seed, run_dir, &a.learner_params);
     let mut indicator = IndicatorNode::new(IndicatorConfig::default());
     let latched = (to_cdr(&stepper.robot_description()), to_cdr(&stepper.tf_static()));
     let mut summary_file = a.summary.as_ref().map(|p| std::fs::File::create(p).expect("summary file"));

@@ -241,6 +241,21 @@ pub enum StepRule {
     Capped { alpha: f64, cap: f64 },
 }
 
+/// The denominator of AR.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ArHorizon {
+    /// Mean over the steps the episode lasted (the paper's "average reward").
+    /// Measured flaw: an episode that ends in a forward fall after 0.3 s averages
+    /// ~4.5 (upright start, r_distance of the lunge) against ~3.4 for 30 s of
+    /// walking, so seed 2 learned to fall at once (66 of 100 episodes).
+    Lasted,
+    /// Summed reward over the planned episode length (the supervisor's
+    /// `max_steps`, from the START event): the steps a fall loses count as 0, so
+    /// falling early costs what it should. Equals `Lasted` when nothing falls.
+    Planned,
+}
+
 /// Critic (eNAC, Schema 1) and the update rule.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -250,6 +265,8 @@ pub struct LearningConfig {
     pub gamma: f64,
     /// Sum (Schema 1, SPEC 10.3's recipe) or mean (Eq. 29).
     pub return_kind: ReturnKind,
+    /// What AR (the average reward of the AR > GAR rule) averages over.
+    pub ar_horizon: ArHorizon,
     /// Scale of the terminal-state basis ψ = scale·F_end (F_end = left hip pitch of
     /// the episode's last sample, rad), whose weight is θ9. 0.1 (Appendix A.2).
     pub terminal_basis_scale: f64,
@@ -287,6 +304,7 @@ impl Default for LearningConfig {
         Self {
             gamma: 1.0,
             return_kind: ReturnKind::Sum,
+            ar_horizon: ArHorizon::Planned,
             terminal_basis_scale: 0.1,
             ridge_diag: 1e-3,
             ridge_identity: 1e-9,
@@ -328,6 +346,7 @@ impl LearnerConfig {
         c.cpg.roll = RollConfig { mode: RollMode::Mirror, hip_gain: 0.25, ankle_gain: 0.25, sensitivity: 28.0 };
         c.learning.step = StepRule::Alpha { alpha: 0.01 };
         c.learning.gar_window = None;
+        c.learning.ar_horizon = ArHorizon::Lasted;
         c
     }
 

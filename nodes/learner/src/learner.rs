@@ -11,7 +11,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::actor::{Actor, N_POLICY, N_THETA, THETA9, Theta};
 use crate::checkpoint::{self, CheckpointError};
-use crate::config::{ConfigError, LearnerConfig, ReturnKind};
+use crate::config::{ArHorizon, ConfigError, LearnerConfig, ReturnKind};
 use crate::cpg::{Cpg, CpgState, N_OFFSETS};
 use crate::enac::{Enac, Ridge};
 use crate::motorneuron::N_NEURONS;
@@ -121,6 +121,9 @@ struct EpisodeRun {
     rewards: u32,
     /// Left hip pitch of the latest sample: F of the terminal basis ψ = 0.1·F.
     last_hip_pitch: f64,
+    /// Planned length in steps (`ArHorizon::Planned`), if the caller said.
+    #[serde(default)]
+    planned_steps: Option<u32>,
 }
 
 /// Everything that changes, i.e. everything a checkpoint holds.
@@ -190,6 +193,7 @@ impl Learner {
             discount: 1.0,
             rewards: 0,
             last_hip_pitch: st.cfg.cpg.stand.hip_pitch,
+            planned_steps: None,
         });
     }
 
@@ -258,6 +262,14 @@ impl Learner {
     /// Ends the open episode and applies Schema 1 and the AR > GAR rule. The
     /// terminal basis is ψ = `terminal_basis_scale`·F with F the left hip pitch of the
     /// episode's last sample (the paper: "F is the joint value of hip").
+    /// Sets the open episode's planned length in control steps (the
+    /// supervisor's `max_steps`), which `ArHorizon::Planned` averages over.
+    pub fn plan_episode_length(&mut self, steps: u32) {
+        if let Some(ep) = self.state.episode.as_mut() {
+            ep.planned_steps = (steps > 0).then_some(steps);
+        }
+    }
+
     pub fn end_episode(&mut self) -> PolicyDecision {
         let st = &mut self.state;
         let lc = &st.cfg.learning;
@@ -283,7 +295,11 @@ impl Learner {
             d.reason = Reason::NoRewards;
             return d;
         }
-        d.ar = ep.ret / ep.rewards as f64;
+        let horizon = match (lc.ar_horizon, ep.planned_steps) {
+            (ArHorizon::Planned, Some(n)) => n.max(ep.rewards),
+            _ => ep.rewards,
+        };
+        d.ar = ep.ret / horizon as f64;
         if st.rule.finish().is_some() {
             d.reason = Reason::Finished;
             return d;

@@ -396,6 +396,7 @@ impl LearnerNode {
                     );
                 }
                 self.learner.begin_episode(e);
+                self.learner.plan_episode_length(ev.max_steps);
                 self.open = Some(Open {
                     episode: e,
                     next_reward: 0,

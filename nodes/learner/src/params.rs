@@ -16,7 +16,7 @@ use toddler_kit::KitError;
 use toddler_kit::params::{ParamDecl, Params};
 use toddler_learner::LearnerConfig;
 use toddler_learner::actor::N_THETA;
-use toddler_learner::config::{KneeChannel, ReturnKind, StepRule};
+use toddler_learner::config::{ArHorizon, KneeChannel, ReturnKind, StepRule};
 
 /// What the node runs with.
 #[derive(Clone, Debug, PartialEq)]
@@ -81,6 +81,12 @@ pub fn decls() -> Vec<ParamDecl> {
             "return_mode",
             "sum",
             "Regression target R of an episode: sum (Σ γ^l r_l, Schema 1) or mean (Eq. 29's form, = AR)",
+        ),
+        ParamDecl::string(
+            "ar_horizon",
+            "",
+            "AR averages the episode's rewards over: planned (the episode's max_steps; a fall costs the steps it \
+             loses), lasted (the steps it lasted, the paper's form); \"\" = the preset's (stepping: planned)",
         ),
         ParamDecl::double("gamma", d.learning.gamma, "Discount γ of the return, (0, 1]").range(1e-6, 1.0),
         ParamDecl::integer(
@@ -211,6 +217,12 @@ pub fn node_config(p: &Params) -> Result<NodeConfig, KitError> {
         "sum" => ReturnKind::Sum,
         "mean" => ReturnKind::Mean,
         other => return Err(param_err("return_mode", format!("{other:?} is not a return mode (allowed: sum, mean)"))),
+    };
+    l.ar_horizon = match p.string("ar_horizon") {
+        "" => l.ar_horizon,
+        "planned" => ArHorizon::Planned,
+        "lasted" => ArHorizon::Lasted,
+        other => return Err(param_err("ar_horizon", format!("{other:?} is not an AR horizon (allowed: planned, lasted)"))),
     };
     l.gamma = p.double("gamma");
     match p.integer("gar_window") {

@@ -185,3 +185,32 @@ fn min_episodes_below_params_plus_one_is_rejected() {
     let e = Learner::new(c, 0).err().expect("rejected");
     assert!(e.to_string().contains("min_episodes"), "{e}");
 }
+
+#[test]
+fn a_planned_horizon_makes_an_early_fall_cost_its_lost_steps() {
+    use toddler_learner::config::ArHorizon;
+    let run = |horizon: ArHorizon, planned: Option<u32>| {
+        let mut cfg = LearnerConfig::default();
+        cfg.learning.ar_horizon = horizon;
+        let mut l = Learner::new(cfg, 1).unwrap();
+        l.begin_episode(0);
+        if let Some(n) = planned {
+            l.plan_episode_length(n);
+        }
+        // 30 steps of reward 4.5, then the episode ends (a fall).
+        for _ in 0..30 {
+            l.on_sensors(&toddler_learner::SensorInput {
+                hip_pitch: [-0.45; 2],
+                knee_pitch: [0.7; 2],
+                ankle_pitch: [-0.35; 2],
+                torso_pitch: 0.1,
+                contact: [true; 2],
+            });
+            l.on_reward(4.5);
+        }
+        l.end_episode().ar
+    };
+    assert_eq!(run(ArHorizon::Lasted, Some(3000)), 4.5, "the paper's mean over the steps it lasted");
+    assert!((run(ArHorizon::Planned, Some(3000)) - 4.5 * 30.0 / 3000.0).abs() < 1e-12, "the 2970 lost steps count 0");
+    assert_eq!(run(ArHorizon::Planned, None), 4.5, "no planned length: the steps it lasted");
+}
