@@ -282,8 +282,11 @@ pub struct LearningConfig {
     /// determine it; validation rejects values below N_THETA + 1 = 10.
     pub min_episodes: u32,
     pub step: StepRule,
-    /// Step × 1/(1 + updates/k) when `Some(k)`. None (constant step): the decay keeps a
-    /// gain near an optimum but stalled the uphill task halfway (SPEC 10.3).
+    /// Step × 1/(1 + updates/k) when `Some(k)`, None = constant. Some(5): with a
+    /// constant step the posture random-walks into falling on flat ground (late
+    /// falls 14 / 38 / 13 of 40 for seeds 1–3, 100 episodes); k = 5 gave 3 / 0 / 11
+    /// (docs/results/learning.md). SPEC 10.3 saw it stall an uphill task halfway:
+    /// set 0 (constant) there. The paper preset keeps a constant step.
     pub step_decay: Option<f64>,
     /// GAR over the last N evaluations (`Some(N)`) or over all history (`None`, paper).
     /// Some(10): the best single addition measured; an all-history GAR froze θ for good
@@ -311,7 +314,7 @@ impl Default for LearningConfig {
             forgetting: 1.0,
             min_episodes: (N_THETA + 1) as u32,
             step: StepRule::Normalised { epsilon: 0.5 },
-            step_decay: None,
+            step_decay: Some(5.0),
             gar_window: Some(10),
             episodes_per_evaluation: 1,
             max_consecutive_failures: 20,
@@ -347,6 +350,7 @@ impl LearnerConfig {
         c.learning.step = StepRule::Alpha { alpha: 0.01 };
         c.learning.gar_window = None;
         c.learning.ar_horizon = ArHorizon::Lasted;
+        c.learning.step_decay = None;
         c
     }
 

@@ -72,11 +72,11 @@ pub fn decls() -> Vec<ParamDecl> {
         ParamDecl::double("step_cap", 0.05, "Per-component bound of the capped step, rad").range(1e-9, 10.0),
         ParamDecl::double(
             "step_decay",
-            0.0,
-            "Step × 1/(1 + updates/k) with k = step_decay; 0 = constant step (default: the decay stalled the \
-             uphill task, SPEC 10.3)",
+            -1.0,
+            "Step × 1/(1 + updates/k) with k = step_decay; 0 = constant step; -1 = the preset's (stepping: 5, \
+             paper: constant). A constant step suits tasks far from their optimum (uphill, SPEC 10.3)",
         )
-        .range(0.0, 1e9),
+        .range(-1.0, 1e9),
         ParamDecl::string(
             "return_mode",
             "sum",
@@ -212,7 +212,10 @@ pub fn node_config(p: &Params) -> Result<NodeConfig, KitError> {
         "alpha" => StepRule::Alpha { alpha },
         _ => StepRule::Capped { alpha, cap },
     };
-    l.step_decay = Some(p.double("step_decay")).filter(|k| *k > 0.0);
+    match p.double("step_decay") {
+        k if k < 0.0 => {}
+        k => l.step_decay = Some(k).filter(|k| *k > 0.0),
+    }
     l.return_kind = match p.string("return_mode") {
         "sum" => ReturnKind::Sum,
         "mean" => ReturnKind::Mean,
