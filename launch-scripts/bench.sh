@@ -6,6 +6,8 @@
 #   launch-scripts/bench.sh --episodes 5     episodes per end-to-end run (default 5)
 #   launch-scripts/bench.sh --no-build       reuse target/release as it is
 #   launch-scripts/bench.sh --only sim,controller,lockstep,episodes
+#   launch-scripts/bench.sh --only learning  100 default flat-ground episodes (AR, GAR,
+#                                            distance per episode on stderr; ~40 s)
 #
 # Figures (docs/results/benchmarks.md says how each is measured):
 #   load_avg_1m_start / load_avg_1m_end       machine load around the run (2 cores)
@@ -26,6 +28,8 @@
 #   bag_bytes_per_episode                     mean size of the DDS run's MCAP files
 #   recording_overhead_pct                    (median wall DDS / median wall DDS --no-record − 1) · 100
 #   inprocess_dds_identical_episodes          episodes whose AR, θ, steps, distance are bit-equal in both
+#   learning_ar_first10 / _last10, learning_distance_first10 / _last10, learning_updates, learning_falls
+#                                             (--only learning, or add it to --only)
 # ROS_DOMAIN_ID 60–63 are used (override the base with BENCH_DOMAIN_BASE).
 set -uo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -128,5 +132,21 @@ for name, v, unit in out:
     print(f"{name}: {v:.6g} {unit}" if isinstance(v, float) else f"{name}: {v} {unit}")
 EOF
   [ $? -eq 0 ] || die "summary statistics failed"
+fi
+if want learning; then
+  log "learning: 100 default flat-ground episodes of 30 s, seed 1, in process (per-episode AR, GAR, distance on stderr)"
+  "$BIN/episodes_inprocess" --episodes 100 --episode-secs 30 --seed 1 > "$WORK/learning.txt" 2>&2 || die "episodes_inprocess failed"
+  sed 's/^/  /' "$WORK/learning.txt" >&2
+  python3 - "$WORK/learning.txt" <<'EOF2'
+import statistics, sys
+rows = [l.split() for l in open(sys.argv[1]) if l.split() and l.split()[0].isdigit()]
+ar = [float(r[1]) for r in rows]; dist = [float(r[4]) for r in rows]
+print(f"learning_ar_first10: {statistics.fmean(ar[:10]):.4f} reward")
+print(f"learning_ar_last10: {statistics.fmean(ar[-10:]):.4f} reward")
+print(f"learning_distance_first10: {statistics.fmean(dist[:10]):.4f} m")
+print(f"learning_distance_last10: {statistics.fmean(dist[-10:]):.4f} m")
+print(f"learning_updates: {sum(r[3] == 'true' for r in rows)} episodes")
+print(f"learning_falls: {sum(r[5] == 'true' for r in rows)} episodes")
+EOF2
 fi
 emit load_avg_1m_end "$(load1)" load
