@@ -16,7 +16,9 @@ fn main() {
         let name = pkg.file_name().unwrap().to_str().unwrap().to_string();
         collect(&pkg.join("msg"), &name, "msg", &mut entries);
     }
-    let mut out = String::from("/// (package, kind, name, path, text) of every embedded interface file.\npub static FILES: &[(&str, &str, &str, &str)] = &[\n");
+    let mut out = String::from(
+        "/// (package, kind, name, path, text) of every embedded interface file.\npub static FILES: &[(&str, &str, &str, &str)] = &[\n",
+    );
     for (pkg, kind, name, path) in &entries {
         out.push_str(&format!(
             "    (\"{pkg}\", \"{kind}\", \"{name}\", include_str!({path:?})),\n"

@@ -9,8 +9,8 @@ mod files {
 
 /// Primitive types of the ROS 2 interface language.
 const PRIMITIVES: &[&str] = &[
-    "bool", "byte", "char", "int8", "uint8", "int16", "uint16", "int32", "uint32", "int64",
-    "uint64", "float32", "float64", "string", "wstring",
+    "bool", "byte", "char", "int8", "uint8", "int16", "uint16", "int32", "uint32", "int64", "uint64", "float32",
+    "float64", "string", "wstring",
 ];
 
 #[derive(Debug, thiserror::Error, PartialEq)]
@@ -18,7 +18,11 @@ pub enum DefinitionError {
     #[error("no interface definition for {0:?} in toddler_msgs")]
     Unknown(String),
     #[error("{type_name}: line {line}: cannot parse {text:?}")]
-    Syntax { type_name: String, line: usize, text: String },
+    Syntax {
+        type_name: String,
+        line: usize,
+        text: String,
+    },
 }
 
 /// One field of a message definition; `ty` is fully qualified (`pkg/Type`
@@ -72,7 +76,11 @@ pub fn text(type_name: &str) -> Result<&'static str, DefinitionError> {
         Some(i) => {
             let mut halves = file.splitn(2, "\n---");
             let request = halves.next().unwrap_or("");
-            if i == 0 { request } else { halves.next().map(|r| r.trim_start_matches('\n')).unwrap_or("") }
+            if i == 0 {
+                request
+            } else {
+                halves.next().map(|r| r.trim_start_matches('\n')).unwrap_or("")
+            }
         }
     })
 }
@@ -116,7 +124,10 @@ pub fn parse(type_name: &str) -> Result<(Vec<Field>, Vec<Constant>), DefinitionE
             });
         } else {
             let name = rest.split_whitespace().next().ok_or_else(syntax)?;
-            fields.push(Field { ty: qualify(ty, pkg), name: name.to_string() });
+            fields.push(Field {
+                ty: qualify(ty, pkg),
+                name: name.to_string(),
+            });
         }
     }
     Ok((fields, constants))

@@ -21,10 +21,29 @@ pub use toddler::*;
 macro_rules! with_all_types {
     ($m:ident) => {
         $m![
-            ros::Time, ros::Header, ros::StringMsg, ros::JointState, ros::Imu, ros::Vector3, ros::Quaternion,
-            ros::Point, ros::Pose, ros::Transform, ros::TransformStamped, ros::TFMessage, ros::Clock,
-            FootPressure, GroundTruth, StepReward, EpisodeSummary, CpgState, EpisodeEvent, PolicyUpdate,
-            SimStatus, ResetRequest, ResetResponse
+            ros::Time,
+            ros::Header,
+            ros::StringMsg,
+            ros::JointState,
+            ros::Imu,
+            ros::Vector3,
+            ros::Quaternion,
+            ros::Point,
+            ros::Pose,
+            ros::Transform,
+            ros::TransformStamped,
+            ros::TFMessage,
+            ros::Clock,
+            FootPressure,
+            GroundTruth,
+            StepReward,
+            EpisodeSummary,
+            CpgState,
+            EpisodeEvent,
+            PolicyUpdate,
+            SimStatus,
+            ResetRequest,
+            ResetResponse
         ]
     };
 }

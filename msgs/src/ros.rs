@@ -11,7 +11,10 @@ ros_message! {
 
 impl Time {
     pub fn from_nanos(ns: u64) -> Self {
-        Time { sec: (ns / 1_000_000_000) as i32, nanosec: (ns % 1_000_000_000) as u32 }
+        Time {
+            sec: (ns / 1_000_000_000) as i32,
+            nanosec: (ns % 1_000_000_000) as u32,
+        }
     }
     /// Nanoseconds since the epoch; negative times are not used by toddler.
     pub fn as_nanos(&self) -> u64 {
@@ -31,7 +34,10 @@ ros_message! {
 
 impl Header {
     pub fn new(stamp: Time, frame_id: &str) -> Self {
-        Header { stamp, frame_id: frame_id.to_string() }
+        Header {
+            stamp,
+            frame_id: frame_id.to_string(),
+        }
     }
 }
 
@@ -65,7 +71,12 @@ ros_message! {
 
 impl Quaternion {
     pub fn identity() -> Self {
-        Quaternion { x: 0.0, y: 0.0, z: 0.0, w: 1.0 }
+        Quaternion {
+            x: 0.0,
+            y: 0.0,
+            z: 0.0,
+            w: 1.0,
+        }
     }
 }
 

@@ -8,8 +8,7 @@ fn every_rust_type_matches_its_definition_file() {
     for (type_name, rust_fields) in all_types() {
         let (fields, _) = definition::parse(type_name).unwrap();
         let from_file: Vec<(String, String)> = fields.into_iter().map(|f| (f.name, f.ty)).collect();
-        let from_rust: Vec<(String, String)> =
-            rust_fields.into_iter().map(|(n, t)| (n.to_string(), t)).collect();
+        let from_rust: Vec<(String, String)> = rust_fields.into_iter().map(|(n, t)| (n.to_string(), t)).collect();
         assert_eq!(from_rust, from_file, "{type_name}: Rust struct and .msg file differ");
     }
 }
@@ -30,7 +29,15 @@ fn every_definition_file_has_a_rust_type() {
 #[test]
 fn constants_match_the_definition_file() {
     let (_, constants) = definition::parse("toddler_msgs/msg/EpisodeEvent").unwrap();
-    let value = |n: &str| constants.iter().find(|c| c.name == n).unwrap().value.parse::<u8>().unwrap();
+    let value = |n: &str| {
+        constants
+            .iter()
+            .find(|c| c.name == n)
+            .unwrap()
+            .value
+            .parse::<u8>()
+            .unwrap()
+    };
     assert_eq!(value("PHASE_START"), EpisodeEvent::PHASE_START);
     assert_eq!(value("PHASE_END"), EpisodeEvent::PHASE_END);
     assert_eq!(value("PHASE_ABORT"), EpisodeEvent::PHASE_ABORT);

@@ -1,6 +1,6 @@
 //! The ros2msg schema text follows the MCAP / rosbag2 layout exactly.
 
-use toddler_msgs::{cdr, definition::schema_text, ros::*, CpgState};
+use toddler_msgs::{CpgState, cdr, definition::schema_text, ros::*};
 
 #[test]
 fn tfmessage_schema_lists_each_dependency_once_depth_first() {
@@ -26,7 +26,13 @@ fn tfmessage_schema_lists_each_dependency_once_depth_first() {
 #[test]
 fn project_schema_resolves_nested_standard_types() {
     let text = schema_text("toddler_msgs/msg/GroundTruth").unwrap();
-    for dep in ["std_msgs/Header", "builtin_interfaces/Time", "geometry_msgs/Pose", "geometry_msgs/Point", "geometry_msgs/Quaternion"] {
+    for dep in [
+        "std_msgs/Header",
+        "builtin_interfaces/Time",
+        "geometry_msgs/Pose",
+        "geometry_msgs/Point",
+        "geometry_msgs/Quaternion",
+    ] {
         assert_eq!(text.matches(&format!("MSG: {dep}\n")).count(), 1, "{dep}");
     }
 }
@@ -43,8 +49,14 @@ fn cdr_matches_the_hand_checked_bytes() {
     };
     let bytes = cdr::to_cdr(&js);
     let expected: Vec<u8> = [
-        "00 01 00 00", "01 00 00 00 02 00 00 00", "02 00 00 00 61 00 00 00", "01 00 00 00 02 00 00 00 6a 00 00 00",
-        "01 00 00 00", "00 00 00 00 00 00 f8 3f", "00 00 00 00", "00 00 00 00",
+        "00 01 00 00",
+        "01 00 00 00 02 00 00 00",
+        "02 00 00 00 61 00 00 00",
+        "01 00 00 00 02 00 00 00 6a 00 00 00",
+        "01 00 00 00",
+        "00 00 00 00 00 00 f8 3f",
+        "00 00 00 00",
+        "00 00 00 00",
     ]
     .join(" ")
     .split(' ')
@@ -67,7 +79,9 @@ fn fixed_arrays_round_trip_without_length_prefix() {
 
 #[test]
 fn truncated_payload_is_an_error() {
-    let bytes = cdr::to_cdr(&Clock { clock: Time { sec: 3, nanosec: 4 } });
+    let bytes = cdr::to_cdr(&Clock {
+        clock: Time { sec: 3, nanosec: 4 },
+    });
     assert!(cdr::from_cdr::<Clock>(&bytes[..bytes.len() - 1]).is_err());
     assert!(cdr::from_cdr::<Clock>(&[0, 1]).is_err());
 }

@@ -106,14 +106,7 @@ fn stepping_trace(cfg: &SimConfig) -> Vec<[f64; 2]> {
 
 fn rms_diff(a: &[[f64; 2]], b: &[[f64; 2]]) -> [f64; 2] {
     let n = a.len() as f64;
-    [0, 1].map(|i| {
-        (a.iter()
-            .zip(b)
-            .map(|(x, y)| (x[i] - y[i]).powi(2))
-            .sum::<f64>()
-            / n)
-            .sqrt()
-    })
+    [0, 1].map(|i| (a.iter().zip(b).map(|(x, y)| (x[i] - y[i]).powi(2)).sum::<f64>() / n).sqrt())
 }
 
 fn median_step_us(cfg: &SimConfig) -> f64 {

@@ -89,11 +89,7 @@ impl CommandFilter {
         })
     }
 
-    fn validate<S: AsRef<str>>(
-        &self,
-        names: &[S],
-        positions: &[f64],
-    ) -> Result<Vec<usize>, Rejection> {
+    fn validate<S: AsRef<str>>(&self, names: &[S], positions: &[f64]) -> Result<Vec<usize>, Rejection> {
         if names.len() != positions.len() {
             return Err(Rejection::LengthMismatch {
                 names: names.len(),

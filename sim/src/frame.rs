@@ -25,10 +25,7 @@ impl Frame {
     }
 
     pub fn from_rotation(rot: DQuat) -> Self {
-        Frame {
-            rot,
-            pos: DVec3::ZERO,
-        }
+        Frame { rot, pos: DVec3::ZERO }
     }
 
     pub fn from_translation(pos: DVec3) -> Self {

@@ -86,17 +86,12 @@ fn combine(parts: impl Iterator<Item = (Inertial, Frame)> + Clone) -> Option<Ine
     if mass <= 0.0 {
         return None;
     }
-    let com = parts
-        .clone()
-        .map(|(i, f)| i.mass * f.point(i.com))
-        .sum::<DVec3>()
-        / mass;
+    let com = parts.clone().map(|(i, f)| i.mass * f.point(i.com)).sum::<DVec3>() / mass;
     let inertia = parts
         .map(|(i, f)| {
             let r = DMat3::from_quat(f.rot);
             let d = f.point(i.com) - com;
-            r * i.inertia * r.transpose()
-                + i.mass * (DMat3::from_diagonal(DVec3::splat(d.dot(d))) - outer(d, d))
+            r * i.inertia * r.transpose() + i.mass * (DMat3::from_diagonal(DVec3::splat(d.dot(d))) - outer(d, d))
         })
         .fold(DMat3::ZERO, |a, b| a + b);
     Some(Inertial { mass, com, inertia })

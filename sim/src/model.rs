@@ -78,11 +78,7 @@ pub struct Model {
 impl Model {
     pub fn parse(urdf: &str) -> Result<Model, SimError> {
         let robot = urdf_rs::read_from_string(urdf).map_err(|e| SimError::Urdf(e.to_string()))?;
-        let links: Vec<Link> = robot
-            .links
-            .iter()
-            .map(link_from_urdf)
-            .collect::<Result<_, _>>()?;
+        let links: Vec<Link> = robot.links.iter().map(link_from_urdf).collect::<Result<_, _>>()?;
         let link_index = |name: &str| {
             links
                 .iter()
@@ -100,10 +96,7 @@ impl Model {
                     effort: j.limit.effort,
                 }),
                 ref other => {
-                    return Err(SimError::Unsupported(format!(
-                        "joint {} has type {other:?}",
-                        j.name
-                    )));
+                    return Err(SimError::Unsupported(format!("joint {} has type {other:?}", j.name)));
                 }
             };
             joints.push(Joint {
@@ -126,9 +119,7 @@ impl Model {
                 let leader = joints
                     .iter()
                     .position(|l| l.name == m.joint)
-                    .ok_or_else(|| {
-                        SimError::Unsupported(format!("{} mimics unknown {}", j.name, m.joint))
-                    })?;
+                    .ok_or_else(|| SimError::Unsupported(format!("{} mimics unknown {}", j.name, m.joint)))?;
                 joints[i].mimic = Some(leader);
             }
         }
@@ -189,9 +180,7 @@ fn link_from_urdf(l: &urdf_rs::Link) -> Result<Link, SimError> {
     let inertial = (i.mass.value > 0.0).then(|| {
         let o = Frame::from_urdf(&i.origin);
         let t = &i.inertia;
-        let local = DMat3::from_cols_array(&[
-            t.ixx, t.ixy, t.ixz, t.ixy, t.iyy, t.iyz, t.ixz, t.iyz, t.izz,
-        ]);
+        let local = DMat3::from_cols_array(&[t.ixx, t.ixy, t.ixz, t.ixy, t.iyy, t.iyz, t.ixz, t.iyz, t.izz]);
         let r = DMat3::from_quat(o.rot);
         Inertial {
             mass: i.mass.value,

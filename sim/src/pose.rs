@@ -25,8 +25,5 @@ pub const STAND_INIT: &[(&str, f64)] = &[
 
 /// StandInit angle of a joint by name (0 for joints the table does not list).
 pub fn stand_init(joint: &str) -> f64 {
-    STAND_INIT
-        .iter()
-        .find(|(n, _)| *n == joint)
-        .map_or(0.0, |(_, q)| *q)
+    STAND_INIT.iter().find(|(n, _)| *n == joint).map_or(0.0, |(_, q)| *q)
 }

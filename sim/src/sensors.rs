@@ -19,21 +19,11 @@ use rapier3d::glamx::{DQuat, DVec2, DVec3};
 const FEET: [(&str, [&str; 4]); 2] = [
     (
         "l_sole",
-        [
-            "LFsrFL_frame",
-            "LFsrFR_frame",
-            "LFsrRL_frame",
-            "LFsrRR_frame",
-        ],
+        ["LFsrFL_frame", "LFsrFR_frame", "LFsrRL_frame", "LFsrRR_frame"],
     ),
     (
         "r_sole",
-        [
-            "RFsrFL_frame",
-            "RFsrFR_frame",
-            "RFsrRL_frame",
-            "RFsrRR_frame",
-        ],
+        ["RFsrFL_frame", "RFsrFR_frame", "RFsrRL_frame", "RFsrRR_frame"],
     ),
 ];
 const ACCELEROMETER: &str = "ImuTorsoAccelerometer_frame";
@@ -144,9 +134,7 @@ impl SensorRig {
             for (k, name) in fsrs.iter().enumerate() {
                 let (b, f) = layout.link_body[model.link(name)?];
                 if b != body {
-                    return Err(SimError::Unsupported(format!(
-                        "{name} is not on the body of its sole"
-                    )));
+                    return Err(SimError::Unsupported(format!("{name} is not on the body of its sole")));
                 }
                 p[k] = sole_in_body.inverse().point(f.pos);
             }
@@ -199,11 +187,7 @@ impl SensorRig {
                         if f <= 0.0 {
                             continue;
                         }
-                        let local = if pair.collider1 == c {
-                            pt.local_p1
-                        } else {
-                            pt.local_p2
-                        };
+                        let local = if pair.collider1 == c { pt.local_p1 } else { pt.local_p2 };
                         let s = sole.point(collider.point(local.as_dvec3()));
                         let u = ((s.x - rig.x[0]) / (rig.x[1] - rig.x[0])).clamp(0.0, 1.0);
                         let v = ((s.y - rig.y[0]) / (rig.y[1] - rig.y[0])).clamp(0.0, 1.0);
@@ -235,11 +219,7 @@ impl SensorRig {
         let steps = self.steps.max(1) as f64;
         let feet = self.sums.map(|s| {
             let total = s.total / steps;
-            let cop = if s.total > 0.0 {
-                s.moment / s.total
-            } else {
-                DVec2::ZERO
-            };
+            let cop = if s.total > 0.0 { s.moment / s.total } else { DVec2::ZERO };
             Foot {
                 fsr: s.fsr.map(|f| f / steps),
                 total,

@@ -30,12 +30,7 @@ impl Servos {
         let actuated: Vec<usize> = (0..model.joints.len())
             .filter(|&j| model.joints[j].revolute.is_some())
             .collect();
-        let pos = |j: usize| {
-            actuated
-                .iter()
-                .position(|&a| a == j)
-                .expect("mimic leader is revolute")
-        };
+        let pos = |j: usize| actuated.iter().position(|&a| a == j).expect("mimic leader is revolute");
         let leader = actuated
             .iter()
             .enumerate()
@@ -60,14 +55,9 @@ impl Servos {
     pub fn apply(&self, world: &mut World, model: &Model, cfg: &SimConfig, last: &JointSensors) {
         for (i, &j) in self.actuated.iter().enumerate() {
             world.set_target(j, self.target(i), cfg);
-            let rev = model.joints[j]
-                .revolute
-                .expect("actuated joints are revolute");
+            let rev = model.joints[j].revolute.expect("actuated joints are revolute");
             let q = last.position[i];
-            world.arm_limit(
-                j,
-                q - rev.lower < cfg.limit_margin || rev.upper - q < cfg.limit_margin,
-            );
+            world.arm_limit(j, q - rev.lower < cfg.limit_margin || rev.upper - q < cfg.limit_margin);
         }
     }
 
@@ -105,17 +95,12 @@ impl Servos {
                 q
             };
             let bodies = &world.physics.bodies;
-            let w = |link: usize| {
-                bodies[world.bodies[layout.link_body[link].0]]
-                    .angvel()
-                    .as_dvec3()
-            };
+            let w = |link: usize| bodies[world.bodies[layout.link_body[link].0]].angvel().as_dvec3();
             let qd = (w(j.child) - w(j.parent)).dot(joint_frame.rot * rev.axis);
             s.position[i] = q;
             s.velocity[i] = qd;
             if !world.motorless[ji] {
-                s.effort[i] =
-                    (cfg.kp * (self.target(i) - q) - cfg.kd * qd).clamp(-rev.effort, rev.effort);
+                s.effort[i] = (cfg.kp * (self.target(i) - q) - cfg.kd * qd).clamp(-rev.effort, rev.effort);
             }
             all[ji] = q;
         }

@@ -53,13 +53,7 @@ impl NaoSim {
         let pose: Vec<f64> = model
             .joints
             .iter()
-            .map(|j| {
-                if j.revolute.is_some() {
-                    stand_init(&j.name)
-                } else {
-                    0.0
-                }
-            })
+            .map(|j| if j.revolute.is_some() { stand_init(&j.name) } else { 0.0 })
             .collect();
         let mut welded = vec![false; model.joints.len()];
         for name in &cfg.welded_joints {
@@ -67,41 +61,21 @@ impl NaoSim {
                 .joints
                 .iter()
                 .position(|j| &j.name == name && j.revolute.is_some())
-                .ok_or_else(|| {
-                    SimError::Config(format!("welded joint {name} is not a revolute URDF joint"))
-                })?;
+                .ok_or_else(|| SimError::Config(format!("welded joint {name} is not a revolute URDF joint")))?;
             welded[j] = true;
         }
         let layout = Layout::new(&model, &welded, &pose);
         let soles = [model.link("l_sole")?, model.link("r_sole")?];
         let servos = Servos::new(&model, &pose);
-        let names: Vec<String> = servos
-            .actuated
-            .iter()
-            .map(|&j| model.joints[j].name.clone())
-            .collect();
+        let names: Vec<String> = servos.actuated.iter().map(|&j| model.joints[j].name.clone()).collect();
         let limits = servos
             .actuated
             .iter()
-            .map(|&j| {
-                model.joints[j]
-                    .revolute
-                    .map(|r| (r.lower, r.upper))
-                    .expect("revolute")
-            })
+            .map(|&j| model.joints[j].revolute.map(|r| (r.lower, r.upper)).expect("revolute"))
             .collect();
         let filter = CommandFilter::new(names.clone(), limits);
         let mut rig = SensorRig::new(&model, &layout)?;
-        let fresh = Fresh::build(
-            &model,
-            &layout,
-            &cfg,
-            soles,
-            &pose,
-            &mut rig,
-            0.0,
-            cfg.friction,
-        );
+        let fresh = Fresh::build(&model, &layout, &cfg, soles, &pose, &mut rig, 0.0, cfg.friction);
         Ok(NaoSim {
             model,
             cfg,
@@ -136,8 +110,7 @@ impl NaoSim {
             slope,
             friction,
         );
-        (self.world, self.servos, self.sensors, self.angles) =
-            (f.world, f.servos, f.sensors, f.angles);
+        (self.world, self.servos, self.sensors, self.angles) = (f.world, f.servos, f.sensors, f.angles);
         self.ticks = 0;
     }
 
@@ -149,13 +122,8 @@ impl NaoSim {
     /// Sets targets for the named joints (others keep theirs). Rejected whole, previous targets
     /// holding, on length mismatch, unknown name or non-finite value; out-of-range values are
     /// clamped to the URDF limits. Targets of welded joints are accepted and have no effect.
-    pub fn command<S: AsRef<str>>(
-        &mut self,
-        names: &[S],
-        positions: &[f64],
-    ) -> Result<CommandOutcome, Rejection> {
-        self.filter
-            .apply(names, positions, &mut self.servos.targets)
+    pub fn command<S: AsRef<str>>(&mut self, names: &[S], positions: &[f64]) -> Result<CommandOutcome, Rejection> {
+        self.filter.apply(names, positions, &mut self.servos.targets)
     }
 
     /// Current targets, `joint_names` order.
@@ -169,12 +137,8 @@ impl NaoSim {
 
     /// Advances one control period (`steps_per_control` physics steps) and samples the sensors.
     pub fn step_control(&mut self) {
-        self.servos.apply(
-            &mut self.world,
-            &self.model,
-            &self.cfg,
-            &self.sensors.joints,
-        );
+        self.servos
+            .apply(&mut self.world, &self.model, &self.cfg, &self.sensors.joints);
         for _ in 0..self.steps_per_control {
             match &mut self.step_times_us {
                 Some(times) => {

@@ -10,9 +10,9 @@ use crate::layout::Layout;
 use crate::model::{Model, Primitive};
 use rapier3d::glamx::{DQuat, DVec3, Mat3, Vec3};
 use rapier3d::prelude::{
-    ColliderBuilder, ColliderHandle, GenericJointBuilder, Group, InteractionGroups,
-    InteractionTestMode, JointAxesMask, JointAxis, MassProperties, MotorModel,
-    MultibodyDofCoupling, MultibodyJointHandle, PhysicsWorld, RigidBodyBuilder, RigidBodyHandle,
+    ColliderBuilder, ColliderHandle, GenericJointBuilder, Group, InteractionGroups, InteractionTestMode, JointAxesMask,
+    JointAxis, MassProperties, MotorModel, MultibodyDofCoupling, MultibodyJointHandle, PhysicsWorld, RigidBodyBuilder,
+    RigidBodyHandle,
 };
 
 /// The first six generalized DoFs of a multibody with a free (dynamic) root are the root's.
@@ -77,11 +77,9 @@ impl World {
         let fk = model.forward_kinematics(pose);
         let [l, r] = soles.map(|s| fk[s]);
         let mid = Frame::new((l.pos + r.pos) / 2.0, l.rot);
-        let root_world =
-            ground_frame * Frame::from_translation(DVec3::Z * cfg.spawn_clearance) * mid.inverse();
+        let root_world = ground_frame * Frame::from_translation(DVec3::Z * cfg.spawn_clearance) * mid.inverse();
 
-        let robot_groups =
-            InteractionGroups::new(Group::GROUP_1, Group::GROUP_2, InteractionTestMode::And);
+        let robot_groups = InteractionGroups::new(Group::GROUP_1, Group::GROUP_2, InteractionTestMode::And);
         let mut bodies = Vec::with_capacity(layout.bodies.len());
         let mut body_colliders = vec![Vec::new(); layout.bodies.len()];
         for (b, bl) in layout.bodies.iter().enumerate() {
@@ -107,11 +105,7 @@ impl World {
                         .density(0.0)
                         .friction(friction as f32)
                         .collision_groups(robot_groups);
-                    body_colliders[b].push(physics.colliders.insert_with_parent(
-                        c,
-                        handle,
-                        &mut physics.bodies,
-                    ));
+                    body_colliders[b].push(physics.colliders.insert_with_parent(c, handle, &mut physics.bodies));
                 }
             }
             bodies.push(handle);
@@ -138,18 +132,12 @@ impl World {
             if !motorless[ji] {
                 data = data
                     .motor_model(JointAxis::AngX, MotorModel::ForceBased)
-                    .motor_position(
-                        JointAxis::AngX,
-                        pose[ji] as f32,
-                        cfg.kp as f32,
-                        cfg.kd as f32,
-                    )
+                    .motor_position(JointAxis::AngX, pose[ji] as f32, cfg.kp as f32, cfg.kd as f32)
                     .motor_max_force(JointAxis::AngX, rev.effort as f32);
             }
-            joints[ji] =
-                physics
-                    .multibody_joints
-                    .insert(bodies[pb], bodies[cb], data.build(), true);
+            joints[ji] = physics
+                .multibody_joints
+                .insert(bodies[pb], bodies[cb], data.build(), true);
         }
         for (ji, j) in model.joints.iter().enumerate() {
             if let (true, Some(leader)) = (motorless[ji], j.mimic) {
@@ -187,9 +175,7 @@ impl World {
             let (mb, link) = mj.get(h).expect("joint in multibody");
             disp.push((mb.link(link).expect("link").assembly_id(), pose[ji] as f32));
         }
-        let mb = mj
-            .get_multibody_mut(root.multibody)
-            .expect("robot multibody");
+        let mb = mj.get_multibody_mut(root.multibody).expect("robot multibody");
         let mut coords = vec![0.0f32; mb.ndofs()];
         for (dof, q) in disp {
             coords[dof] = q;
@@ -209,11 +195,7 @@ impl World {
     /// New servo target for a simulated joint with a motor.
     pub fn set_target(&mut self, joint: usize, target: f64, cfg: &SimConfig) {
         if let (Some(h), false) = (self.joints[joint], self.motorless[joint]) {
-            let (mb, link) = self
-                .physics
-                .multibody_joints
-                .get_mut(h)
-                .expect("joint in multibody");
+            let (mb, link) = self.physics.multibody_joints.get_mut(h).expect("joint in multibody");
             let data = &mut mb.link_mut(link).expect("link").joint.data;
             data.set_motor_position(JointAxis::AngX, target as f32, cfg.kp as f32, cfg.kd as f32);
         }
@@ -222,11 +204,7 @@ impl World {
     /// Switches a simulated joint's limit constraint on or off (limits stay as built).
     pub fn arm_limit(&mut self, joint: usize, on: bool) {
         if let Some(h) = self.joints[joint] {
-            let (mb, link) = self
-                .physics
-                .multibody_joints
-                .get_mut(h)
-                .expect("joint in multibody");
+            let (mb, link) = self.physics.multibody_joints.get_mut(h).expect("joint in multibody");
             let data = &mut mb.link_mut(link).expect("link").joint.data;
             data.limit_axes.set(JointAxesMask::ANG_X, on);
         }
@@ -251,11 +229,7 @@ impl World {
 
 /// `q_follower = q_leader` as a multibody DoF coupling (revolute DoF: local DoF 0, spatial
 /// axis 3 = AngX).
-fn couple(
-    physics: &mut PhysicsWorld,
-    leader: MultibodyJointHandle,
-    follower: MultibodyJointHandle,
-) {
+fn couple(physics: &mut PhysicsWorld, leader: MultibodyJointHandle, follower: MultibodyJointHandle) {
     let mj = &mut physics.multibody_joints;
     let (_, link1) = mj.get(leader).expect("leader in multibody");
     let (mb, link2) = mj.get_mut(follower).expect("follower in multibody");
@@ -274,13 +248,8 @@ fn couple(
 
 fn collider(shape: &Primitive) -> ColliderBuilder {
     match *shape {
-        Primitive::Box { half_extents: h } => {
-            ColliderBuilder::cuboid(h.x as f32, h.y as f32, h.z as f32)
-        }
-        Primitive::Cylinder {
-            radius,
-            half_length,
-        } => ColliderBuilder::cylinder(half_length as f32, radius as f32),
+        Primitive::Box { half_extents: h } => ColliderBuilder::cuboid(h.x as f32, h.y as f32, h.z as f32),
+        Primitive::Cylinder { radius, half_length } => ColliderBuilder::cylinder(half_length as f32, radius as f32),
         Primitive::Sphere { radius } => ColliderBuilder::ball(radius as f32),
     }
 }
@@ -288,9 +257,7 @@ fn collider(shape: &Primitive) -> ColliderBuilder {
 /// Rapier cylinders run along their local y, URDF cylinders along z: rotate y onto z.
 fn axis_fix(shape: &Primitive) -> Frame {
     match shape {
-        Primitive::Cylinder { .. } => {
-            Frame::from_rotation(DQuat::from_rotation_x(std::f64::consts::FRAC_PI_2))
-        }
+        Primitive::Cylinder { .. } => Frame::from_rotation(DQuat::from_rotation_x(std::f64::consts::FRAC_PI_2)),
         _ => Frame::IDENTITY,
     }
 }

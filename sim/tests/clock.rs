@@ -16,11 +16,7 @@ fn reset_and_restart_clock_zero_time_and_distance() {
     assert_eq!(sim.time(), 0.0);
     assert_eq!(sim.sensors().time, 0.0);
     assert_eq!(sim.sensors().truth.distance, 0.0);
-    assert_eq!(
-        sim.sensors().truth.torso_position,
-        before,
-        "physics untouched"
-    );
+    assert_eq!(sim.sensors().truth.torso_position, before, "physics untouched");
     sim.step_control();
     assert_eq!(sim.time(), sim.config().control_period);
     assert!(sim.sensors().truth.distance.abs() < 1e-4);

@@ -14,10 +14,7 @@ fn rejects_and_clamps_and_counts() {
 
     assert!(matches!(
         sim.command(&names[..3], &[0.0, 0.0]),
-        Err(Rejection::LengthMismatch {
-            names: 3,
-            positions: 2
-        })
+        Err(Rejection::LengthMismatch { names: 3, positions: 2 })
     ));
     assert!(matches!(
         sim.command(&["LKnee"], &[0.5]),
@@ -25,17 +22,10 @@ fn rejects_and_clamps_and_counts() {
     ));
     let mut bad = held.clone();
     bad[joint(&sim, "LKneePitch")] = f64::NAN;
-    assert!(matches!(
-        sim.command(&names, &bad),
-        Err(Rejection::NonFinite { .. })
-    ));
+    assert!(matches!(sim.command(&names, &bad), Err(Rejection::NonFinite { .. })));
     bad[joint(&sim, "LKneePitch")] = f64::INFINITY;
     assert!(sim.command(&names, &bad).is_err());
-    assert_eq!(
-        sim.targets(),
-        &held[..],
-        "rejected commands leave the targets alone"
-    );
+    assert_eq!(sim.targets(), &held[..], "rejected commands leave the targets alone");
 
     let out = sim
         .command(&["LKneePitch", "RKneePitch", "LHipRoll"], &[5.0, -5.0, 0.1])
@@ -62,9 +52,7 @@ fn keeps_standing_when_fed_garbage() {
     let n = names.len();
     let mut rng = 12345u64;
     let mut next = || {
-        rng = rng
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
+        rng = rng.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
         (rng >> 33) as f64 / (1u64 << 31) as f64
     };
     for k in 0..1000 {

@@ -76,10 +76,7 @@ fn limits_hold_when_the_servos_go_limp() {
         "max LKneePitch {max_knee:.4} (limit {:.4}), worst violation {worst:.4} rad",
         limits[knee].1
     );
-    assert!(
-        max_knee > limits[knee].1 - 0.2,
-        "the knee reached its limit region"
-    );
+    assert!(max_knee > limits[knee].1 - 0.2, "the knee reached its limit region");
     assert!(worst < 0.03, "limit violated by {worst} rad");
 }
 

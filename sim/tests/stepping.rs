@@ -33,10 +33,7 @@ fn steps_then_stands(slope: f64) {
         airborne[1] as f64 / 20.0,
         creep * 1e3
     );
-    assert!(
-        airborne.iter().all(|&a| a > 200),
-        "both feet leave the ground"
-    );
+    assert!(airborne.iter().all(|&a| a > 200), "both feet leave the ground");
     assert!(upright(&sim));
     assert!(creep < 0.005, "creep {creep} m");
 }

@@ -33,19 +33,13 @@ fn urdf_fk(robot: &urdf_rs::Robot) -> HashMap<String, Tf> {
             let Some(&parent) = poses.get(&j.parent.link) else {
                 continue;
             };
-            let q = STAND_INIT
-                .iter()
-                .find(|(n, _)| *n == j.name)
-                .map_or(0.0, |p| p.1);
+            let q = STAND_INIT.iter().find(|(n, _)| *n == j.name).map_or(0.0, |p| p.1);
             let origin = (rpy(j.origin.rpy.0), DVec3::from_array(j.origin.xyz.0));
             let motion = (
                 DQuat::from_axis_angle(DVec3::from_array(j.axis.xyz.0).normalize(), q),
                 DVec3::ZERO,
             );
-            poses.insert(
-                j.child.link.clone(),
-                compose(compose(parent, origin), motion),
-            );
+            poses.insert(j.child.link.clone(), compose(compose(parent, origin), motion));
         }
     }
     poses
@@ -53,10 +47,7 @@ fn urdf_fk(robot: &urdf_rs::Robot) -> HashMap<String, Tf> {
 
 fn tf(t: &LinkTransform) -> Tf {
     let [x, y, z, w] = t.rotation;
-    (
-        DQuat::from_xyzw(x, y, z, w),
-        DVec3::from_array(t.translation),
-    )
+    (DQuat::from_xyzw(x, y, z, w), DVec3::from_array(t.translation))
 }
 
 #[test]

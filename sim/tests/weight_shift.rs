@@ -42,9 +42,7 @@ fn weight_shift_moves_the_load_between_feet() {
     let even = [sim.sensors().feet[0].total, sim.sensors().feet[1].total];
     let right = shift(&mut sim, 0.25);
     let left = shift(&mut sim, -0.25);
-    println!(
-        "FSR load left/right foot, N: standing {even:.1?}, shifted right {right:.1?}, shifted left {left:.1?}"
-    );
+    println!("FSR load left/right foot, N: standing {even:.1?}, shifted right {right:.1?}, shifted left {left:.1?}");
     assert!(even[0] > 0.4 * weight && even[1] > 0.4 * weight);
     assert!(right[1] > 0.7 * weight && right[0] < 0.3 * weight);
     assert!(left[0] > 0.7 * weight && left[1] < 0.3 * weight);

@@ -14,7 +14,10 @@ use serde_json::Value;
 
 /// The repository root (the workspace).
 pub fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).parent().expect("tests/ has a parent").to_path_buf()
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .expect("tests/ has a parent")
+        .to_path_buf()
 }
 
 /// The node names, as `learn.sh` starts them.
@@ -23,7 +26,9 @@ pub const NODES: [&str; 4] = ["nao_sim", "learner", "stability_indicator", "supe
 /// The directory of the debug node binaries (`$TODDLER_BIN` if set). Panics
 /// with instructions when one is missing: a test must not build them.
 pub fn require_binaries() -> PathBuf {
-    let dir = std::env::var_os("TODDLER_BIN").map(PathBuf::from).unwrap_or_else(|| root().join("target/debug"));
+    let dir = std::env::var_os("TODDLER_BIN")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| root().join("target/debug"));
     let missing: Vec<&str> = NODES.iter().copied().filter(|n| !dir.join(n).is_file()).collect();
     assert!(
         missing.is_empty(),
@@ -71,7 +76,12 @@ impl Launch {
             .spawn()
             .expect("start launch-scripts/learn.sh");
         let pgid = child.id() as i32;
-        Launch { child, pgid, status: None, log: log.to_path_buf() }
+        Launch {
+            child,
+            pgid,
+            status: None,
+            log: log.to_path_buf(),
+        }
     }
 
     pub fn pgid(&self) -> i32 {
@@ -104,7 +114,9 @@ impl Launch {
     /// returns its exit code.
     pub fn finish(&mut self, limit: Duration) -> i32 {
         match self.wait_timeout(limit) {
-            Some(s) => s.code().unwrap_or_else(|| panic!("learn.sh killed by a signal: {s:?}\n{}", self.log_text())),
+            Some(s) => s
+                .code()
+                .unwrap_or_else(|| panic!("learn.sh killed by a signal: {s:?}\n{}", self.log_text())),
             None => panic!("learn.sh still running after {limit:?}\n{}", self.log_text()),
         }
     }
@@ -130,7 +142,10 @@ impl Launch {
             .flat_map(|n| {
                 // comm is truncated to 15 bytes ("stability_indic").
                 let short: String = n.chars().take(15).collect();
-                procs.iter().filter(move |(_, c)| *c == short).map(move |(p, _)| (n.to_string(), *p))
+                procs
+                    .iter()
+                    .filter(move |(_, c)| *c == short)
+                    .map(move |(p, _)| (n.to_string(), *p))
             })
             .collect()
     }
@@ -181,16 +196,25 @@ pub fn alive(pid: i32) -> bool {
 pub fn process_age_secs(pid: i32) -> Option<f64> {
     let (.., start) = proc_stat(pid)?;
     let ticks = unsafe { libc::sysconf(libc::_SC_CLK_TCK) } as f64;
-    let uptime: f64 = std::fs::read_to_string("/proc/uptime").ok()?.split_whitespace().next()?.parse().ok()?;
+    let uptime: f64 = std::fs::read_to_string("/proc/uptime")
+        .ok()?
+        .split_whitespace()
+        .next()?
+        .parse()
+        .ok()?;
     Some(uptime - start as f64 / ticks)
 }
 
 /// Live (non-zombie) processes whose process group is `pgid`.
 pub fn group_processes(pgid: i32) -> Vec<(i32, String)> {
-    let Ok(dir) = std::fs::read_dir("/proc") else { return Vec::new() };
+    let Ok(dir) = std::fs::read_dir("/proc") else {
+        return Vec::new();
+    };
     let mut out = Vec::new();
     for entry in dir.flatten() {
-        let Some(pid) = entry.file_name().to_str().and_then(|s| s.parse::<i32>().ok()) else { continue };
+        let Some(pid) = entry.file_name().to_str().and_then(|s| s.parse::<i32>().ok()) else {
+            continue;
+        };
         if let Some((comm, state, pgrp, _)) = proc_stat(pid)
             && pgrp == pgid
             && state != 'Z'
@@ -225,7 +249,8 @@ pub fn read_summary(run_dir: &Path) -> Vec<Value> {
     text.lines()
         .filter(|l| !l.trim().is_empty())
         .map(|l| {
-            let mut row: Value = serde_json::from_str(l).unwrap_or_else(|e| panic!("{}: bad row {l:?}: {e}", path.display()));
+            let mut row: Value =
+                serde_json::from_str(l).unwrap_or_else(|e| panic!("{}: bad row {l:?}: {e}", path.display()));
             if let [theta] = &exact_arrays(l, "theta")[..] {
                 row["theta"] = Value::from(theta.clone());
             }
@@ -242,11 +267,16 @@ pub fn exact_arrays(text: &str, key: &str) -> Vec<Vec<f64>> {
     while let Some(at) = text[from..].find(&pat) {
         let rest = text[from + at + pat.len()..].trim_start();
         from += at + pat.len();
-        let Some(rest) = rest.strip_prefix(':').map(str::trim_start) else { continue };
+        let Some(rest) = rest.strip_prefix(':').map(str::trim_start) else {
+            continue;
+        };
         let Some(rest) = rest.strip_prefix('[') else { continue };
         let Some(end) = rest.find(']') else { continue };
-        let nums: Result<Vec<f64>, _> =
-            rest[..end].split(',').filter(|x| !x.trim().is_empty()).map(|x| x.trim().parse::<f64>()).collect();
+        let nums: Result<Vec<f64>, _> = rest[..end]
+            .split(',')
+            .filter(|x| !x.trim().is_empty())
+            .map(|x| x.trim().parse::<f64>())
+            .collect();
         if let Ok(v) = nums {
             out.push(v);
         }
@@ -259,8 +289,14 @@ pub fn exact_arrays(text: &str, key: &str) -> Vec<Vec<f64>> {
 pub fn read_checkpoint(run_dir: &Path) -> (Value, String) {
     let path = run_dir.join("learner_checkpoint.json");
     let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    let body = text.split_once('\n').map(|(_, b)| b).unwrap_or_else(|| panic!("{}: no header line", path.display()));
-    (serde_json::from_str(body).unwrap_or_else(|e| panic!("{}: {e}", path.display())), body.to_string())
+    let body = text
+        .split_once('\n')
+        .map(|(_, b)| b)
+        .unwrap_or_else(|| panic!("{}: no header line", path.display()));
+    (
+        serde_json::from_str(body).unwrap_or_else(|e| panic!("{}: {e}", path.display())),
+        body.to_string(),
+    )
 }
 
 /// Sorted file names in `dir`.

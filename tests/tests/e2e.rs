@@ -20,7 +20,8 @@ use serde_json::Value;
 use toddler_msgs::cdr::from_cdr;
 use toddler_msgs::{EpisodeEvent, PolicyUpdate};
 use toddler_tests::{
-    Launch, alive, exact_arrays, file_names, process_age_secs, read_checkpoint, read_summary, require_binaries, root, serial, wait_for,
+    Launch, alive, exact_arrays, file_names, process_age_secs, read_checkpoint, read_summary, require_binaries, root,
+    serial, wait_for,
 };
 
 /// A run of a few short episodes takes a few seconds; this is only the
@@ -29,8 +30,17 @@ const RUN_LIMIT: Duration = Duration::from_secs(150);
 /// The learner's default starting θ (`theta_init`).
 const THETA_INIT: [f64; 9] = [0.0, 0.0, 0.0, 0.0, 3.0, 3.0, 0.0, 0.0, 0.0];
 /// Topics with one message per control step.
-const PER_STEP: [&str; 9] =
-    ["/clock", "/joint_states", "/imu", "/foot_pressure", "/ground_truth", "/tf", "/joint_commands", "/cpg_state", "/reward"];
+const PER_STEP: [&str; 9] = [
+    "/clock",
+    "/joint_states",
+    "/imu",
+    "/foot_pressure",
+    "/ground_truth",
+    "/tf",
+    "/joint_commands",
+    "/cpg_state",
+    "/reward",
+];
 /// nao_sim's `status_every` default.
 const STATUS_EVERY: u64 = 100;
 
@@ -46,7 +56,11 @@ fn run_ok(tmp: &Path, args: &[&str], run_id: &str) -> PathBuf {
     let t0 = Instant::now();
     let code = run.finish(RUN_LIMIT);
     assert_eq!(code, 0, "learn.sh {all:?} exited {code}\n{}", run.log_text());
-    eprintln!("learn.sh {} finished in {:.1} s", args.join(" "), t0.elapsed().as_secs_f64());
+    eprintln!(
+        "learn.sh {} finished in {:.1} s",
+        args.join(" "),
+        t0.elapsed().as_secs_f64()
+    );
     bags.join(run_id)
 }
 
@@ -58,7 +72,10 @@ struct Bag {
 impl Bag {
     fn open(path: &Path) -> Bag {
         let bytes = std::fs::read(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-        Bag { path: path.to_path_buf(), bytes }
+        Bag {
+            path: path.to_path_buf(),
+            bytes,
+        }
     }
 
     /// Every message in file order: (topic, log time, payload).
@@ -82,13 +99,18 @@ impl Bag {
     }
 
     fn payloads(&self, topic: &str) -> Vec<Vec<u8>> {
-        self.messages().into_iter().filter(|(t, ..)| t == topic).map(|(.., d)| d).collect()
+        self.messages()
+            .into_iter()
+            .filter(|(t, ..)| t == topic)
+            .map(|(.., d)| d)
+            .collect()
     }
 
     /// The metadata records, by name.
     fn metadata(&self) -> BTreeMap<String, BTreeMap<String, String>> {
         let mut out = BTreeMap::new();
-        for rec in mcap::read::LinearReader::new(&self.bytes).unwrap_or_else(|e| panic!("{}: {e}", self.path.display())) {
+        for rec in mcap::read::LinearReader::new(&self.bytes).unwrap_or_else(|e| panic!("{}: {e}", self.path.display()))
+        {
             if let mcap::records::Record::Metadata(m) = rec.unwrap_or_else(|e| panic!("{}: {e}", self.path.display())) {
                 out.insert(m.name, m.metadata);
             }
@@ -118,7 +140,13 @@ fn sim_status_count(steps: u64) -> u64 {
 fn expected_counts(steps: u64) -> BTreeMap<String, u64> {
     let mut m: BTreeMap<String, u64> = PER_STEP.iter().map(|t| (t.to_string(), steps)).collect();
     m.insert("/sim_status".into(), sim_status_count(steps));
-    for (t, n) in [("/episode", 2), ("/policy", 1), ("/episode_summary", 1), ("/robot_description", 1), ("/tf_static", 1)] {
+    for (t, n) in [
+        ("/episode", 2),
+        ("/policy", 1),
+        ("/episode_summary", 1),
+        ("/robot_description", 1),
+        ("/tf_static", 1),
+    ] {
         m.insert(t.into(), n);
     }
     m
@@ -127,9 +155,18 @@ fn expected_counts(steps: u64) -> BTreeMap<String, u64> {
 /// No chunk index starts before the bag's first message (an empty first
 /// chunk makes Foxglove and Lichtblick play from 1970). Returns the chunk count.
 fn assert_chunks_start_at_first_message(bag: &Bag) -> usize {
-    let first = bag.messages().iter().map(|(_, t, _)| *t).min().unwrap_or_else(|| panic!("{}: no messages", bag.path.display()));
+    let first = bag
+        .messages()
+        .iter()
+        .map(|(_, t, _)| *t)
+        .min()
+        .unwrap_or_else(|| panic!("{}: no messages", bag.path.display()));
     let summary = bag.summary();
-    assert!(!summary.chunk_indexes.is_empty(), "{}: no chunk indexes", bag.path.display());
+    assert!(
+        !summary.chunk_indexes.is_empty(),
+        "{}: no chunk indexes",
+        bag.path.display()
+    );
     for (i, c) in summary.chunk_indexes.iter().enumerate() {
         assert!(
             c.message_start_time >= first,
@@ -137,17 +174,43 @@ fn assert_chunks_start_at_first_message(bag: &Bag) -> usize {
             bag.path.display(),
             c.message_start_time
         );
-        assert!(c.message_end_time >= c.message_start_time, "{}: chunk {i} ends before it starts", bag.path.display());
+        assert!(
+            c.message_end_time >= c.message_start_time,
+            "{}: chunk {i} ends before it starts",
+            bag.path.display()
+        );
     }
-    let earliest = summary.chunk_indexes.iter().map(|c| c.message_start_time).min().unwrap();
-    assert_eq!(earliest, first, "{}: no chunk starts at the first message", bag.path.display());
-    let stats = summary.stats.as_ref().unwrap_or_else(|| panic!("{}: no statistics", bag.path.display()));
-    assert_eq!(stats.message_start_time, first, "{}: statistics start", bag.path.display());
+    let earliest = summary
+        .chunk_indexes
+        .iter()
+        .map(|c| c.message_start_time)
+        .min()
+        .unwrap();
+    assert_eq!(
+        earliest,
+        first,
+        "{}: no chunk starts at the first message",
+        bag.path.display()
+    );
+    let stats = summary
+        .stats
+        .as_ref()
+        .unwrap_or_else(|| panic!("{}: no statistics", bag.path.display()));
+    assert_eq!(
+        stats.message_start_time,
+        first,
+        "{}: statistics start",
+        bag.path.display()
+    );
     summary.chunk_indexes.len()
 }
 
 fn theta_of(v: &Value) -> Vec<f64> {
-    v.as_array().expect("theta is an array").iter().map(|x| x.as_f64().expect("theta entries are numbers")).collect()
+    v.as_array()
+        .expect("theta is an array")
+        .iter()
+        .map(|x| x.as_f64().expect("theta entries are numbers"))
+        .collect()
 }
 
 /// θ changes exactly on accepted episodes, `updates` counts the accepted ones,
@@ -163,7 +226,11 @@ fn assert_learning_consistent(run_dir: &Path, rows: &[Value]) -> (usize, usize) 
         let theta = theta_of(&row["theta"]);
         let accepted = row["accepted"].as_bool().unwrap();
         let decision = row["decision"].as_str().unwrap();
-        assert_eq!(accepted, decision == "accepted", "episode {i}: accepted {accepted} but decision {decision}");
+        assert_eq!(
+            accepted,
+            decision == "accepted",
+            "episode {i}: accepted {accepted} but decision {decision}"
+        );
         if accepted {
             accepted_n += 1;
             assert_ne!(theta, prev, "episode {i}: accepted but θ unchanged");
@@ -173,7 +240,11 @@ fn assert_learning_consistent(run_dir: &Path, rows: &[Value]) -> (usize, usize) 
             }
             assert_eq!(theta, prev, "episode {i}: not accepted ({decision}) but θ changed");
         }
-        assert_eq!(row["updates"].as_u64(), Some(accepted_n as u64), "episode {i}: updates column vs accepted rows so far");
+        assert_eq!(
+            row["updates"].as_u64(),
+            Some(accepted_n as u64),
+            "episode {i}: updates column vs accepted rows so far"
+        );
 
         let bag = Bag::open(&run_dir.join(row["bag"].as_str().unwrap()));
         let policies = bag.payloads("/policy");
@@ -183,15 +254,34 @@ fn assert_learning_consistent(run_dir: &Path, rows: &[Value]) -> (usize, usize) 
         assert_eq!(p.theta, theta, "{}: /policy θ vs summary", bag.path.display());
         assert_eq!(p.accepted, accepted, "{}: /policy accepted", bag.path.display());
         assert_eq!(p.reason, decision, "{}: /policy reason", bag.path.display());
-        assert_eq!(p.updates as usize, accepted_n, "{}: /policy updates", bag.path.display());
+        assert_eq!(
+            p.updates as usize,
+            accepted_n,
+            "{}: /policy updates",
+            bag.path.display()
+        );
         if accepted {
-            assert!(p.delta.iter().any(|d| *d != 0.0), "{}: accepted with zero delta", bag.path.display());
+            assert!(
+                p.delta.iter().any(|d| *d != 0.0),
+                "{}: accepted with zero delta",
+                bag.path.display()
+            );
             for k in 0..9 {
                 let want = prev[k] + p.delta[k];
-                assert!((want - theta[k]).abs() <= 1e-12 * (1.0 + theta[k].abs()), "{}: θ[{k}] {} ≠ θ_before + delta {want}", bag.path.display(), theta[k]);
+                assert!(
+                    (want - theta[k]).abs() <= 1e-12 * (1.0 + theta[k].abs()),
+                    "{}: θ[{k}] {} ≠ θ_before + delta {want}",
+                    bag.path.display(),
+                    theta[k]
+                );
             }
         } else {
-            assert!(p.delta.iter().all(|d| *d == 0.0), "{}: not accepted but delta {:?}", bag.path.display(), p.delta);
+            assert!(
+                p.delta.iter().all(|d| *d == 0.0),
+                "{}: not accepted but delta {:?}",
+                bag.path.display(),
+                p.delta
+            );
         }
         let meta = bag.metadata();
         let start = &meta["episode"]["theta_start"];
@@ -200,12 +290,26 @@ fn assert_learning_consistent(run_dir: &Path, rows: &[Value]) -> (usize, usize) 
             let parsed: Vec<f64> = start
                 .trim_matches(|c| c == '[' || c == ']')
                 .split(',')
-                .map(|x| x.trim().parse().unwrap_or_else(|e| panic!("theta_start {start:?}: {e}")))
+                .map(|x| {
+                    x.trim()
+                        .parse()
+                        .unwrap_or_else(|e| panic!("theta_start {start:?}: {e}"))
+                })
                 .collect();
             assert_eq!(parsed, prev, "{}: theta_start metadata", bag.path.display());
         }
-        assert_eq!(meta["episode_end"]["accepted"], accepted.to_string(), "{}: episode_end accepted", bag.path.display());
-        assert_eq!(meta["episode_end"]["complete"], "true", "{}: episode_end complete", bag.path.display());
+        assert_eq!(
+            meta["episode_end"]["accepted"],
+            accepted.to_string(),
+            "{}: episode_end accepted",
+            bag.path.display()
+        );
+        assert_eq!(
+            meta["episode_end"]["complete"],
+            "true",
+            "{}: episode_end complete",
+            bag.path.display()
+        );
         prev = theta;
     }
     (accepted_n, rejected_n)
@@ -213,7 +317,10 @@ fn assert_learning_consistent(run_dir: &Path, rows: &[Value]) -> (usize, usize) 
 
 /// A temp directory per run; kept (and named on stderr) with TODDLER_E2E_KEEP=1.
 fn tmp(name: &str) -> tempfile::TempDir {
-    let mut dir = tempfile::Builder::new().prefix(&format!("toddler-e2e-{name}-")).tempdir().expect("temp dir");
+    let mut dir = tempfile::Builder::new()
+        .prefix(&format!("toddler-e2e-{name}-"))
+        .tempdir()
+        .expect("temp dir");
     if std::env::var_os("TODDLER_E2E_KEEP").is_some_and(|v| v == "1") {
         dir.disable_cleanup(true);
         eprintln!("keeping {}", dir.path().display());
@@ -241,11 +348,24 @@ fn three_short_episodes_pass_all_bag_validators() {
     let _serial = serial();
     require_binaries();
     let dir = tmp("three");
-    let run = run_ok(dir.path(), &["--episodes", "3", "--episode-secs", "2", "--domain", "201"], "seed1");
+    let run = run_ok(
+        dir.path(),
+        &["--episodes", "3", "--episode-secs", "2", "--domain", "201"],
+        "seed1",
+    );
     let rows = read_summary(&run);
     assert_eq!(rows.len(), 3, "summary rows");
     let names = file_names(&run);
-    assert_eq!(names, ["episode_0000.mcap", "episode_0001.mcap", "episode_0002.mcap", "learner_checkpoint.json", "summary.jsonl"]);
+    assert_eq!(
+        names,
+        [
+            "episode_0000.mcap",
+            "episode_0001.mcap",
+            "episode_0002.mcap",
+            "learner_checkpoint.json",
+            "summary.jsonl"
+        ]
+    );
 
     // Bags grouped by their expected counts, one run.sh per group.
     let mut groups: BTreeMap<String, Vec<PathBuf>> = BTreeMap::new();
@@ -259,7 +379,11 @@ fn three_short_episodes_pass_all_bag_validators() {
             *got.entry(t).or_default() += 1;
         }
         assert_eq!(got, want, "{}: per-topic counts ({steps} steps)", bag.path.display());
-        let expect = want.iter().map(|(t, n)| format!("{t}={n}")).collect::<Vec<_>>().join(",");
+        let expect = want
+            .iter()
+            .map(|(t, n)| format!("{t}={n}"))
+            .collect::<Vec<_>>()
+            .join(",");
         groups.entry(expect).or_default().push(bag.path.clone());
     }
     for (expect, bags) in &groups {
@@ -269,7 +393,11 @@ fn three_short_episodes_pass_all_bag_validators() {
             .args(["--expect", expect])
             .output()
             .expect("run tests/bags/run.sh");
-        let text = format!("{}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
+        let text = format!(
+            "{}{}",
+            String::from_utf8_lossy(&out.stdout),
+            String::from_utf8_lossy(&out.stderr)
+        );
         eprintln!("tests/bags/run.sh --expect {expect}\n{text}");
         assert!(out.status.success(), "tests/bags/run.sh failed on {bags:?}:\n{text}");
         assert!(text.contains("OK run.sh: all 4 validators passed"), "{text}");
@@ -286,7 +414,18 @@ fn same_seed_gives_identical_bags_and_summary() {
     let _serial = serial();
     require_binaries();
     let (a, b) = (tmp("det-a"), tmp("det-b"));
-    let args = |domain: &'static str| ["--seed", "3", "--episodes", "3", "--episode-secs", "2", "--domain", domain];
+    let args = |domain: &'static str| {
+        [
+            "--seed",
+            "3",
+            "--episodes",
+            "3",
+            "--episode-secs",
+            "2",
+            "--domain",
+            domain,
+        ]
+    };
     let run_a = run_ok(a.path(), &args("202"), "seed3");
     let run_b = run_ok(b.path(), &args("203"), "seed3");
 
@@ -303,20 +442,37 @@ fn same_seed_gives_identical_bags_and_summary() {
     assert_eq!(rows_a.len(), 3);
     assert_eq!(rows_a, rows_b, "run summaries differ (apart from wall_secs)");
 
-    let bags: Vec<String> = file_names(&run_a).into_iter().filter(|n| n.ends_with(".mcap")).collect();
+    let bags: Vec<String> = file_names(&run_a)
+        .into_iter()
+        .filter(|n| n.ends_with(".mcap"))
+        .collect();
     assert_eq!(bags.len(), 3);
-    assert_eq!(bags, file_names(&run_b).into_iter().filter(|n| n.ends_with(".mcap")).collect::<Vec<_>>());
+    assert_eq!(
+        bags,
+        file_names(&run_b)
+            .into_iter()
+            .filter(|n| n.ends_with(".mcap"))
+            .collect::<Vec<_>>()
+    );
     let mut compared = 0usize;
     for name in &bags {
         let (ba, bb) = (Bag::open(&run_a.join(name)), Bag::open(&run_b.join(name)));
         let (ta, tb) = (ba.by_topic(), bb.by_topic());
-        assert_eq!(ta.keys().collect::<Vec<_>>(), tb.keys().collect::<Vec<_>>(), "{name}: topics");
+        assert_eq!(
+            ta.keys().collect::<Vec<_>>(),
+            tb.keys().collect::<Vec<_>>(),
+            "{name}: topics"
+        );
         for (topic, seq_a) in &ta {
             let seq_b = &tb[topic];
             assert_eq!(seq_a.len(), seq_b.len(), "{name} {topic}: message count");
             for (k, (x, y)) in seq_a.iter().zip(seq_b).enumerate() {
                 assert_eq!(x.0, y.0, "{name} {topic} message {k}: log time");
-                assert!(x.1 == y.1, "{name} {topic} message {k} (t = {} ns): payloads differ", x.0);
+                assert!(
+                    x.1 == y.1,
+                    "{name} {topic} message {k} (t = {} ns): payloads differ",
+                    x.0
+                );
             }
             compared += seq_a.len();
         }
@@ -341,33 +497,68 @@ fn ctrl_c_during_an_episode_stops_everything_and_finishes_the_bag() {
     let dir = tmp("ctrlc");
     let bags = dir.path().join("bags");
     let mut run = Launch::start(
-        &["--bags", bags.to_str().unwrap(), "--episodes", "2", "--episode-secs", "120", "--domain", "204"],
+        &[
+            "--bags",
+            bags.to_str().unwrap(),
+            "--episodes",
+            "2",
+            "--episode-secs",
+            "120",
+            "--domain",
+            "204",
+        ],
         &dir.path().join("launch.log"),
     );
     let run_dir = bags.join("seed1");
     let part = run_dir.join("episode_0000.mcap.part");
     // 1 MiB (uncompressed) zstd chunks of ~150-260 kB: 600 kB on disk is a
     // few hundred control steps.
-    let ok = wait_for(Duration::from_secs(60), || file_size(&part) > 600_000 || run.try_wait().is_some());
-    assert!(ok && run.try_wait().is_none(), "episode 0 never got going\n{}", run.log_text());
+    let ok = wait_for(Duration::from_secs(60), || {
+        file_size(&part) > 600_000 || run.try_wait().is_some()
+    });
+    assert!(
+        ok && run.try_wait().is_none(),
+        "episode 0 never got going\n{}",
+        run.log_text()
+    );
     let nodes = run.node_pids();
-    assert_eq!(nodes.len(), 4, "node processes in the group: {nodes:?}\n{}", run.log_text());
+    assert_eq!(
+        nodes.len(),
+        4,
+        "node processes in the group: {nodes:?}\n{}",
+        run.log_text()
+    );
     let everyone = run.group_processes();
 
     run.signal_group(libc::SIGINT);
     let t0 = Instant::now();
-    let gone = wait_for(Duration::from_secs(5), || run.try_wait().is_some() && run.group_processes().is_empty());
+    let gone = wait_for(Duration::from_secs(5), || {
+        run.try_wait().is_some() && run.group_processes().is_empty()
+    });
     let took = t0.elapsed();
-    assert!(gone, "still running 5 s after SIGINT: {:?}\n{}", run.group_processes(), run.log_text());
+    assert!(
+        gone,
+        "still running 5 s after SIGINT: {:?}\n{}",
+        run.group_processes(),
+        run.log_text()
+    );
     for (name, pid) in &nodes {
         assert!(!alive(*pid), "{name} (pid {pid}) still alive");
     }
     let code = run.try_wait().unwrap().code();
-    eprintln!("SIGINT: {} processes ({} nodes) gone in {:.2} s; learn.sh exit {code:?}", everyone.len(), nodes.len(), took.as_secs_f64());
+    eprintln!(
+        "SIGINT: {} processes ({} nodes) gone in {:.2} s; learn.sh exit {code:?}",
+        everyone.len(),
+        nodes.len(),
+        took.as_secs_f64()
+    );
     assert_eq!(code, Some(130), "learn.sh exit status after SIGINT\n{}", run.log_text());
 
     let names = file_names(&run_dir);
-    assert!(!names.iter().any(|n| n.ends_with(".part")), "unfinished bag left: {names:?}");
+    assert!(
+        !names.iter().any(|n| n.ends_with(".part")),
+        "unfinished bag left: {names:?}"
+    );
     let bag = Bag::open(&run_dir.join("episode_0000.mcap"));
     let summary = bag.summary();
     let stats = summary.stats.as_ref().expect("statistics in the summary");
@@ -376,10 +567,22 @@ fn ctrl_c_during_an_episode_stops_everything_and_finishes_the_bag() {
     assert_eq!(stats.message_count as usize, bag.messages().len());
     assert!(!summary.chunk_indexes.is_empty());
     assert_chunks_start_at_first_message(&bag);
-    assert_eq!(bag.end_meta("complete").as_deref(), Some("false"), "episode_end metadata: {:?}", bag.metadata());
+    assert_eq!(
+        bag.end_meta("complete").as_deref(),
+        Some("false"),
+        "episode_end metadata: {:?}",
+        bag.metadata()
+    );
     assert_eq!(bag.end_meta("aborted").as_deref(), Some("interrupted"));
-    assert!(read_summary(&run_dir).is_empty(), "an interrupted episode must not get a summary row");
-    eprintln!("interrupted bag: {steps} steps, {} messages, {} chunks", stats.message_count, summary.chunk_indexes.len());
+    assert!(
+        read_summary(&run_dir).is_empty(),
+        "an interrupted episode must not get a summary row"
+    );
+    eprintln!(
+        "interrupted bag: {steps} steps, {} messages, {} chunks",
+        stats.message_count,
+        summary.chunk_indexes.len()
+    );
 }
 
 /// Shared by both simulator-kill tests: starts a run with the supervisor's
@@ -387,26 +590,52 @@ fn ctrl_c_during_an_episode_stops_everything_and_finishes_the_bag() {
 /// (first chunk flushed, so it is mid-episode) and nao_sim has been up long
 /// enough for learn.sh to respawn it, SIGKILLs nao_sim, and waits for the
 /// run to complete. Returns the run directory and the launch log.
-fn run_and_kill_sim(dir: &Path, seed: &str, domain: &str, episodes: &str, secs: &str, episode: u32) -> (PathBuf, String) {
+fn run_and_kill_sim(
+    dir: &Path,
+    seed: &str,
+    domain: &str,
+    episodes: &str,
+    secs: &str,
+    episode: u32,
+) -> (PathBuf, String) {
     let bags = dir.join("bags");
     let params = params_file(dir, "supervisor:\n  ros__parameters:\n    episode_timeout: 2.0\n");
     let mut run = Launch::start(
         &[
-            "--bags", bags.to_str().unwrap(), "--seed", seed, "--episodes", episodes, "--episode-secs", secs, "--domain", domain,
-            "--params-file", params.to_str().unwrap(),
+            "--bags",
+            bags.to_str().unwrap(),
+            "--seed",
+            seed,
+            "--episodes",
+            episodes,
+            "--episode-secs",
+            secs,
+            "--domain",
+            domain,
+            "--params-file",
+            params.to_str().unwrap(),
         ],
         &dir.join("launch.log"),
     );
     let run_dir = bags.join(format!("seed{seed}"));
     let part = run_dir.join(format!("episode_{episode:04}.mcap.part"));
     let done = run_dir.join(format!("episode_{episode:04}.mcap"));
-    let sim_pid = || run.node_pids().into_iter().find(|(n, _)| n == "nao_sim").map(|(_, p)| p);
+    let sim_pid = || {
+        run.node_pids()
+            .into_iter()
+            .find(|(n, _)| n == "nao_sim")
+            .map(|(_, p)| p)
+    };
     // learn.sh respawns a node only if it was up for 2 s (SECONDS, whole seconds).
     let ready = wait_for(Duration::from_secs(90), || {
-        done.exists()
-            || (file_size(&part) > 100_000 && sim_pid().and_then(process_age_secs).is_some_and(|a| a > 3.2))
+        done.exists() || (file_size(&part) > 100_000 && sim_pid().and_then(process_age_secs).is_some_and(|a| a > 3.2))
     });
-    assert!(ready && !done.exists(), "missed episode {episode} (done: {})\n{}", done.exists(), run.log_text());
+    assert!(
+        ready && !done.exists(),
+        "missed episode {episode} (done: {})\n{}",
+        done.exists(),
+        run.log_text()
+    );
     let pid = sim_pid().expect("nao_sim running");
     unsafe {
         libc::kill(pid, libc::SIGKILL);
@@ -416,7 +645,10 @@ fn run_and_kill_sim(dir: &Path, seed: &str, domain: &str, episodes: &str, secs: 
     let code = run.finish(RUN_LIMIT);
     let log = run.log_text();
     assert_eq!(code, 0, "the run did not complete after nao_sim was killed\n{log}");
-    assert!(log.contains("[launch] nao_sim exited") && log.contains("restarting it"), "no respawn in the log\n{log}");
+    assert!(
+        log.contains("[launch] nao_sim exited") && log.contains("restarting it"),
+        "no respawn in the log\n{log}"
+    );
     (run_dir, log)
 }
 
@@ -425,18 +657,53 @@ fn run_and_kill_sim(dir: &Path, seed: &str, domain: &str, episodes: &str, secs: 
 fn assert_aborted_bag(path: &Path, episode: u32) {
     let bag = Bag::open(path);
     let summary = bag.summary();
-    assert!(summary.stats.is_some() && !summary.chunk_indexes.is_empty(), "{}: summary", path.display());
-    assert_eq!(bag.end_meta("complete").as_deref(), Some("false"), "{}: {:?}", path.display(), bag.metadata());
+    assert!(
+        summary.stats.is_some() && !summary.chunk_indexes.is_empty(),
+        "{}: summary",
+        path.display()
+    );
+    assert_eq!(
+        bag.end_meta("complete").as_deref(),
+        Some("false"),
+        "{}: {:?}",
+        path.display(),
+        bag.metadata()
+    );
     let why = bag.end_meta("aborted").unwrap_or_default();
-    assert!(why.contains("no progress"), "{}: aborted reason {why:?}", path.display());
+    assert!(
+        why.contains("no progress"),
+        "{}: aborted reason {why:?}",
+        path.display()
+    );
     assert_eq!(bag.metadata()["episode"]["attempt"], "0");
-    let events: Vec<EpisodeEvent> = bag.payloads("/episode").iter().map(|d| from_cdr(d).expect("decode /episode")).collect();
+    let events: Vec<EpisodeEvent> = bag
+        .payloads("/episode")
+        .iter()
+        .map(|d| from_cdr(d).expect("decode /episode"))
+        .collect();
     let phases: Vec<u8> = events.iter().map(|e| e.phase).collect();
-    assert_eq!(phases, [EpisodeEvent::PHASE_START, EpisodeEvent::PHASE_ABORT], "{}: /episode phases", path.display());
+    assert_eq!(
+        phases,
+        [EpisodeEvent::PHASE_START, EpisodeEvent::PHASE_ABORT],
+        "{}: /episode phases",
+        path.display()
+    );
     assert!(events.iter().all(|e| e.episode == episode));
-    assert!(bag.payloads("/policy").is_empty(), "{}: an aborted attempt has no learner decision", path.display());
-    assert!(bag.payloads("/episode_summary").is_empty(), "{}: an aborted attempt has no summary", path.display());
-    eprintln!("{}: aborted after {} steps: {why}", path.display(), bag.payloads("/clock").len());
+    assert!(
+        bag.payloads("/policy").is_empty(),
+        "{}: an aborted attempt has no learner decision",
+        path.display()
+    );
+    assert!(
+        bag.payloads("/episode_summary").is_empty(),
+        "{}: an aborted attempt has no summary",
+        path.display()
+    );
+    eprintln!(
+        "{}: aborted after {} steps: {why}",
+        path.display(),
+        bag.payloads("/clock").len()
+    );
 }
 
 /// The learner saw each episode once: its checkpoint counts exactly the
@@ -444,14 +711,26 @@ fn assert_aborted_bag(path: &Path, episode: u32) {
 fn assert_checkpoint_counts(run_dir: &Path, rows: &[Value]) {
     let (ck, text) = read_checkpoint(run_dir);
     let updates = rows.last().unwrap()["updates"].as_u64().unwrap();
-    assert_eq!(ck["rule"]["episodes"].as_u64(), Some(rows.len() as u64), "checkpoint rule.episodes");
-    assert_eq!(ck["enac"]["episodes"].as_u64(), Some(rows.len() as u64), "checkpoint enac.episodes");
+    assert_eq!(
+        ck["rule"]["episodes"].as_u64(),
+        Some(rows.len() as u64),
+        "checkpoint rule.episodes"
+    );
+    assert_eq!(
+        ck["enac"]["episodes"].as_u64(),
+        Some(rows.len() as u64),
+        "checkpoint enac.episodes"
+    );
     assert_eq!(ck["rule"]["updates"].as_u64(), Some(updates), "checkpoint rule.updates");
     // The state's θ and the annex's last PolicyUpdate θ.
     let thetas = exact_arrays(&text, "theta");
     assert!(!thetas.is_empty(), "no θ in the checkpoint");
     for t in &thetas {
-        assert_eq!(*t, theta_of(&rows.last().unwrap()["theta"]), "checkpoint θ vs last summary row");
+        assert_eq!(
+            *t,
+            theta_of(&rows.last().unwrap()["theta"]),
+            "checkpoint θ vs last summary row"
+        );
     }
 }
 
@@ -470,8 +749,12 @@ fn killing_the_simulator_aborts_the_episode_and_the_run_resumes() {
     assert_eq!(
         names,
         [
-            "episode_0000.mcap", "episode_0001.attempt0.aborted.mcap", "episode_0001.mcap", "episode_0002.mcap",
-            "learner_checkpoint.json", "summary.jsonl"
+            "episode_0000.mcap",
+            "episode_0001.attempt0.aborted.mcap",
+            "episode_0001.mcap",
+            "episode_0002.mcap",
+            "learner_checkpoint.json",
+            "summary.jsonl"
         ]
     );
     assert_aborted_bag(&run_dir.join("episode_0001.attempt0.aborted.mcap"), 1);
@@ -480,7 +763,10 @@ fn killing_the_simulator_aborts_the_episode_and_the_run_resumes() {
     assert_eq!(eps, [0, 1, 2], "summary episodes");
     let retry = Bag::open(&run_dir.join("episode_0001.mcap"));
     assert_eq!(retry.metadata()["episode"]["attempt"], "1");
-    assert_eq!(retry.payloads("/clock").len() as u64, rows[1]["steps"].as_u64().unwrap());
+    assert_eq!(
+        retry.payloads("/clock").len() as u64,
+        rows[1]["steps"].as_u64().unwrap()
+    );
     assert_learning_consistent(&run_dir, &rows);
     assert_checkpoint_counts(&run_dir, &rows);
 }
@@ -525,7 +811,16 @@ fn theta_changes_exactly_on_accepted_episodes() {
     let params = params_file(dir.path(), "learner:\n  ros__parameters:\n    min_episodes: 10\n");
     let run = run_ok(
         dir.path(),
-        &["--episodes", "16", "--episode-secs", "1", "--domain", "207", "--params-file", params.to_str().unwrap()],
+        &[
+            "--episodes",
+            "16",
+            "--episode-secs",
+            "1",
+            "--domain",
+            "207",
+            "--params-file",
+            params.to_str().unwrap(),
+        ],
         "seed1",
     );
     let rows = read_summary(&run);
@@ -536,7 +831,10 @@ fn theta_changes_exactly_on_accepted_episodes() {
     let (accepted, rejected) = assert_learning_consistent(&run, &rows);
     let decisions: Vec<&str> = rows.iter().map(|r| r["decision"].as_str().unwrap()).collect();
     eprintln!("16 episodes: {accepted} accepted, {rejected} rejected; decisions {decisions:?}");
-    assert!(accepted >= 1 && rejected >= 1, "need at least one accepted and one rejected episode: {decisions:?}");
+    assert!(
+        accepted >= 1 && rejected >= 1,
+        "need at least one accepted and one rejected episode: {decisions:?}"
+    );
     for name in file_names(&run).iter().filter(|n| n.ends_with(".mcap")) {
         assert_chunks_start_at_first_message(&Bag::open(&run.join(name)));
     }
@@ -549,7 +847,11 @@ fn no_chunk_starts_before_the_first_message() {
     let _serial = serial();
     require_binaries();
     let dir = tmp("chunks");
-    let run = run_ok(dir.path(), &["--episodes", "3", "--episode-secs", "2", "--domain", "208"], "seed1");
+    let run = run_ok(
+        dir.path(),
+        &["--episodes", "3", "--episode-secs", "2", "--domain", "208"],
+        "seed1",
+    );
     let mut n = 0;
     for name in file_names(&run).iter().filter(|n| n.ends_with(".mcap")) {
         let bag = Bag::open(&run.join(name));
@@ -599,13 +901,25 @@ fn invalid_launch_arguments_are_refused_before_anything_starts() {
         assert_eq!(lines.len(), 1, "{case:?}: want one line, got {lines:?}");
         assert!(lines[0].starts_with("learn.sh: "), "{case:?}: {lines:?}");
         assert!(!bags.exists(), "{case:?}: {} was created", bags.display());
-        assert!(run.group_processes().is_empty(), "{case:?}: processes left: {:?}", run.group_processes());
+        assert!(
+            run.group_processes().is_empty(),
+            "{case:?}: processes left: {:?}",
+            run.group_processes()
+        );
         eprintln!("{case:?} -> exit 2: {}", lines[0]);
     }
     // A valid command line passes the same checks (--check-only stops there).
     let bags = dir.path().join("valid");
     let mut run = Launch::start(
-        &["--bags", bags.to_str().unwrap(), "--slopes", "0.01:0.08:0.01", "--theta", "1,2,3,4,5,6,7,8,9", "--check-only"],
+        &[
+            "--bags",
+            bags.to_str().unwrap(),
+            "--slopes",
+            "0.01:0.08:0.01",
+            "--theta",
+            "1,2,3,4,5,6,7,8,9",
+            "--check-only",
+        ],
         &dir.path().join("valid.log"),
     );
     assert_eq!(run.finish(Duration::from_secs(20)), 0, "{}", run.log_text());

@@ -21,12 +21,22 @@ use std::path::{Path, PathBuf};
 
 use toddler_bag::{EpisodeBag, OfferedQos};
 use toddler_msgs::RosMessage;
-use toddler_msgs::cdr::to_cdr;
-use toddler_msgs::ros::{Clock, Header, JointState, Quaternion, StringMsg, TFMessage, Time, Transform, TransformStamped, Vector3};
 use toddler_msgs::StepReward;
+use toddler_msgs::cdr::to_cdr;
+use toddler_msgs::ros::{
+    Clock, Header, JointState, Quaternion, StringMsg, TFMessage, Time, Transform, TransformStamped, Vector3,
+};
 
-const Q: OfferedQos = OfferedQos { reliable: true, transient_local: false, depth: 10 };
-const LATCHED: OfferedQos = OfferedQos { reliable: true, transient_local: true, depth: 1 };
+const Q: OfferedQos = OfferedQos {
+    reliable: true,
+    transient_local: false,
+    depth: 10,
+};
+const LATCHED: OfferedQos = OfferedQos {
+    reliable: true,
+    transient_local: true,
+    depth: 1,
+};
 const T0: u64 = 1_767_225_600_000_000_000;
 const DT: u64 = 10_000_000;
 
@@ -45,18 +55,42 @@ fn empty_first_chunk(path: &Path) {
     let md = BTreeMap::from([("offered_qos_profiles".to_string(), Q.to_yaml())]);
     let ch = w.add_channel(sid, "/clock", "cdr", &md).unwrap();
     // The fault: a metadata record after the channel and before any message.
-    w.write_metadata(&mcap::records::Metadata { name: "episode".into(), metadata: meta() }).unwrap();
+    w.write_metadata(&mcap::records::Metadata {
+        name: "episode".into(),
+        metadata: meta(),
+    })
+    .unwrap();
     for k in 0..100u64 {
         let t = T0 + k * DT;
-        let header = mcap::records::MessageHeader { channel_id: ch, sequence: k as u32, log_time: t, publish_time: t };
-        w.write_to_known_channel(&header, &to_cdr(&Clock { clock: Time::from_nanos(t) })).unwrap();
+        let header = mcap::records::MessageHeader {
+            channel_id: ch,
+            sequence: k as u32,
+            log_time: t,
+            publish_time: t,
+        };
+        w.write_to_known_channel(
+            &header,
+            &to_cdr(&Clock {
+                clock: Time::from_nanos(t),
+            }),
+        )
+        .unwrap();
     }
-    w.write_metadata(&mcap::records::Metadata { name: "episode_end".into(), metadata: meta() }).unwrap();
+    w.write_metadata(&mcap::records::Metadata {
+        name: "episode_end".into(),
+        metadata: meta(),
+    })
+    .unwrap();
     w.finish().unwrap();
 }
 
 fn reward(k: u64) -> StepReward {
-    StepReward { header: Header::new(Time::from_nanos(T0 + k * DT), ""), step: k as u32, r: 0.1 * k as f64, ..Default::default() }
+    StepReward {
+        header: Header::new(Time::from_nanos(T0 + k * DT), ""),
+        step: k as u32,
+        r: 0.1 * k as f64,
+        ..Default::default()
+    }
 }
 
 fn trailing_bytes(path: &Path) {
@@ -66,7 +100,8 @@ fn trailing_bytes(path: &Path) {
         if k == 20 {
             cdr.extend_from_slice(&[0; 8]); // the fault
         }
-        bag.write("/reward", StepReward::TYPE_NAME, Q, T0 + k * DT, &cdr).unwrap();
+        bag.write("/reward", StepReward::TYPE_NAME, Q, T0 + k * DT, &cdr)
+            .unwrap();
     }
     bag.finish(&meta()).unwrap();
 }
@@ -82,7 +117,8 @@ fn stamp_mismatch(path: &Path) {
             position: vec![0.01 * k as f64],
             ..Default::default()
         };
-        bag.write("/joint_states", JointState::TYPE_NAME, Q, t, &to_cdr(&js)).unwrap();
+        bag.write("/joint_states", JointState::TYPE_NAME, Q, t, &to_cdr(&js))
+            .unwrap();
     }
     bag.finish(&meta()).unwrap();
 }
@@ -103,26 +139,49 @@ fn joints(urdf: &str, skip: &str) -> Vec<(String, String, [f64; 3])> {
         if name == skip {
             continue;
         }
-        let xyz: Vec<f64> = get("origin", "xyz").unwrap_or("0 0 0".into()).split_whitespace().map(|v| v.parse().unwrap()).collect();
-        out.push((get("parent", "link").unwrap(), get("child", "link").unwrap(), [xyz[0], xyz[1], xyz[2]]));
+        let xyz: Vec<f64> = get("origin", "xyz")
+            .unwrap_or("0 0 0".into())
+            .split_whitespace()
+            .map(|v| v.parse().unwrap())
+            .collect();
+        out.push((
+            get("parent", "link").unwrap(),
+            get("child", "link").unwrap(),
+            [xyz[0], xyz[1], xyz[2]],
+        ));
     }
     out
 }
 
 fn robot_bag(path: &Path, urdf: &str, skip_joint: &str) {
     let mut bag = EpisodeBag::create(path, &meta()).unwrap();
-    bag.write("/robot_description", StringMsg::TYPE_NAME, LATCHED, T0, &to_cdr(&StringMsg { data: urdf.into() })).unwrap();
+    bag.write(
+        "/robot_description",
+        StringMsg::TYPE_NAME,
+        LATCHED,
+        T0,
+        &to_cdr(&StringMsg { data: urdf.into() }),
+    )
+    .unwrap();
     for k in 0..20u64 {
         let t = T0 + k * DT;
         let stamp = Time::from_nanos(t);
         let mk = |p: &str, c: &str, xyz: [f64; 3]| TransformStamped {
             header: Header::new(stamp, p),
             child_frame_id: c.into(),
-            transform: Transform { translation: Vector3 { x: xyz[0], y: xyz[1], z: xyz[2] }, rotation: Quaternion::identity() },
+            transform: Transform {
+                translation: Vector3 {
+                    x: xyz[0],
+                    y: xyz[1],
+                    z: xyz[2],
+                },
+                rotation: Quaternion::identity(),
+            },
         };
         let mut transforms = vec![mk("world", "base_link", [0.0, 0.0, 0.33])];
         transforms.extend(joints(urdf, skip_joint).iter().map(|(p, c, xyz)| mk(p, c, *xyz)));
-        bag.write("/tf", TFMessage::TYPE_NAME, Q, t, &to_cdr(&TFMessage { transforms })).unwrap();
+        bag.write("/tf", TFMessage::TYPE_NAME, Q, t, &to_cdr(&TFMessage { transforms }))
+            .unwrap();
     }
     bag.finish(&meta()).unwrap();
 }
@@ -146,9 +205,19 @@ fn main() {
     robot_bag(&out.join("missing_tf_joint.mcap"), &urdf, "LHand");
     let first_box = urdf.find("<box ").expect("a box in the URDF");
     let end = first_box + urdf[first_box..].find("/>").unwrap() + 2;
-    let mesh = format!("{}<mesh filename=\"package://nao/meshes/torso.dae\"/>{}", &urdf[..first_box], &urdf[end..]);
+    let mesh = format!(
+        "{}<mesh filename=\"package://nao/meshes/torso.dae\"/>{}",
+        &urdf[..first_box],
+        &urdf[end..]
+    );
     robot_bag(&out.join("mesh_urdf.mcap"), &mesh, "");
-    for f in ["empty_first_chunk", "trailing_bytes", "stamp_mismatch", "missing_tf_joint", "mesh_urdf"] {
+    for f in [
+        "empty_first_chunk",
+        "trailing_bytes",
+        "stamp_mismatch",
+        "missing_tf_joint",
+        "mesh_urdf",
+    ] {
         println!("{}", out.join(format!("{f}.mcap")).display());
     }
 }

@@ -29,19 +29,39 @@ use std::path::{Path, PathBuf};
 use toddler_bag::{EpisodeBag, OfferedQos};
 use toddler_msgs::cdr::to_cdr;
 use toddler_msgs::ros::{
-    Clock, Header, Imu, JointState, Point, Pose, Quaternion, StringMsg, TFMessage, Time, Transform,
-    TransformStamped, Vector3,
+    Clock, Header, Imu, JointState, Point, Pose, Quaternion, StringMsg, TFMessage, Time, Transform, TransformStamped,
+    Vector3,
 };
 use toddler_msgs::{
     CpgState, EpisodeEvent, EpisodeSummary, FootPressure, GroundTruth, PolicyUpdate, RosMessage, SimStatus, StepReward,
 };
 
 // The QoS profiles of nodes/kit/src/qos.rs, as the recorder offers them.
-const SENSOR: OfferedQos = OfferedQos { reliable: true, transient_local: false, depth: 10 };
-const COMMAND: OfferedQos = OfferedQos { reliable: true, transient_local: false, depth: 10 };
-const CLOCK: OfferedQos = OfferedQos { reliable: true, transient_local: false, depth: 1 };
-const LATCHED: OfferedQos = OfferedQos { reliable: true, transient_local: true, depth: 1 };
-const EVENT: OfferedQos = OfferedQos { reliable: true, transient_local: true, depth: 10 };
+const SENSOR: OfferedQos = OfferedQos {
+    reliable: true,
+    transient_local: false,
+    depth: 10,
+};
+const COMMAND: OfferedQos = OfferedQos {
+    reliable: true,
+    transient_local: false,
+    depth: 10,
+};
+const CLOCK: OfferedQos = OfferedQos {
+    reliable: true,
+    transient_local: false,
+    depth: 1,
+};
+const LATCHED: OfferedQos = OfferedQos {
+    reliable: true,
+    transient_local: true,
+    depth: 1,
+};
+const EVENT: OfferedQos = OfferedQos {
+    reliable: true,
+    transient_local: true,
+    depth: 10,
+};
 
 /// 2026-01-01T00:00:00Z: real epoch time, so viewers show a sensible date.
 const T0_NS: u64 = 1_767_225_600_000_000_000;
@@ -81,7 +101,10 @@ fn element<'a>(body: &'a str, elem: &str) -> Option<&'a str> {
 
 fn triple(s: Option<&str>, default: [f64; 3]) -> [f64; 3] {
     let Some(s) = s else { return default };
-    let v: Vec<f64> = s.split_whitespace().map(|x| x.parse().expect("number in URDF")).collect();
+    let v: Vec<f64> = s
+        .split_whitespace()
+        .map(|x| x.parse().expect("number in URDF"))
+        .collect();
     [v[0], v[1], v[2]]
 }
 
@@ -99,8 +122,12 @@ fn urdf_joints(urdf: &str) -> Vec<UrdfJoint> {
         out.push(UrdfJoint {
             name: attr(head, "name").expect("joint name").to_string(),
             fixed: attr(head, "type") == Some("fixed"),
-            parent: attr(element(body, "parent").expect("parent"), "link").unwrap().to_string(),
-            child: attr(element(body, "child").expect("child"), "link").unwrap().to_string(),
+            parent: attr(element(body, "parent").expect("parent"), "link")
+                .unwrap()
+                .to_string(),
+            child: attr(element(body, "child").expect("child"), "link")
+                .unwrap()
+                .to_string(),
             xyz: triple(attr(origin, "xyz"), [0.0; 3]),
             rpy: triple(attr(origin, "rpy"), [0.0; 3]),
             axis: triple(element(body, "axis").and_then(|a| attr(a, "xyz")), [1.0, 0.0, 0.0]),
@@ -131,7 +158,10 @@ fn axis_angle(axis: [f64; 3], angle: f64) -> [f64; 4] {
 
 /// URDF rpy (fixed axes X, then Y, then Z) as a quaternion.
 fn rpy_quat([r, p, y]: [f64; 3]) -> [f64; 4] {
-    qmul(axis_angle([0.0, 0.0, 1.0], y), qmul(axis_angle([0.0, 1.0, 0.0], p), axis_angle([1.0, 0.0, 0.0], r)))
+    qmul(
+        axis_angle([0.0, 0.0, 1.0], y),
+        qmul(axis_angle([0.0, 1.0, 0.0], p), axis_angle([1.0, 0.0, 0.0], r)),
+    )
 }
 
 fn quat([x, y, z, w]: [f64; 4]) -> Quaternion {
@@ -142,7 +172,14 @@ fn tf(stamp: Time, parent: &str, child: &str, t: [f64; 3], q: [f64; 4]) -> Trans
     TransformStamped {
         header: Header::new(stamp, parent),
         child_frame_id: child.to_string(),
-        transform: Transform { translation: Vector3 { x: t[0], y: t[1], z: t[2] }, rotation: quat(q) },
+        transform: Transform {
+            translation: Vector3 {
+                x: t[0],
+                y: t[1],
+                z: t[2],
+            },
+            rotation: quat(q),
+        },
     }
 }
 
@@ -155,7 +192,9 @@ struct Recorder {
 
 impl Recorder {
     fn put<M: RosMessage>(&mut self, topic: &str, qos: OfferedQos, t: u64, msg: &M) {
-        self.bag.write(topic, M::TYPE_NAME, qos, t, &to_cdr(msg)).expect("write to bag");
+        self.bag
+            .write(topic, M::TYPE_NAME, qos, t, &to_cdr(msg))
+            .expect("write to bag");
         let line = serde_json::json!({ "topic": topic, "type": M::TYPE_NAME, "log_time": t, "msg": msg });
         writeln!(self.sidecar, "{line}").expect("write sidecar");
         *self.counts.entry(topic.to_string()).or_default() += 1;
@@ -200,7 +239,10 @@ fn main() {
         ("slope".to_string(), SLOPE.to_string()),
         ("friction".to_string(), "1".to_string()),
         ("theta_start".to_string(), serde_json::to_string(&theta_start).unwrap()),
-        ("software_version".to_string(), concat!("toddler ", env!("CARGO_PKG_VERSION"), " (sample_episode)").to_string()),
+        (
+            "software_version".to_string(),
+            concat!("toddler ", env!("CARGO_PKG_VERSION"), " (sample_episode)").to_string(),
+        ),
     ]);
     let mut rec = Recorder {
         bag: EpisodeBag::create(&bag_path, &metadata).expect("create bag"),
@@ -278,7 +320,11 @@ fn main() {
             },
         );
 
-        let acc = Vector3 { x: 0.6 * (2.0 * phase).sin(), y: 0.9 * phase.cos(), z: 9.81 + 0.3 * (2.0 * phase).cos() };
+        let acc = Vector3 {
+            x: 0.6 * (2.0 * phase).sin(),
+            y: 0.9 * phase.cos(),
+            z: 9.81 + 0.3 * (2.0 * phase).cos(),
+        };
         let roll = 0.03 * phase.sin();
         let pitch = 0.05 + 0.02 * (2.0 * phase).sin();
         let orientation = rpy_quat([roll, pitch, 0.01 * t]);
@@ -290,7 +336,11 @@ fn main() {
                 header: Header::new(stamp, "ImuTorsoAccelerometer_frame"),
                 orientation: quat(orientation),
                 orientation_covariance: [1e-4, 0.0, 0.0, 0.0, 1e-4, 0.0, 0.0, 0.0, 1e-4],
-                angular_velocity: Vector3 { x: 0.03 * w * phase.cos(), y: 0.04 * w * (2.0 * phase).cos(), z: 0.01 },
+                angular_velocity: Vector3 {
+                    x: 0.03 * w * phase.cos(),
+                    y: 0.04 * w * (2.0 * phase).cos(),
+                    z: 0.01,
+                },
                 angular_velocity_covariance: [-1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
                 linear_acceleration: acc.clone(),
                 linear_acceleration_covariance: [0.01, 0.0, 0.0, 0.0, 0.01, 0.0, 0.0, 0.0, 0.01],
@@ -299,7 +349,14 @@ fn main() {
 
         let left = 25.0 * (1.0 + phase.sin()).max(0.0);
         let right = 25.0 * (1.0 - phase.sin()).max(0.0);
-        let split = |total: f64, s: f64| [0.3 * total * (1.0 + s), 0.2 * total, 0.3 * total * (1.0 - s), 0.2 * total];
+        let split = |total: f64, s: f64| {
+            [
+                0.3 * total * (1.0 + s),
+                0.2 * total,
+                0.3 * total * (1.0 - s),
+                0.2 * total,
+            ]
+        };
         rec.put(
             "/foot_pressure",
             SENSOR,
@@ -321,7 +378,11 @@ fn main() {
 
         // Torso walks forward along the slope at ~5 cm/s with a little sway.
         distance = 0.05 * t + 0.002 * phase.sin();
-        let base = [distance * SLOPE.cos(), 0.01 * phase.sin(), 0.333 + distance * SLOPE.sin() + 0.003 * (2.0 * phase).cos()];
+        let base = [
+            distance * SLOPE.cos(),
+            0.01 * phase.sin(),
+            0.333 + distance * SLOPE.sin() + 0.003 * (2.0 * phase).cos(),
+        ];
         let com_height = 0.26 + 0.003 * (2.0 * phase).cos();
         rec.put(
             "/ground_truth",
@@ -330,10 +391,18 @@ fn main() {
             &GroundTruth {
                 header: Header::new(stamp, "world"),
                 torso_pose: Pose {
-                    position: Point { x: base[0], y: base[1], z: base[2] },
+                    position: Point {
+                        x: base[0],
+                        y: base[1],
+                        z: base[2],
+                    },
                     orientation: quat(orientation),
                 },
-                com: Point { x: base[0] + 0.005, y: base[1], z: base[2] - 0.07 },
+                com: Point {
+                    x: base[0] + 0.005,
+                    y: base[1],
+                    z: base[2] - 0.07,
+                },
                 com_height,
                 distance,
                 tilt: (roll * roll + pitch * pitch).sqrt(),
@@ -344,13 +413,21 @@ fn main() {
 
         let mut transforms = vec![tf(stamp, "world", "base_link", base, orientation)];
         for (j, qj) in movable.iter().zip(&q) {
-            transforms.push(tf(stamp, &j.parent, &j.child, j.xyz, qmul(rpy_quat(j.rpy), axis_angle(j.axis, *qj))));
+            transforms.push(tf(
+                stamp,
+                &j.parent,
+                &j.child,
+                j.xyz,
+                qmul(rpy_quat(j.rpy), axis_angle(j.axis, *qj)),
+            ));
         }
         rec.put("/tf", SENSOR, t_ns, &TFMessage { transforms });
 
         // Commands aim a little ahead of the measured positions (legs only).
-        let cmd_names: Vec<String> =
-            ["L", "R"].iter().flat_map(|s| legs.iter().map(move |l| format!("{s}{l}"))).collect();
+        let cmd_names: Vec<String> = ["L", "R"]
+            .iter()
+            .flat_map(|s| legs.iter().map(move |l| format!("{s}{l}")))
+            .collect();
         let cmd_pos: Vec<f64> = cmd_names
             .iter()
             .map(|n| {
@@ -401,7 +478,12 @@ fn main() {
             },
         );
 
-        let z = [phase.cos(), -phase.cos(), (phase + std::f64::consts::PI).cos(), -(phase + std::f64::consts::PI).cos()];
+        let z = [
+            phase.cos(),
+            -phase.cos(),
+            (phase + std::f64::consts::PI).cos(),
+            -(phase + std::f64::consts::PI).cos(),
+        ];
         let s = [phase.sin(), -phase.sin(), -phase.sin(), phase.sin()];
         let arr12 = |scale: f64, off: f64| -> [f64; 12] {
             std::array::from_fn(|i| scale * (phase + off + 0.5 * i as f64).sin())
@@ -507,7 +589,11 @@ fn main() {
         },
     );
 
-    let Recorder { bag, mut sidecar, counts } = rec;
+    let Recorder {
+        bag,
+        mut sidecar,
+        counts,
+    } = rec;
     sidecar.flush().expect("flush sidecar");
     let total: u64 = counts.values().sum();
     let end = BTreeMap::from([

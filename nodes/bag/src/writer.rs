@@ -20,9 +20,18 @@ pub enum BagError {
     #[error("{path}: MCAP: {source}")]
     Mcap { path: PathBuf, source: mcap::McapError },
     #[error("{path}: topic {topic}: {source}")]
-    Schema { path: PathBuf, topic: String, source: toddler_msgs::definition::DefinitionError },
+    Schema {
+        path: PathBuf,
+        topic: String,
+        source: toddler_msgs::definition::DefinitionError,
+    },
     #[error("{path}: topic {topic} was recorded as {first}, now offered as {now}")]
-    TypeChanged { path: PathBuf, topic: String, first: String, now: String },
+    TypeChanged {
+        path: PathBuf,
+        topic: String,
+        first: String,
+        now: String,
+    },
 }
 
 /// One episode's MCAP file. Files are written as `<name>.mcap.part` and
@@ -45,12 +54,18 @@ impl EpisodeBag {
     /// `episode`, before any schema or message.
     pub fn create(path: &Path, metadata: &BTreeMap<String, String>) -> Result<Self, BagError> {
         let part = path.with_extension("mcap.part");
-        let io = |source| BagError::Io { path: part.clone(), source };
+        let io = |source| BagError::Io {
+            path: part.clone(),
+            source,
+        };
         if let Some(dir) = part.parent() {
             fs::create_dir_all(dir).map_err(io)?;
         }
         let file = File::create(&part).map_err(io)?;
-        let mcap_err = |source| BagError::Mcap { path: part.clone(), source };
+        let mcap_err = |source| BagError::Mcap {
+            path: part.clone(),
+            source,
+        };
         let mut writer = WriteOptions::new()
             .profile("ros2")
             .library(LIBRARY)
@@ -59,7 +74,10 @@ impl EpisodeBag {
             .create(BufWriter::new(file))
             .map_err(mcap_err)?;
         writer
-            .write_metadata(&Metadata { name: "episode".into(), metadata: metadata.clone() })
+            .write_metadata(&Metadata {
+                name: "episode".into(),
+                metadata: metadata.clone(),
+            })
             .map_err(mcap_err)?;
         Ok(EpisodeBag {
             writer,
@@ -91,14 +109,29 @@ impl EpisodeBag {
     /// encapsulation header) of `type_name` (`pkg/msg/Type`) on `topic` at
     /// simulated time `time_ns`. The channel and its schema are created on a
     /// topic's first message, so no chunk ever holds only channel records.
-    pub fn write(&mut self, topic: &str, type_name: &str, qos: OfferedQos, time_ns: u64, cdr: &[u8]) -> Result<(), BagError> {
+    pub fn write(
+        &mut self,
+        topic: &str,
+        type_name: &str,
+        qos: OfferedQos,
+        time_ns: u64,
+        cdr: &[u8],
+    ) -> Result<(), BagError> {
         let channel = self.channel(topic, type_name, qos)?;
         self.writer
             .write_to_known_channel(
-                &MessageHeader { channel_id: channel, sequence: self.sequence, log_time: time_ns, publish_time: time_ns },
+                &MessageHeader {
+                    channel_id: channel,
+                    sequence: self.sequence,
+                    log_time: time_ns,
+                    publish_time: time_ns,
+                },
                 cdr,
             )
-            .map_err(|source| BagError::Mcap { path: self.part.clone(), source })?;
+            .map_err(|source| BagError::Mcap {
+                path: self.part.clone(),
+                source,
+            })?;
         self.sequence = self.sequence.wrapping_add(1);
         self.messages += 1;
         self.first_time.get_or_insert(time_ns);
@@ -117,7 +150,10 @@ impl EpisodeBag {
             }
             return Ok(*id);
         }
-        let mcap_err = |source| BagError::Mcap { path: self.part.clone(), source };
+        let mcap_err = |source| BagError::Mcap {
+            path: self.part.clone(),
+            source,
+        };
         let schema = match self.schemas.get(type_name) {
             Some(id) => *id,
             None => {
@@ -126,7 +162,10 @@ impl EpisodeBag {
                     topic: topic.into(),
                     source,
                 })?;
-                let id = self.writer.add_schema(type_name, "ros2msg", text.as_bytes()).map_err(mcap_err)?;
+                let id = self
+                    .writer
+                    .add_schema(type_name, "ros2msg", text.as_bytes())
+                    .map_err(mcap_err)?;
                 self.schemas.insert(type_name.into(), id);
                 id
             }
@@ -140,14 +179,23 @@ impl EpisodeBag {
     /// Writes the `episode_end` metadata record (after the last message),
     /// the summary section, and renames the file to its final name.
     pub fn finish(mut self, end: &BTreeMap<String, String>) -> Result<PathBuf, BagError> {
-        let mcap_err = |source| BagError::Mcap { path: self.part.clone(), source };
+        let mcap_err = |source| BagError::Mcap {
+            path: self.part.clone(),
+            source,
+        };
         self.writer
-            .write_metadata(&Metadata { name: "episode_end".into(), metadata: end.clone() })
+            .write_metadata(&Metadata {
+                name: "episode_end".into(),
+                metadata: end.clone(),
+            })
             .map_err(mcap_err)?;
         self.writer.finish().map_err(mcap_err)?;
         // Flush and close the file before the rename.
         let EpisodeBag { writer, part, path, .. } = self;
-        let io = |source| BagError::Io { path: path.clone(), source };
+        let io = |source| BagError::Io {
+            path: path.clone(),
+            source,
+        };
         drop(writer.into_inner().into_inner().map_err(|e| io(e.into_error()))?);
         fs::rename(&part, &path).map_err(io)?;
         Ok(path)

@@ -7,13 +7,33 @@ use toddler_bag::{EpisodeBag, OfferedQos};
 use toddler_msgs::cdr::to_cdr;
 use toddler_msgs::ros::{Header, JointState, StringMsg, Time};
 
-const SENSOR: OfferedQos = OfferedQos { reliable: true, transient_local: false, depth: 10 };
-const LATCHED: OfferedQos = OfferedQos { reliable: true, transient_local: true, depth: 1 };
+const SENSOR: OfferedQos = OfferedQos {
+    reliable: true,
+    transient_local: false,
+    depth: 10,
+};
+const LATCHED: OfferedQos = OfferedQos {
+    reliable: true,
+    transient_local: true,
+    depth: 1,
+};
 
 fn write_episode(dir: &std::path::Path) -> std::path::PathBuf {
-    let meta = BTreeMap::from([("episode".to_string(), "3".to_string()), ("seed".to_string(), "1".to_string())]);
+    let meta = BTreeMap::from([
+        ("episode".to_string(), "3".to_string()),
+        ("seed".to_string(), "1".to_string()),
+    ]);
     let mut bag = EpisodeBag::create(&dir.join("episode_0003.mcap"), &meta).unwrap();
-    bag.write("/robot_description", "std_msgs/msg/String", LATCHED, 0, &to_cdr(&StringMsg { data: "<robot/>".into() })).unwrap();
+    bag.write(
+        "/robot_description",
+        "std_msgs/msg/String",
+        LATCHED,
+        0,
+        &to_cdr(&StringMsg {
+            data: "<robot/>".into(),
+        }),
+    )
+    .unwrap();
     for k in 0..500u64 {
         let t = k * 10_000_000;
         let js = JointState {
@@ -22,10 +42,15 @@ fn write_episode(dir: &std::path::Path) -> std::path::PathBuf {
             position: vec![k as f64 * 1e-3],
             ..Default::default()
         };
-        bag.write("/joint_states", "sensor_msgs/msg/JointState", SENSOR, t, &to_cdr(&js)).unwrap();
+        bag.write("/joint_states", "sensor_msgs/msg/JointState", SENSOR, t, &to_cdr(&js))
+            .unwrap();
     }
-    assert!(!dir.join("episode_0003.mcap").exists(), "final name appears only when finished");
-    bag.finish(&BTreeMap::from([("complete".to_string(), "true".to_string())])).unwrap()
+    assert!(
+        !dir.join("episode_0003.mcap").exists(),
+        "final name appears only when finished"
+    );
+    bag.finish(&BTreeMap::from([("complete".to_string(), "true".to_string())]))
+        .unwrap()
 }
 
 #[test]
@@ -41,12 +66,30 @@ fn episode_reads_back_with_summary_schemas_qos_and_metadata() {
     let js = summary.channels.values().find(|c| c.topic == "/joint_states").unwrap();
     assert_eq!(js.message_encoding, "cdr");
     let schema = js.schema.as_ref().unwrap();
-    assert_eq!((schema.name.as_str(), schema.encoding.as_str()), ("sensor_msgs/msg/JointState", "ros2msg"));
-    assert!(std::str::from_utf8(&schema.data).unwrap().contains("MSG: builtin_interfaces/Time"));
-    let rd = summary.channels.values().find(|c| c.topic == "/robot_description").unwrap();
+    assert_eq!(
+        (schema.name.as_str(), schema.encoding.as_str()),
+        ("sensor_msgs/msg/JointState", "ros2msg")
+    );
+    assert!(
+        std::str::from_utf8(&schema.data)
+            .unwrap()
+            .contains("MSG: builtin_interfaces/Time")
+    );
+    let rd = summary
+        .channels
+        .values()
+        .find(|c| c.topic == "/robot_description")
+        .unwrap();
     assert!(rd.metadata["offered_qos_profiles"].contains("durability: 1"));
     assert!(js.metadata["offered_qos_profiles"].contains("durability: 2"));
-    assert_eq!(summary.metadata_indexes.iter().map(|m| m.name.as_str()).collect::<Vec<_>>(), ["episode", "episode_end"]);
+    assert_eq!(
+        summary
+            .metadata_indexes
+            .iter()
+            .map(|m| m.name.as_str())
+            .collect::<Vec<_>>(),
+        ["episode", "episode_end"]
+    );
     for chunk in &summary.chunk_indexes {
         assert_eq!(chunk.compression, "zstd");
         assert!(chunk.message_start_time >= stats.message_start_time);
@@ -69,7 +112,14 @@ fn no_chunk_starts_before_the_first_message_even_with_late_epoch() {
     let mut bag = EpisodeBag::create(&dir.path().join("e.mcap"), &BTreeMap::new()).unwrap();
     let base = 1_700_000_000_000_000_000u64;
     for k in 0..2000u64 {
-        bag.write("/clock", "rosgraph_msgs/msg/Clock", SENSOR, base + k, &to_cdr(&Time::from_nanos(base + k))).unwrap();
+        bag.write(
+            "/clock",
+            "rosgraph_msgs/msg/Clock",
+            SENSOR,
+            base + k,
+            &to_cdr(&Time::from_nanos(base + k)),
+        )
+        .unwrap();
     }
     let path = bag.finish(&BTreeMap::new()).unwrap();
     let bytes = std::fs::read(path).unwrap();
@@ -82,8 +132,16 @@ fn no_chunk_starts_before_the_first_message_even_with_late_epoch() {
 fn a_topic_cannot_change_type_within_a_file() {
     let dir = tempfile::tempdir().unwrap();
     let mut bag = EpisodeBag::create(&dir.path().join("e.mcap"), &BTreeMap::new()).unwrap();
-    bag.write("/x", "std_msgs/msg/String", SENSOR, 1, &to_cdr(&StringMsg::default())).unwrap();
-    let err = bag.write("/x", "rosgraph_msgs/msg/Clock", SENSOR, 2, &to_cdr(&Time::default())).unwrap_err();
+    bag.write("/x", "std_msgs/msg/String", SENSOR, 1, &to_cdr(&StringMsg::default()))
+        .unwrap();
+    let err = bag
+        .write("/x", "rosgraph_msgs/msg/Clock", SENSOR, 2, &to_cdr(&Time::default()))
+        .unwrap_err();
     assert!(err.to_string().contains("was recorded as std_msgs/msg/String"), "{err}");
-    assert!(bag.write("/y", "no_such/msg/Type", SENSOR, 3, &[0, 1, 0, 0]).unwrap_err().to_string().contains("no_such"));
+    assert!(
+        bag.write("/y", "no_such/msg/Type", SENSOR, 3, &[0, 1, 0, 0])
+            .unwrap_err()
+            .to_string()
+            .contains("no_such")
+    );
 }

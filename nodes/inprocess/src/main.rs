@@ -50,10 +50,10 @@ use toddler_nao_sim::{StepMessages, Stepper};
 use toddler_sim::{NaoSim, SimConfig};
 use toddler_stability::IndicatorConfig;
 use toddler_stability::node::{IndicatorNode, Part};
+use toddler_supervisor::SupervisorConfig;
 use toddler_supervisor::recording::{TOPICS, TopicSpec};
 use toddler_supervisor::schedule::{Position, Schedule};
 use toddler_supervisor::summary::EpisodeRow;
-use toddler_supervisor::SupervisorConfig;
 
 use crate::node::{LearnerNode, Sensor};
 
@@ -79,7 +79,17 @@ struct Args {
 
 impl Args {
     fn parse() -> Result<Args, String> {
-        let mut a = Args { episodes: 100, episode_secs: 30.0, seed: 1, slope: 0.0, summary: None, record: None, run_dir: None, profile: false, learner_params: vec![] };
+        let mut a = Args {
+            episodes: 100,
+            episode_secs: 30.0,
+            seed: 1,
+            slope: 0.0,
+            summary: None,
+            record: None,
+            run_dir: None,
+            profile: false,
+            learner_params: vec![],
+        };
         let mut it = std::env::args().skip(1);
         while let Some(opt) = it.next() {
             if opt == "--profile" {
@@ -131,8 +141,14 @@ impl Recorder {
 
     fn write<M: serde::Serialize>(&mut self, name: &str, stamp_ns: u64, m: &M) {
         let spec = Self::spec(name);
-        let topic = if name == "clock" { "/clock".to_string() } else { format!("/{name}") };
-        self.bag.write(&topic, spec.type_name, spec.qos, stamp_ns, &to_cdr(m)).expect("bag write");
+        let topic = if name == "clock" {
+            "/clock".to_string()
+        } else {
+            format!("/{name}")
+        };
+        self.bag
+            .write(&topic, spec.type_name, spec.qos, stamp_ns, &to_cdr(m))
+            .expect("bag write");
     }
 
     fn step(&mut self, m: &StepMessages) {
@@ -149,7 +165,12 @@ impl Recorder {
 fn learner_node(seed: u64, run_dir: PathBuf, extra: &[String]) -> LearnerNode {
     // The node's own parameter declarations and mapping: defaults, plus any
     // --learner-param overrides.
-    let mut argv = vec!["inprocess".to_string(), "--ros-args".into(), "-p".into(), format!("seed:={seed}")];
+    let mut argv = vec![
+        "inprocess".to_string(),
+        "--ros-args".into(),
+        "-p".into(),
+        format!("seed:={seed}"),
+    ];
     for p in extra {
         argv.extend(["-p".to_string(), p.clone()]);
     }
@@ -177,7 +198,12 @@ fn main() {
         run_id: "inprocess".into(),
         bags_dir: PathBuf::new(),
         seed: a.seed,
-        schedule: Schedule { slopes: vec![a.slope], episodes_per_slope: 0, advance_on_convergence: true, max_episodes: a.episodes },
+        schedule: Schedule {
+            slopes: vec![a.slope],
+            episodes_per_slope: 0,
+            advance_on_convergence: true,
+            max_episodes: a.episodes,
+        },
         episode_secs: a.episode_secs,
         control_period: SimConfig::default().control_period,
         friction: 1.0,
@@ -192,10 +218,18 @@ fn main() {
     let mut learner = learner_node(a.seed, run_dir, &a.learner_params);
     let mut indicator = IndicatorNode::new(IndicatorConfig::default());
     let latched = (to_cdr(&stepper.robot_description()), to_cdr(&stepper.tf_static()));
-    let mut summary_file = a.summary.as_ref().map(|p| std::fs::File::create(p).expect("summary file"));
+    let mut summary_file = a
+        .summary
+        .as_ref()
+        .map(|p| std::fs::File::create(p).expect("summary file"));
 
     let mut out = std::io::stdout().lock();
-    writeln!(out, "{:>7} {:>9} {:>9} {:>8} {:>9} {:>5} {:>6} {:>9}", "episode", "AR", "GAR", "accepted", "distance", "fell", "steps", "wall_secs").unwrap();
+    writeln!(
+        out,
+        "{:>7} {:>9} {:>9} {:>8} {:>9} {:>5} {:>6} {:>9}",
+        "episode", "AR", "GAR", "accepted", "distance", "fell", "steps", "wall_secs"
+    )
+    .unwrap();
     let mut pos = Position::default();
     let mut total = Split::default();
     let (mut wall_total, mut sim_total, mut accepted_n, mut fell_n) = (0.0, 0.0, 0, 0);
@@ -218,12 +252,17 @@ fn main() {
             steps,
         };
         let mut rec = a.record.as_ref().map(|dir| {
-            let meta = BTreeMap::from([("episode".to_string(), episode.to_string()), ("seed".to_string(), seed.to_string())]);
+            let meta = BTreeMap::from([
+                ("episode".to_string(), episode.to_string()),
+                ("seed".to_string(), seed.to_string()),
+            ]);
             let mut bag = EpisodeBag::create(&dir.join(format!("episode_{episode:04}.mcap")), &meta).expect("bag");
             let (d, s) = (Recorder::spec("robot_description"), Recorder::spec("tf_static"));
             let t = sup.episode_start(episode).as_nanos();
-            bag.write("/robot_description", d.type_name, d.qos, t, &latched.0).expect("bag write");
-            bag.write("/tf_static", s.type_name, s.qos, t, &latched.1).expect("bag write");
+            bag.write("/robot_description", d.type_name, d.qos, t, &latched.0)
+                .expect("bag write");
+            bag.write("/tf_static", s.type_name, s.qos, t, &latched.1)
+                .expect("bag write");
             Recorder { bag }
         });
 
@@ -235,7 +274,15 @@ fn main() {
         }
         assert!(indicator.on_event(&start).is_none());
         assert!(learner.on_event(&start).expect("learner").is_none());
-        let req = ResetRequest { slope, friction: sup.friction, seed, episode, attempt: 0, max_steps, start: start_time };
+        let req = ResetRequest {
+            slope,
+            friction: sup.friction,
+            seed,
+            episode,
+            attempt: 0,
+            max_steps,
+            start: start_time,
+        };
         let t0 = Instant::now();
         let (resp, fresh) = stepper.reset(&req);
         assert!(resp.success && fresh, "{}", resp.message);
@@ -255,7 +302,13 @@ fn main() {
                 r.step(&msgs);
             }
             let t1 = Instant::now();
-            let StepMessages { joint_states, imu, foot_pressure, ground_truth, .. } = msgs;
+            let StepMessages {
+                joint_states,
+                imu,
+                foot_pressure,
+                ground_truth,
+                ..
+            } = msgs;
             // Indicator: imu + ground_truth → reward.
             let _ = indicator.on_part(Part::Truth(ground_truth));
             let reward = indicator.on_part(Part::Imu(imu.clone())).expect("indicator answers");
@@ -300,10 +353,17 @@ fn main() {
             }
         };
         let steps = last.step + 1;
-        let end_reason = if last.fell { format!("fell:{}", last.fall_reason) } else { "time_limit".to_string() };
+        let end_reason = if last.fell {
+            format!("fell:{}", last.fall_reason)
+        } else {
+            "time_limit".to_string()
+        };
         let end = event(EpisodeEvent::PHASE_END, last.header.stamp, steps, &end_reason);
         let t0 = Instant::now();
-        let policy = learner.on_event(&end).expect("learner").expect("decision after the last reward");
+        let policy = learner
+            .on_event(&end)
+            .expect("learner")
+            .expect("decision after the last reward");
         split.learner += t0.elapsed();
         let summary = indicator.on_event(&end).expect("episode summary");
         let wall = wall_start.elapsed().as_secs_f64();
@@ -311,7 +371,9 @@ fn main() {
             r.write("episode", end.header.stamp.as_nanos(), &end);
             r.write("episode_summary", summary.header.stamp.as_nanos(), &summary);
             r.write("policy", policy.header.stamp.as_nanos(), &policy);
-            r.bag.finish(&BTreeMap::from([("complete".to_string(), "true".to_string())])).expect("bag finish");
+            r.bag
+                .finish(&BTreeMap::from([("complete".to_string(), "true".to_string())]))
+                .expect("bag finish");
         }
         let row = EpisodeRow {
             episode,

@@ -122,9 +122,28 @@ mod tests {
     #[test]
     fn parses_the_ros_subset_and_keeps_user_args() {
         let a = RosArgs::parse([
-            "--mine", "--ros-args", "-r", "__ns:=/run7", "-r", "__node:=sim2", "-r", "imu:=/other/imu", "-p",
-            "seed:=7", "-p", "rate:=0.5", "-p", "name:=abc", "-p", "list:=[1.0, 2.0]", "--params-file", "a.yaml",
-            "--log-level", "debug", "--", "tail",
+            "--mine",
+            "--ros-args",
+            "-r",
+            "__ns:=/run7",
+            "-r",
+            "__node:=sim2",
+            "-r",
+            "imu:=/other/imu",
+            "-p",
+            "seed:=7",
+            "-p",
+            "rate:=0.5",
+            "-p",
+            "name:=abc",
+            "-p",
+            "list:=[1.0, 2.0]",
+            "--params-file",
+            "a.yaml",
+            "--log-level",
+            "debug",
+            "--",
+            "tail",
         ])
         .unwrap();
         assert_eq!(a.namespace.as_deref(), Some("/run7"));

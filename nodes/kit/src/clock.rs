@@ -48,12 +48,18 @@ pub struct NodeClock {
 impl NodeClock {
     /// System time.
     pub fn wall() -> Self {
-        NodeClock { sim: None, latest: SharedTime(None) }
+        NodeClock {
+            sim: None,
+            latest: SharedTime(None),
+        }
     }
 
     /// Sim time from a `/clock` subscription.
     pub fn sim(clock: Subscription<Clock>) -> Self {
-        NodeClock { sim: Some(clock), latest: SharedTime(Some(Arc::default())) }
+        NodeClock {
+            sim: Some(clock),
+            latest: SharedTime(Some(Arc::default())),
+        }
     }
 
     pub fn is_sim(&self) -> bool {
@@ -82,6 +88,8 @@ impl NodeClock {
 }
 
 fn wall_now() -> Time {
-    let d = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).unwrap_or_default();
+    let d = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .unwrap_or_default();
     Time::from_nanos(d.as_nanos() as u64)
 }

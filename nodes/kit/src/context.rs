@@ -98,10 +98,12 @@ impl ContextConfig {
 
     /// Creates the ros2-client context (one DDS participant).
     pub fn create_context(&self) -> Result<Context, KitError> {
-        let participant = self
-            .participant_builder()
-            .build()
-            .map_err(|e| KitError::Dds(format!("cannot create DDS participant on domain {}: {e}", self.domain_id)))?;
+        let participant = self.participant_builder().build().map_err(|e| {
+            KitError::Dds(format!(
+                "cannot create DDS participant on domain {}: {e}",
+                self.domain_id
+            ))
+        })?;
         Context::from_domain_participant(participant)
             .map_err(|e| KitError::Dds(format!("cannot create ROS 2 context: {e}")))
     }
@@ -118,13 +120,25 @@ mod tests {
 
     #[test]
     fn defaults_are_domain_0_loopback() {
-        assert_eq!(cfg(&[]).unwrap(), ContextConfig { domain_id: 0, range: DiscoveryRange::Localhost });
+        assert_eq!(
+            cfg(&[]).unwrap(),
+            ContextConfig {
+                domain_id: 0,
+                range: DiscoveryRange::Localhost
+            }
+        );
     }
 
     #[test]
     fn reads_domain_and_range() {
         let c = cfg(&[("ROS_DOMAIN_ID", "42"), ("ROS_AUTOMATIC_DISCOVERY_RANGE", "subnet")]).unwrap();
-        assert_eq!(c, ContextConfig { domain_id: 42, range: DiscoveryRange::Subnet });
+        assert_eq!(
+            c,
+            ContextConfig {
+                domain_id: 42,
+                range: DiscoveryRange::Subnet
+            }
+        );
         let c = cfg(&[("ROS_LOCALHOST_ONLY", "1")]).unwrap();
         assert_eq!(c.range, DiscoveryRange::Localhost);
     }
@@ -132,8 +146,13 @@ mod tests {
     #[test]
     fn rejects_bad_values_naming_the_variable() {
         let e = cfg(&[("ROS_DOMAIN_ID", "300")]).unwrap_err().to_string();
-        assert!(e.contains("ROS_DOMAIN_ID") && e.contains("300") && e.contains("0..=232"), "{e}");
-        let e = cfg(&[("ROS_AUTOMATIC_DISCOVERY_RANGE", "OFF")]).unwrap_err().to_string();
+        assert!(
+            e.contains("ROS_DOMAIN_ID") && e.contains("300") && e.contains("0..=232"),
+            "{e}"
+        );
+        let e = cfg(&[("ROS_AUTOMATIC_DISCOVERY_RANGE", "OFF")])
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("ROS_AUTOMATIC_DISCOVERY_RANGE") && e.contains("OFF"), "{e}");
     }
 }

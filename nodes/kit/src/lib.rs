@@ -58,8 +58,14 @@ pub fn run(body: impl FnOnce() -> Result<(), KitError>) -> ExitCode {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             let prog = std::env::args().next().unwrap_or_default();
-            let prog = std::path::Path::new(&prog).file_name().map(|s| s.to_string_lossy().into_owned());
-            eprintln!("{}: error: {}", prog.unwrap_or_default(), e.to_string().replace('\n', " "));
+            let prog = std::path::Path::new(&prog)
+                .file_name()
+                .map(|s| s.to_string_lossy().into_owned());
+            eprintln!(
+                "{}: error: {}",
+                prog.unwrap_or_default(),
+                e.to_string().replace('\n', " ")
+            );
             let code = match e {
                 KitError::Args(_) | KitError::Param(_) | KitError::Env(_) | KitError::Name(_) => EXIT_USAGE,
                 KitError::Dds(_) | KitError::Other(_) => EXIT_FAILURE,

@@ -70,7 +70,14 @@ pub struct Requester<K, Req> {
 impl<K: Ord + Copy + std::fmt::Debug, Req> Requester<K, Req> {
     pub fn new(parties: usize, timeout: Duration) -> Self {
         assert!(parties > 0, "a lockstep request needs at least one party");
-        Requester { parties, timeout, pending: None, last_key: None, last_completed: false, stats: Default::default() }
+        Requester {
+            parties,
+            timeout,
+            pending: None,
+            last_key: None,
+            last_completed: false,
+            stats: Default::default(),
+        }
     }
 
     /// Sends the request for `key` (strictly greater than every earlier key)
@@ -90,7 +97,12 @@ impl<K: Ord + Copy + std::fmt::Debug, Req> Requester<K, Req> {
         self.stats.requests += 1;
         self.last_key = Some(key);
         self.last_completed = false;
-        self.pending = Some(Pending { key, request, answered: vec![false; self.parties], sent_at: now });
+        self.pending = Some(Pending {
+            key,
+            request,
+            answered: vec![false; self.parties],
+            sent_at: now,
+        });
         Ok(())
     }
 
@@ -110,7 +122,9 @@ impl<K: Ord + Copy + std::fmt::Debug, Req> Requester<K, Req> {
         if party >= self.parties {
             return Verdict::Unexpected;
         }
-        let Some(last) = self.last_key else { return Verdict::Unexpected };
+        let Some(last) = self.last_key else {
+            return Verdict::Unexpected;
+        };
         if key < last {
             return Verdict::Stale;
         }
@@ -119,7 +133,11 @@ impl<K: Ord + Copy + std::fmt::Debug, Req> Requester<K, Req> {
         }
         let Some(p) = self.pending.as_mut() else {
             // `key == last` and nothing pending: the request completed earlier.
-            return if self.last_completed { Verdict::Duplicate } else { Verdict::Unexpected };
+            return if self.last_completed {
+                Verdict::Duplicate
+            } else {
+                Verdict::Unexpected
+            };
         };
         if p.answered[party] {
             return Verdict::Duplicate;
@@ -138,7 +156,9 @@ impl<K: Ord + Copy + std::fmt::Debug, Req> Requester<K, Req> {
     /// whether it re-sent.
     pub fn poll<E>(&mut self, now: Instant, mut send: impl FnMut(&Req) -> Result<(), E>) -> Result<bool, E> {
         let timeout = self.timeout;
-        let Some(p) = self.pending.as_mut() else { return Ok(false) };
+        let Some(p) = self.pending.as_mut() else {
+            return Ok(false);
+        };
         if now.duration_since(p.sent_at) < timeout {
             return Ok(false);
         }
@@ -207,7 +227,10 @@ pub struct Responder<K, A> {
 
 impl<K: Ord + Copy, A> Default for Responder<K, A> {
     fn default() -> Self {
-        Responder { last: None, stats: Default::default() }
+        Responder {
+            last: None,
+            stats: Default::default(),
+        }
     }
 }
 
@@ -270,7 +293,10 @@ mod tests {
         assert_eq!(sent, vec!["req1", "req1"]);
         assert_eq!(r.on_answer(0, 1), Verdict::Completed);
         assert_eq!(r.on_answer(0, 1), Verdict::Duplicate);
-        assert!(!r.poll(t0 + 10 * T, |_| Ok::<_, ()>(())).unwrap(), "nothing outstanding");
+        assert!(
+            !r.poll(t0 + 10 * T, |_| Ok::<_, ()>(())).unwrap(),
+            "nothing outstanding"
+        );
         assert_eq!(r.stats().resends, 1);
     }
 
@@ -295,10 +321,34 @@ mod tests {
     fn responder_answers_duplicates_from_cache() {
         let mut calls = 0;
         let mut r = Responder::<u64, u64>::new();
-        assert_eq!(r.handle(1, || { calls += 1; 10 }), Reply::Fresh(&10));
-        assert_eq!(r.handle(1, || { calls += 1; 99 }), Reply::Repeat(&10));
-        assert_eq!(r.handle(2, || { calls += 1; 20 }), Reply::Fresh(&20));
-        assert_eq!(r.handle(1, || { calls += 1; 99 }), Reply::Stale);
+        assert_eq!(
+            r.handle(1, || {
+                calls += 1;
+                10
+            }),
+            Reply::Fresh(&10)
+        );
+        assert_eq!(
+            r.handle(1, || {
+                calls += 1;
+                99
+            }),
+            Reply::Repeat(&10)
+        );
+        assert_eq!(
+            r.handle(2, || {
+                calls += 1;
+                20
+            }),
+            Reply::Fresh(&20)
+        );
+        assert_eq!(
+            r.handle(1, || {
+                calls += 1;
+                99
+            }),
+            Reply::Stale
+        );
         assert_eq!(calls, 2);
         r.reset();
         assert_eq!(r.handle(1, || 11), Reply::Fresh(&11));
@@ -333,11 +383,18 @@ mod tests {
         }
         for step in 1..=2000u64 {
             let r = rand();
-            req.send(step, step, now, |q| Ok::<_, ()>(wire(*q, r, &mut to_resp))).unwrap();
+            req.send(step, step, now, |q| Ok::<_, ()>(wire(*q, r, &mut to_resp)))
+                .unwrap();
             while req.waiting_for().is_some() {
                 now += Duration::from_millis(3);
                 if let Some(q) = to_resp.pop_front() {
-                    if let Some(a) = resp.handle(q, || { computed.push(q); q * 2 }).answer() {
+                    if let Some(a) = resp
+                        .handle(q, || {
+                            computed.push(q);
+                            q * 2
+                        })
+                        .answer()
+                    {
                         wire(*a, rand(), &mut to_req);
                     }
                 }
@@ -353,6 +410,10 @@ mod tests {
         let expect: Vec<u64> = (1..=2000).collect();
         assert_eq!(completed, expect);
         assert_eq!(computed, expect);
-        assert!(req.stats().resends > 100, "the channel really lost messages: {:?}", req.stats());
+        assert!(
+            req.stats().resends > 100,
+            "the channel really lost messages: {:?}",
+            req.stats()
+        );
     }
 }

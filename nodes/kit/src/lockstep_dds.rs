@@ -80,10 +80,13 @@ where
     /// each timeout. `Ok(None)` when shutdown was requested meanwhile.
     pub fn call(&mut self, key: K, request: Req, shutdown: &Shutdown) -> Result<Option<Ans>, KitError> {
         let publisher = &self.publisher;
-        self.requester.send(key, request, Instant::now(), |r| publish(publisher, r))?;
+        self.requester
+            .send(key, request, Instant::now(), |r| publish(publisher, r))?;
         loop {
-            while let Some((answer, _)) =
-                self.subscription.take().map_err(|e| KitError::Dds(format!("take: {e}")))?
+            while let Some((answer, _)) = self
+                .subscription
+                .take()
+                .map_err(|e| KitError::Dds(format!("take: {e}")))?
             {
                 if self.requester.on_answer(0, (self.key_of)(&answer)) == Verdict::Completed {
                     return Ok(Some(answer));
@@ -95,7 +98,11 @@ where
             let now = Instant::now();
             self.requester.poll(now, |r| publish(publisher, r))?;
             let deadline = self.requester.deadline().unwrap_or(now + MAX_WAIT);
-            wait(&mut self.poll, &mut self.events, deadline.saturating_duration_since(now))?;
+            wait(
+                &mut self.poll,
+                &mut self.events,
+                deadline.saturating_duration_since(now),
+            )?;
         }
     }
 
@@ -126,7 +133,11 @@ where
     Req: DeserializeOwned + 'static,
     Ans: Serialize + Clone,
 {
-    pub fn new(mut subscription: Subscription<Req>, publisher: Publisher<Ans>, key_of: fn(&Req) -> K) -> Result<Self, KitError> {
+    pub fn new(
+        mut subscription: Subscription<Req>,
+        publisher: Publisher<Ans>,
+        key_of: fn(&Req) -> K,
+    ) -> Result<Self, KitError> {
         let poll = new_poll(&mut subscription)?;
         Ok(LockstepServer {
             subscription,
@@ -160,7 +171,11 @@ where
 
     fn drain(&mut self, handler: &mut impl FnMut(&Req) -> Ans) -> Result<usize, KitError> {
         let mut n = 0;
-        while let Some((req, info)) = self.subscription.take().map_err(|e| KitError::Dds(format!("take: {e}")))? {
+        while let Some((req, info)) = self
+            .subscription
+            .take()
+            .map_err(|e| KitError::Dds(format!("take: {e}")))?
+        {
             n += 1;
             let responder = self.responders.entry(info.publisher_gid()).or_default();
             if let Some(answer) = responder.handle((self.key_of)(&req), || handler(&req)).answer() {
@@ -172,10 +187,13 @@ where
 
     /// Totals over all requesters seen.
     pub fn stats(&self) -> ResponderStats {
-        self.responders.values().map(Responder::stats).fold(ResponderStats::default(), |a, s| ResponderStats {
-            computed: a.computed + s.computed,
-            repeated: a.repeated + s.repeated,
-            stale: a.stale + s.stale,
-        })
+        self.responders
+            .values()
+            .map(Responder::stats)
+            .fold(ResponderStats::default(), |a, s| ResponderStats {
+                computed: a.computed + s.computed,
+                repeated: a.repeated + s.repeated,
+                stale: a.stale + s.stale,
+            })
     }
 }

@@ -49,19 +49,28 @@ const DEFAULT_FILTER: &str =
 pub fn init(level: Option<&str>) {
     let filter = match level {
         Some(l) => EnvFilter::new(l),
-        None => EnvFilter::try_from_default_env()
-            .unwrap_or_else(|_| EnvFilter::new(DEFAULT_FILTER)),
+        None => EnvFilter::try_from_default_env().unwrap_or_else(|_| EnvFilter::new(DEFAULT_FILTER)),
     };
     // Colour only on a terminal: launch scripts prefix and pipe the logs.
     let ansi = std::io::IsTerminal::is_terminal(&std::io::stderr());
-    let stderr = tracing_subscriber::fmt::layer().with_writer(std::io::stderr).with_target(false).with_ansi(ansi);
-    let _ = tracing_subscriber::registry().with(filter).with(stderr).with(RosoutLayer).try_init();
+    let stderr = tracing_subscriber::fmt::layer()
+        .with_writer(std::io::stderr)
+        .with_target(false)
+        .with_ansi(ansi);
+    let _ = tracing_subscriber::registry()
+        .with(filter)
+        .with(stderr)
+        .with(RosoutLayer)
+        .try_init();
 }
 
 /// Starts forwarding to this node's `/rosout` writer.
 pub(crate) fn attach(writer: Arc<Option<Publisher<Log>>>, node_name: &str, time: SharedTime) {
-    *ROSOUT.lock().unwrap_or_else(|e| e.into_inner()) =
-        Some(Target { writer, node_name: node_name.to_owned(), time });
+    *ROSOUT.lock().unwrap_or_else(|e| e.into_inner()) = Some(Target {
+        writer,
+        node_name: node_name.to_owned(),
+        time,
+    });
 }
 
 /// Stops forwarding and releases the writer, so the participant can be
@@ -76,7 +85,10 @@ impl<S: Subscriber> Layer<S> for RosoutLayer {
     fn on_event(&self, event: &Event<'_>, _ctx: Context<'_, S>) {
         let meta = event.metadata();
         let target = meta.target();
-        if ["rustdds", "ros2_client", "mio", "log"].iter().any(|p| target.starts_with(p)) {
+        if ["rustdds", "ros2_client", "mio", "log"]
+            .iter()
+            .any(|p| target.starts_with(p))
+        {
             return;
         }
         if IN_ROSOUT.with(|f| f.replace(true)) {
@@ -84,20 +96,21 @@ impl<S: Subscriber> Layer<S> for RosoutLayer {
         }
         if let Ok(guard) = ROSOUT.try_lock()
             && let Some(t) = guard.as_ref()
-                && let Some(w) = t.writer.as_ref() {
-                    let mut msg = MessageText(String::new());
-                    event.record(&mut msg);
-                    let stamp = t.time.get();
-                    let _ = w.publish(Log {
-                        stamp: ros2_client::builtin_interfaces::Time::new(stamp.sec, stamp.nanosec),
-                        level: level_byte(*meta.level()),
-                        name: t.node_name.clone(),
-                        msg: msg.0,
-                        file: meta.file().unwrap_or_default().to_owned(),
-                        function: target.to_owned(),
-                        line: meta.line().unwrap_or_default(),
-                    });
-                }
+            && let Some(w) = t.writer.as_ref()
+        {
+            let mut msg = MessageText(String::new());
+            event.record(&mut msg);
+            let stamp = t.time.get();
+            let _ = w.publish(Log {
+                stamp: ros2_client::builtin_interfaces::Time::new(stamp.sec, stamp.nanosec),
+                level: level_byte(*meta.level()),
+                name: t.node_name.clone(),
+                msg: msg.0,
+                file: meta.file().unwrap_or_default().to_owned(),
+                function: target.to_owned(),
+                line: meta.line().unwrap_or_default(),
+            });
+        }
         IN_ROSOUT.with(|f| f.set(false));
     }
 }

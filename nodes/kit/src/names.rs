@@ -22,7 +22,11 @@ pub struct NameResolver {
 impl NameResolver {
     pub fn new(namespace: &str, node: &str, remaps: &[(String, String)]) -> Result<Self, KitError> {
         let namespace = normalize_namespace(namespace)?;
-        let mut r = NameResolver { namespace, node: node.to_owned(), remaps: Vec::new() };
+        let mut r = NameResolver {
+            namespace,
+            node: node.to_owned(),
+            remaps: Vec::new(),
+        };
         for (from, to) in remaps {
             let pair = (r.expand(from)?, r.expand(to)?);
             r.remaps.push(pair);
@@ -47,7 +51,12 @@ impl NameResolver {
     /// The absolute, remapped name for `name`.
     pub fn resolve(&self, name: &str) -> Result<String, KitError> {
         let abs = self.expand(name)?;
-        Ok(self.remaps.iter().find(|(from, _)| *from == abs).map(|(_, to)| to.clone()).unwrap_or(abs))
+        Ok(self
+            .remaps
+            .iter()
+            .find(|(from, _)| *from == abs)
+            .map(|(_, to)| to.clone())
+            .unwrap_or(abs))
     }
 
     /// [`resolve`](Self::resolve), as a ros2-client [`Name`].
@@ -72,12 +81,24 @@ impl NameResolver {
 }
 
 fn join(ns: &str, rest: &str) -> String {
-    if ns == "/" { format!("/{rest}") } else { format!("{ns}/{rest}") }
+    if ns == "/" {
+        format!("/{rest}")
+    } else {
+        format!("{ns}/{rest}")
+    }
 }
 
 fn normalize_namespace(ns: &str) -> Result<String, KitError> {
-    let ns = if ns.starts_with('/') { ns.to_owned() } else { format!("/{ns}") };
-    let ns = if ns.len() > 1 { ns.trim_end_matches('/').to_owned() } else { ns };
+    let ns = if ns.starts_with('/') {
+        ns.to_owned()
+    } else {
+        format!("/{ns}")
+    };
+    let ns = if ns.len() > 1 {
+        ns.trim_end_matches('/').to_owned()
+    } else {
+        ns
+    };
     if ns != "/" {
         check_tokens(&ns).map_err(|why| KitError::Name(format!("invalid namespace {ns:?}: {why}")))?;
     }

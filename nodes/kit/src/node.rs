@@ -43,7 +43,13 @@ impl Kit {
     /// `use_sim_time` is declared for every node.
     pub fn from_env(default_name: &str, decls: Vec<ParamDecl>) -> Result<Kit, KitError> {
         let args = RosArgs::from_env()?;
-        Kit::new(default_name, decls, args, ContextConfig::from_env()?, Shutdown::install()?)
+        Kit::new(
+            default_name,
+            decls,
+            args,
+            ContextConfig::from_env()?,
+            Shutdown::install()?,
+        )
     }
 
     /// The same with every input explicit (tests, in-process setups).
@@ -57,7 +63,11 @@ impl Kit {
         let node_name = args.node_name.clone().unwrap_or_else(|| default_name.to_owned());
         let names = NameResolver::new(args.namespace.as_deref().unwrap_or("/"), &node_name, &args.remaps)?;
         if !decls.iter().any(|d| d.name == "use_sim_time") {
-            decls.push(ParamDecl::bool("use_sim_time", false, "Take time from /clock (rosgraph_msgs/msg/Clock)"));
+            decls.push(ParamDecl::bool(
+                "use_sim_time",
+                false,
+                "Take time from /clock (rosgraph_msgs/msg/Clock)",
+            ));
         }
         let params = Params::resolve(decls, &names.fully_qualified_node_name(), &args)?;
         logging::init(args.log_level.as_deref());
@@ -80,7 +90,11 @@ impl Kit {
         } else {
             NodeClock::wall()
         };
-        logging::attach(node.logging_handle().rosout_writer(), &names.fully_qualified_node_name(), clock.shared());
+        logging::attach(
+            node.logging_handle().rosout_writer(),
+            &names.fully_qualified_node_name(),
+            clock.shared(),
+        );
         tracing::info!(
             "node {} up on ROS_DOMAIN_ID={} ({:?}), use_sim_time={}",
             names.fully_qualified_node_name(),
@@ -140,14 +154,28 @@ impl Kit {
     }
 
     /// A publisher on `name` (relative names are resolved and remapped).
-    pub fn publisher<M: RosMessage + Serialize>(&mut self, name: &str, qos: QosProfile) -> Result<Publisher<M>, KitError> {
-        let topic = self.node.create_topic(&self.names.ros_name(name)?, message_type::<M>(), &qos).map_err(dds_err(name))?;
+    pub fn publisher<M: RosMessage + Serialize>(
+        &mut self,
+        name: &str,
+        qos: QosProfile,
+    ) -> Result<Publisher<M>, KitError> {
+        let topic = self
+            .node
+            .create_topic(&self.names.ros_name(name)?, message_type::<M>(), &qos)
+            .map_err(dds_err(name))?;
         self.node.create_publisher(&topic, None).map_err(dds_err(name))
     }
 
     /// A subscription on `name` (relative names are resolved and remapped).
-    pub fn subscription<M: RosMessage + 'static>(&mut self, name: &str, qos: QosProfile) -> Result<Subscription<M>, KitError> {
-        let topic = self.node.create_topic(&self.names.ros_name(name)?, message_type::<M>(), &qos).map_err(dds_err(name))?;
+    pub fn subscription<M: RosMessage + 'static>(
+        &mut self,
+        name: &str,
+        qos: QosProfile,
+    ) -> Result<Subscription<M>, KitError> {
+        let topic = self
+            .node
+            .create_topic(&self.names.ros_name(name)?, message_type::<M>(), &qos)
+            .map_err(dds_err(name))?;
         self.node.create_subscription(&topic, None).map_err(dds_err(name))
     }
 

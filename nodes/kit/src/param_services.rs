@@ -69,33 +69,51 @@ impl ParamServices {
                 .map(|d| d.name.clone())
                 .filter(|name| req.prefixes.is_empty() || req.prefixes.iter().any(|p| name.starts_with(p.as_str())))
                 .collect();
-            let result = ListParametersResult { names, prefixes: vec![] };
-            self.list.send_response(id, ListParametersResponse { result }).map_err(|e| dds(&e))?;
+            let result = ListParametersResult {
+                names,
+                prefixes: vec![],
+            };
+            self.list
+                .send_response(id, ListParametersResponse { result })
+                .map_err(|e| dds(&e))?;
             n += 1;
         }
         while let Some((id, req)) = self.get.receive_request().map_err(|e| dds(&e))? {
             let values = req.names.iter().map(|name| value(params, name)).collect();
-            self.get.send_response(id, GetParametersResponse { values }).map_err(|e| dds(&e))?;
+            self.get
+                .send_response(id, GetParametersResponse { values })
+                .map_err(|e| dds(&e))?;
             n += 1;
         }
         while let Some((id, req)) = self.types.receive_request().map_err(|e| dds(&e))? {
             let values = req.names.iter().map(|name| value(params, name).ptype).collect();
-            self.types.send_response(id, GetParameterTypesResponse { values }).map_err(|e| dds(&e))?;
+            self.types
+                .send_response(id, GetParameterTypesResponse { values })
+                .map_err(|e| dds(&e))?;
             n += 1;
         }
         while let Some((id, req)) = self.describe.receive_request().map_err(|e| dds(&e))? {
             let values = req.names.iter().map(|name| describe(params, name)).collect();
-            self.describe.send_response(id, DescribeParametersResponse { values }).map_err(|e| dds(&e))?;
+            self.describe
+                .send_response(id, DescribeParametersResponse { values })
+                .map_err(|e| dds(&e))?;
             n += 1;
         }
-        let refused = || raw::SetParametersResult { successful: false, reason: READ_ONLY.to_string() };
+        let refused = || raw::SetParametersResult {
+            successful: false,
+            reason: READ_ONLY.to_string(),
+        };
         while let Some((id, req)) = self.set.receive_request().map_err(|e| dds(&e))? {
             let results = req.parameter.iter().map(|_| refused()).collect();
-            self.set.send_response(id, SetParametersResponse { results }).map_err(|e| dds(&e))?;
+            self.set
+                .send_response(id, SetParametersResponse { results })
+                .map_err(|e| dds(&e))?;
             n += 1;
         }
         while let Some((id, _)) = self.set_atomic.receive_request().map_err(|e| dds(&e))? {
-            self.set_atomic.send_response(id, SetParametersAtomicallyResponse { result: refused() }).map_err(|e| dds(&e))?;
+            self.set_atomic
+                .send_response(id, SetParametersAtomicallyResponse { result: refused() })
+                .map_err(|e| dds(&e))?;
             n += 1;
         }
         Ok(n)
@@ -145,11 +163,19 @@ fn describe(params: &Params, name: &str) -> raw::ParameterDescriptor {
         read_only: true,
         dynamic_typing: false,
         floating_point_range: match decl.and_then(|d| d.range) {
-            Some(Range::Double { min, max }) => vec![raw::FloatingPointRange { from_value: min, to_value: max, step: 0.0 }],
+            Some(Range::Double { min, max }) => vec![raw::FloatingPointRange {
+                from_value: min,
+                to_value: max,
+                step: 0.0,
+            }],
             _ => vec![],
         },
         integer_range: match decl.and_then(|d| d.range) {
-            Some(Range::Integer { min, max }) => vec![raw::IntegerRange { from_value: min, to_value: max, step: 0 }],
+            Some(Range::Integer { min, max }) => vec![raw::IntegerRange {
+                from_value: min,
+                to_value: max,
+                step: 0,
+            }],
             _ => vec![],
         },
     }

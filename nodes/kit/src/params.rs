@@ -92,7 +92,12 @@ pub struct ParamDecl {
 
 impl ParamDecl {
     fn new(name: &str, default: ParamValue, description: &str) -> Self {
-        ParamDecl { name: name.to_owned(), default, description: description.to_owned(), range: None }
+        ParamDecl {
+            name: name.to_owned(),
+            default,
+            description: description.to_owned(),
+            range: None,
+        }
     }
     pub fn bool(name: &str, default: bool, description: &str) -> Self {
         Self::new(name, ParamValue::Bool(default), description)
@@ -143,14 +148,22 @@ impl ParamDecl {
             (ParamValue::Double(_), Value::Number(n)) => ParamValue::Double(n.as_f64().ok_or_else(wrong_type)?),
             (ParamValue::String(_), Value::String(s)) => ParamValue::String(s.clone()),
             (ParamValue::IntegerArray(_), Value::Sequence(s)) => ParamValue::IntegerArray(
-                s.iter().map(|e| e.as_i64().ok_or_else(wrong_type)).collect::<Result<_, _>>()?,
+                s.iter()
+                    .map(|e| e.as_i64().ok_or_else(wrong_type))
+                    .collect::<Result<_, _>>()?,
             ),
             (ParamValue::DoubleArray(_), Value::Sequence(s)) => {
                 let elem = |e: &Value| if e.is_number() { e.as_f64() } else { None };
-                ParamValue::DoubleArray(s.iter().map(|e| elem(e).ok_or_else(wrong_type)).collect::<Result<_, _>>()?)
+                ParamValue::DoubleArray(
+                    s.iter()
+                        .map(|e| elem(e).ok_or_else(wrong_type))
+                        .collect::<Result<_, _>>()?,
+                )
             }
             (ParamValue::StringArray(_), Value::Sequence(s)) => ParamValue::StringArray(
-                s.iter().map(|e| e.as_str().map(str::to_owned).ok_or_else(wrong_type)).collect::<Result<_, _>>()?,
+                s.iter()
+                    .map(|e| e.as_str().map(str::to_owned).ok_or_else(wrong_type))
+                    .collect::<Result<_, _>>()?,
             ),
             _ => return Err(wrong_type()),
         };
@@ -210,7 +223,10 @@ impl Params {
         let mut values = BTreeMap::new();
         for d in &decls {
             d.check_range(&d.default, &Origin::Default)?;
-            if values.insert(d.name.clone(), (d.default.clone(), Origin::Default)).is_some() {
+            if values
+                .insert(d.name.clone(), (d.default.clone(), Origin::Default))
+                .is_some()
+            {
                 return Err(KitError::Param(format!("parameter '{}' is declared twice", d.name)));
             }
         }
@@ -302,7 +318,9 @@ fn show_yaml(v: &Value) -> String {
     match v {
         Value::String(s) => format!("{s:?}"),
         Value::Null => "null".to_owned(),
-        other => serde_yaml::to_string(other).map(|s| s.trim().replace('\n', " ")).unwrap_or_default(),
+        other => serde_yaml::to_string(other)
+            .map(|s| s.trim().replace('\n', " "))
+            .unwrap_or_default(),
     }
 }
 
@@ -312,7 +330,12 @@ fn read_params_file(path: &Path, node_fqn: &str) -> Result<Vec<(String, Value)>,
     let err = |msg: String| KitError::Param(format!("params file {}: {msg}", path.display()));
     let text = std::fs::read_to_string(path).map_err(|e| err(format!("cannot read: {e}")))?;
     let doc: Value = serde_yaml::from_str(&text).map_err(|e| match e.location() {
-        Some(l) => err(format!("line {} column {}: {}", l.line(), l.column(), first_line(&e.to_string()))),
+        Some(l) => err(format!(
+            "line {} column {}: {}",
+            l.line(),
+            l.column(),
+            first_line(&e.to_string())
+        )),
         None => err(first_line(&e.to_string())),
     })?;
     let Value::Mapping(nodes) = doc else {
@@ -436,12 +459,20 @@ mod tests {
     #[test]
     fn one_line_errors_name_parameter_value_and_range() {
         let e = resolve(&["--ros-args", "-p", "rate:=5.0"]).unwrap_err().to_string();
-        assert!(e.contains("'rate'") && e.contains("5.0") && e.contains("[0.0, 1.0]"), "{e}");
+        assert!(
+            e.contains("'rate'") && e.contains("5.0") && e.contains("[0.0, 1.0]"),
+            "{e}"
+        );
         let e = resolve(&["--ros-args", "-p", "seed:=abc"]).unwrap_err().to_string();
-        assert!(e.contains("'seed'") && e.contains("\"abc\"") && e.contains("expected integer"), "{e}");
+        assert!(
+            e.contains("'seed'") && e.contains("\"abc\"") && e.contains("expected integer"),
+            "{e}"
+        );
         let e = resolve(&["--ros-args", "-p", "sede:=3"]).unwrap_err().to_string();
         assert!(e.contains("unknown parameter 'sede'") && e.contains("seed"), "{e}");
-        let e = resolve(&["--ros-args", "-p", "theta:=[1, 20]"]).unwrap_err().to_string();
+        let e = resolve(&["--ros-args", "-p", "theta:=[1, 20]"])
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("'theta'") && e.contains("[-10.0, 10.0]"), "{e}");
         for e in [&e] {
             assert!(!e.contains('\n'), "{e}");
@@ -456,9 +487,13 @@ mod tests {
         assert!(e.contains(path) && e.contains("line"), "{e}");
         assert!(!e.contains('\n'), "{e}");
         let f = file("learner:\n  seed: 1\n");
-        let e = resolve(&["--ros-args", "--params-file", f.path().to_str().unwrap()]).unwrap_err().to_string();
+        let e = resolve(&["--ros-args", "--params-file", f.path().to_str().unwrap()])
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("ros__parameters"), "{e}");
-        let e = resolve(&["--ros-args", "--params-file", "/nonexistent.yaml"]).unwrap_err().to_string();
+        let e = resolve(&["--ros-args", "--params-file", "/nonexistent.yaml"])
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("/nonexistent.yaml") && e.contains("cannot read"), "{e}");
     }
 

@@ -43,7 +43,9 @@ impl Shutdown {
                 let now = base.elapsed().as_nanos() as u64 + 1;
                 match first.compare_exchange(0, now, Ordering::SeqCst, Ordering::SeqCst) {
                     Ok(_) => flag.store(true, Ordering::SeqCst),
-                    Err(t0) if now.saturating_sub(t0) > FORCE_AFTER.as_nanos() as u64 => signal_hook::low_level::exit(130),
+                    Err(t0) if now.saturating_sub(t0) > FORCE_AFTER.as_nanos() as u64 => {
+                        signal_hook::low_level::exit(130)
+                    }
                     Err(_) => {}
                 }
             };
@@ -57,7 +59,9 @@ impl Shutdown {
 
     /// A flag not connected to signals (tests, in-process loops).
     pub fn manual() -> Self {
-        Shutdown { flag: Arc::new(AtomicBool::new(false)) }
+        Shutdown {
+            flag: Arc::new(AtomicBool::new(false)),
+        }
     }
 
     pub fn requested(&self) -> bool {

@@ -38,7 +38,13 @@ pub struct ExactSync<K, M> {
 impl<K: Ord + Copy, M> ExactSync<K, M> {
     pub fn new(slots: usize, max_pending: usize) -> Self {
         assert!(slots > 0 && max_pending > 0);
-        ExactSync { slots, max_pending, pending: BTreeMap::new(), last_emitted: None, stats: Default::default() }
+        ExactSync {
+            slots,
+            max_pending,
+            pending: BTreeMap::new(),
+            last_emitted: None,
+            stats: Default::default(),
+        }
     }
 
     /// Offers the message of `slot` (0-based topic index) for `key`. Returns
@@ -50,7 +56,10 @@ impl<K: Ord + Copy, M> ExactSync<K, M> {
             return None;
         }
         let slots = self.slots;
-        let set = self.pending.entry(key).or_insert_with(|| (0..slots).map(|_| None).collect());
+        let set = self
+            .pending
+            .entry(key)
+            .or_insert_with(|| (0..slots).map(|_| None).collect());
         if set[slot].is_some() {
             self.stats.duplicates += 1;
             return None;
@@ -113,6 +122,9 @@ mod tests {
         assert_eq!(s.push(1, 5, 1), Some((5, vec![0, 1])));
         let st = s.stats();
         assert_eq!((st.emitted, st.duplicates, st.stale), (2, 1, 1));
-        assert_eq!(st.dropped_sets, 1 /* key 1 */ + 2 /* key 3 twice via limit */ + 1 /* key 4 */);
+        assert_eq!(
+            st.dropped_sets,
+            1 /* key 1 */ + 2 /* key 3 twice via limit */ + 1 /* key 4 */
+        );
     }
 }

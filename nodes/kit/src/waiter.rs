@@ -21,7 +21,11 @@ pub struct Waiter {
 impl Waiter {
     pub fn new() -> Result<Self, KitError> {
         let poll = Poll::new().map_err(|e| KitError::Other(format!("mio poll: {e}")))?;
-        Ok(Waiter { poll, events: Events::with_capacity(64), next: 0 })
+        Ok(Waiter {
+            poll,
+            events: Events::with_capacity(64),
+            next: 0,
+        })
     }
 
     /// Registers a reader; its notifications wake [`wait`](Self::wait).

@@ -39,50 +39,85 @@ fn malformed_params_file_names_file_and_line() {
 fn unknown_parameter_is_named() {
     let (code, line) = fails(&["--ros-args", "-p", "sede:=3"]);
     assert_eq!(code, 2);
-    assert!(line.contains("unknown parameter 'sede'") && line.contains("seed"), "{line}");
+    assert!(
+        line.contains("unknown parameter 'sede'") && line.contains("seed"),
+        "{line}"
+    );
     let f = yaml("/**:\n  ros__parameters:\n    colour: red\n");
     let (code, line) = fails(&["--ros-args", "--params-file", f.path().to_str().unwrap()]);
     assert_eq!(code, 2);
-    assert!(line.contains("unknown parameter 'colour'") && line.contains(f.path().to_str().unwrap()), "{line}");
+    assert!(
+        line.contains("unknown parameter 'colour'") && line.contains(f.path().to_str().unwrap()),
+        "{line}"
+    );
 }
 
 #[test]
 fn wrong_type_names_parameter_value_and_type() {
     let (code, line) = fails(&["--ros-args", "-p", "seed:=abc"]);
     assert_eq!(code, 2);
-    assert!(line.contains("'seed'") && line.contains("\"abc\"") && line.contains("expected integer"), "{line}");
+    assert!(
+        line.contains("'seed'") && line.contains("\"abc\"") && line.contains("expected integer"),
+        "{line}"
+    );
     let f = yaml("kit_demo:\n  ros__parameters:\n    rate: fast\n");
     let (code, line) = fails(&["--ros-args", "--params-file", f.path().to_str().unwrap()]);
     assert_eq!(code, 2);
-    assert!(line.contains("'rate'") && line.contains("\"fast\"") && line.contains("expected double"), "{line}");
+    assert!(
+        line.contains("'rate'") && line.contains("\"fast\"") && line.contains("expected double"),
+        "{line}"
+    );
 }
 
 #[test]
 fn out_of_range_names_the_allowed_range() {
     let (code, line) = fails(&["--ros-args", "-p", "rate:=1.5"]);
     assert_eq!(code, 2);
-    assert!(line.contains("'rate'") && line.contains("1.5") && line.contains("[0.0, 1.0]"), "{line}");
+    assert!(
+        line.contains("'rate'") && line.contains("1.5") && line.contains("[0.0, 1.0]"),
+        "{line}"
+    );
 }
 
 #[test]
 fn bad_environment_is_named() {
-    let out = std::process::Command::new(DEMO).env("ROS_DOMAIN_ID", "999").output().unwrap();
+    let out = std::process::Command::new(DEMO)
+        .env("ROS_DOMAIN_ID", "999")
+        .output()
+        .unwrap();
     assert_eq!(out.status.code(), Some(2));
     let err = stderr(&out);
-    assert!(err.contains("ROS_DOMAIN_ID") && err.contains("999") && err.lines().count() == 1, "{err}");
+    assert!(
+        err.contains("ROS_DOMAIN_ID") && err.contains("999") && err.lines().count() == 1,
+        "{err}"
+    );
 }
 
 #[test]
 fn good_input_starts_and_sigterm_stops_cleanly() {
     let f = yaml("/**:\n  ros__parameters:\n    seed: 5\n    label: from_file\n");
     let args = [
-        "--ros-args", "-r", "__ns:=/run7", "-r", "__node:=demo", "--params-file", f.path().to_str().unwrap(), "-p",
-        "rate:=1", "-p", "linger_ms:=600000",
+        "--ros-args",
+        "-r",
+        "__ns:=/run7",
+        "-r",
+        "__node:=demo",
+        "--params-file",
+        f.path().to_str().unwrap(),
+        "-p",
+        "rate:=1",
+        "-p",
+        "linger_ms:=600000",
     ];
     let p = Proc::spawn(DEMO, &args, &domain(91));
     std::thread::sleep(Duration::from_millis(800));
     let out = p.terminate();
-    assert!(out.status.success(), "SIGTERM must end the node cleanly: {:?} {}", out.status, stderr(&out));
+    assert!(
+        out.status.success(),
+        "SIGTERM must end the node cleanly: {:?} {}",
+        out.status,
+        stderr(&out)
+    );
     assert!(
         stdout(&out).contains("kit_demo ok: node=/run7/demo seed=5 rate=1 label=from_file use_sim_time=false"),
         "{}",

@@ -15,7 +15,11 @@ const PEER: &str = env!("CARGO_BIN_EXE_lockstep_peer");
 #[test]
 fn burst_loses_samples_but_lockstep_delivers_all() {
     let dom = domain(3);
-    let recv = Proc::spawn(PEER, &["burst-recv", "--ros-args", "-p", "count:=10000", "-p", "idle_ms:=4000"], &dom);
+    let recv = Proc::spawn(
+        PEER,
+        &["burst-recv", "--ros-args", "-p", "count:=10000", "-p", "idle_ms:=4000"],
+        &dom,
+    );
     let send = Proc::spawn(PEER, &["burst-send", "--ros-args", "-p", "count:=10000"], &dom);
     let r = stdout(&recv.finish(Duration::from_secs(300)));
     drop(send);
@@ -32,6 +36,9 @@ fn burst_loses_samples_but_lockstep_delivers_all() {
     let server = Proc::spawn(PEER, &["serve", "--ros-args", "-p", "msg:=joints"], &dom);
     let args = ["soak", "--ros-args", "-p", "count:=10000", "-p", "msg:=joints"];
     let s = stdout(&Proc::spawn(PEER, &args, &dom).finish(Duration::from_secs(300)));
-    assert!(s.contains("soak steps=10000 of 10000 lost=0 wrong=0"), "lockstep delivers every sample: {s}");
+    assert!(
+        s.contains("soak steps=10000 of 10000 lost=0 wrong=0"),
+        "lockstep delivers every sample: {s}"
+    );
     drop(server);
 }

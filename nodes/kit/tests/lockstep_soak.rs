@@ -16,11 +16,21 @@ const LIMIT: Duration = Duration::from_secs(600);
 /// answer whose key equals the request's, and `soak` compares it with the
 /// expected value, so "wrong=0" also means "in order".)
 fn soak(count: u32, msg: &str, dom: &str) -> String {
-    let args = ["soak", "--ros-args", "-p", &format!("count:={count}"), "-p", &format!("msg:={msg}")];
+    let args = [
+        "soak",
+        "--ros-args",
+        "-p",
+        &format!("count:={count}"),
+        "-p",
+        &format!("msg:={msg}"),
+    ];
     let out = Proc::spawn(PEER, &args, dom).finish(LIMIT);
     let s = stdout(&out);
     assert!(out.status.success(), "soak failed: {s} {}", common::stderr(&out));
-    assert!(s.contains(&format!("soak steps={count} of {count} lost=0 wrong=0")), "{s}");
+    assert!(
+        s.contains(&format!("soak steps={count} of {count} lost=0 wrong=0")),
+        "{s}"
+    );
     s
 }
 
@@ -32,7 +42,10 @@ fn hundred_thousand_round_trips_between_two_processes() {
     eprintln!("{line}");
     let out = server.terminate();
     let s = stdout(&out);
-    assert!(s.contains("served computed=100000 "), "every step computed exactly once: {s}");
+    assert!(
+        s.contains("served computed=100000 "),
+        "every step computed exactly once: {s}"
+    );
 }
 
 /// notes/dds.md saw replies stop when a second ping process talked to a pong

@@ -33,19 +33,40 @@ fn tx_packets(range: &str) -> u64 {
         .output()
         .expect("unshare");
     let s = String::from_utf8_lossy(&out.stdout);
-    assert!(out.status.success(), "probe failed: {s} {}", String::from_utf8_lossy(&out.stderr));
-    s.trim().strip_prefix("v0_tx_packets=").and_then(|n| n.parse().ok()).unwrap_or_else(|| panic!("{s}"))
+    assert!(
+        out.status.success(),
+        "probe failed: {s} {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    s.trim()
+        .strip_prefix("v0_tx_packets=")
+        .and_then(|n| n.parse().ok())
+        .unwrap_or_else(|| panic!("{s}"))
 }
 
 #[test]
 fn default_range_sends_nothing_off_loopback() {
-    let can_netns = Command::new("unshare").args(["-n", "true"]).status().is_ok_and(|s| s.success())
+    let can_netns = Command::new("unshare")
+        .args(["-n", "true"])
+        .status()
+        .is_ok_and(|s| s.success())
         && Command::new("ip").arg("-V").output().is_ok();
     if !can_netns {
         eprintln!("SKIPPED: cannot create a network namespace (needs root / CAP_SYS_ADMIN and iproute2)");
         return;
     }
-    assert_eq!(tx_packets("LOCALHOST"), 0, "LOCALHOST sent packets on a non-loopback interface");
-    assert_eq!(tx_packets(""), 0, "the default (unset) range sent packets on a non-loopback interface");
-    assert!(tx_packets("SUBNET") > 0, "control: SUBNET must use v0, else the probe is blind");
+    assert_eq!(
+        tx_packets("LOCALHOST"),
+        0,
+        "LOCALHOST sent packets on a non-loopback interface"
+    );
+    assert_eq!(
+        tx_packets(""),
+        0,
+        "the default (unset) range sent packets on a non-loopback interface"
+    );
+    assert!(
+        tx_packets("SUBNET") > 0,
+        "control: SUBNET must use v0, else the probe is blind"
+    );
 }

@@ -11,10 +11,10 @@ use ros2_client::rcl_interfaces::{
     DescribeParametersRequest, DescribeParametersResponse, GetParametersRequest, GetParametersResponse,
     ListParametersRequest, ListParametersResponse, SetParametersRequest, SetParametersResponse,
 };
+use toddler_kit::Kit;
 use toddler_kit::args::RosArgs;
 use toddler_kit::context::{ContextConfig, DiscoveryRange};
 use toddler_kit::shutdown::Shutdown;
-use toddler_kit::Kit;
 
 const DEMO: &str = env!("CARGO_BIN_EXE_kit_demo");
 
@@ -46,38 +46,92 @@ fn parameters_are_listed_read_and_described_but_not_set() {
     let d = domain(5);
     let _node = Proc::spawn(
         DEMO,
-        &["--ros-args", "-r", "__ns:=/ptest", "-p", "seed:=7", "-p", "label:=walk", "-p", "linger_ms:=30000"],
+        &[
+            "--ros-args",
+            "-r",
+            "__ns:=/ptest",
+            "-p",
+            "seed:=7",
+            "-p",
+            "label:=walk",
+            "-p",
+            "linger_ms:=30000",
+        ],
         &d,
     );
-    let cfg = ContextConfig { domain_id: d.parse().unwrap(), range: DiscoveryRange::Localhost };
-    let mut kit = Kit::new("param_client", vec![], RosArgs::parse(Vec::<String>::new()).unwrap(), cfg, Shutdown::manual()).unwrap();
+    let cfg = ContextConfig {
+        domain_id: d.parse().unwrap(),
+        range: DiscoveryRange::Localhost,
+    };
+    let mut kit = Kit::new(
+        "param_client",
+        vec![],
+        RosArgs::parse(Vec::<String>::new()).unwrap(),
+        cfg,
+        Shutdown::manual(),
+    )
+    .unwrap();
 
-    let list: ListParametersResponse =
-        call(&mut kit, "/ptest/kit_demo/list_parameters", "rcl_interfaces/srv/ListParameters", ListParametersRequest { prefixes: vec![], depth: 0 });
+    let list: ListParametersResponse = call(
+        &mut kit,
+        "/ptest/kit_demo/list_parameters",
+        "rcl_interfaces/srv/ListParameters",
+        ListParametersRequest {
+            prefixes: vec![],
+            depth: 0,
+        },
+    );
     for name in ["seed", "rate", "label", "linger_ms", "use_sim_time"] {
-        assert!(list.result.names.iter().any(|n| n == name), "{name} missing from {:?}", list.result.names);
+        assert!(
+            list.result.names.iter().any(|n| n == name),
+            "{name} missing from {:?}",
+            list.result.names
+        );
     }
 
     let got: GetParametersResponse = call(
         &mut kit,
         "/ptest/kit_demo/get_parameters",
         "rcl_interfaces/srv/GetParameters",
-        GetParametersRequest { names: vec!["seed".into(), "label".into(), "rate".into(), "nope".into()] },
+        GetParametersRequest {
+            names: vec!["seed".into(), "label".into(), "rate".into(), "nope".into()],
+        },
     );
-    assert_eq!((got.values[0].ptype, got.values[0].int_value), (ParameterType::INTEGER, 7));
-    assert_eq!((got.values[1].ptype, got.values[1].string_value.as_str()), (ParameterType::STRING, "walk"));
-    assert_eq!((got.values[2].ptype, got.values[2].double_value), (ParameterType::DOUBLE, 0.5));
-    assert_eq!(got.values[3].ptype, ParameterType::NOT_SET, "an undeclared name is NOT_SET, as in rcl");
+    assert_eq!(
+        (got.values[0].ptype, got.values[0].int_value),
+        (ParameterType::INTEGER, 7)
+    );
+    assert_eq!(
+        (got.values[1].ptype, got.values[1].string_value.as_str()),
+        (ParameterType::STRING, "walk")
+    );
+    assert_eq!(
+        (got.values[2].ptype, got.values[2].double_value),
+        (ParameterType::DOUBLE, 0.5)
+    );
+    assert_eq!(
+        got.values[3].ptype,
+        ParameterType::NOT_SET,
+        "an undeclared name is NOT_SET, as in rcl"
+    );
 
     let desc: DescribeParametersResponse = call(
         &mut kit,
         "/ptest/kit_demo/describe_parameters",
         "rcl_interfaces/srv/DescribeParameters",
-        DescribeParametersRequest { names: vec!["rate".into()] },
+        DescribeParametersRequest {
+            names: vec!["rate".into()],
+        },
     );
     let rate = &desc.values[0];
     assert!(rate.read_only && rate.description.contains("rate"));
-    assert_eq!((rate.floating_point_range[0].from_value, rate.floating_point_range[0].to_value), (0.0, 1.0));
+    assert_eq!(
+        (
+            rate.floating_point_range[0].from_value,
+            rate.floating_point_range[0].to_value
+        ),
+        (0.0, 1.0)
+    );
 
     let set: SetParametersResponse = call(
         &mut kit,

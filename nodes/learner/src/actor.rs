@@ -33,7 +33,10 @@ pub struct Actor {
 
 impl Actor {
     pub fn new(cfg: &ActorConfig) -> Self {
-        Self { sigma_feedback: cfg.sigma_feedback, sigma_posture: cfg.sigma_posture }
+        Self {
+            sigma_feedback: cfg.sigma_feedback,
+            sigma_posture: cfg.sigma_posture,
+        }
     }
 
     /// Eq. A1–A3 (= Eq. 13–14): the mean Ū_k = θ_(k mod 6) X_k for the twelve
@@ -49,7 +52,12 @@ impl Actor {
 
     /// Eq. 16, U ~ π(U | X) = N(θX, σ²) per component: the feedback terms, drawn every
     /// control step (left leg's six, then the right leg's).
-    pub fn sample_feedback<R: Rng + ?Sized>(&self, theta: &Theta, x: &[f64; N_NEURONS], rng: &mut R) -> [f64; N_NEURONS] {
+    pub fn sample_feedback<R: Rng + ?Sized>(
+        &self,
+        theta: &Theta,
+        x: &[f64; N_NEURONS],
+        rng: &mut R,
+    ) -> [f64; N_NEURONS] {
         let mean = Self::mean_feedback(theta, x);
         std::array::from_fn(|k| {
             let n: f64 = StandardNormal.sample(rng);
@@ -70,7 +78,9 @@ impl Actor {
     /// Σ_k −(U_k − θX_k)² / (2σ²) − ln(σ √(2π)).
     pub fn log_pi_feedback(&self, theta: &Theta, x: &[f64; N_NEURONS], u: &[f64; N_NEURONS]) -> f64 {
         let mean = Self::mean_feedback(theta, x);
-        (0..N_NEURONS).map(|k| log_normal(u[k], mean[k], self.sigma_feedback[k % 6])).sum()
+        (0..N_NEURONS)
+            .map(|k| log_normal(u[k], mean[k], self.sigma_feedback[k % 6]))
+            .sum()
     }
 
     /// log π of the episode's posture terms.
@@ -81,7 +91,13 @@ impl Actor {
 
     /// Adds ∇θ log π of one step's feedback terms to `acc`:
     /// ∂/∂θ_j = Σ_(legs) (U − θ_j X) X / σ_j² (SPEC 3).
-    pub fn add_grad_log_pi_feedback(&self, theta: &Theta, x: &[f64; N_NEURONS], u: &[f64; N_NEURONS], acc: &mut [f64; N_POLICY]) {
+    pub fn add_grad_log_pi_feedback(
+        &self,
+        theta: &Theta,
+        x: &[f64; N_NEURONS],
+        u: &[f64; N_NEURONS],
+        acc: &mut [f64; N_POLICY],
+    ) {
         for k in 0..N_NEURONS {
             let j = k % 6;
             let s = self.sigma_feedback[j];

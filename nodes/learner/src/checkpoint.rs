@@ -42,7 +42,9 @@ pub enum CheckpointError {
     Corrupt { path: PathBuf, problem: String },
     #[error("checkpoint {path} has format version {found}, this learner reads version {expected}")]
     Version { path: PathBuf, found: u32, expected: u32 },
-    #[error("checkpoint {path} was written with a different configuration ({differences}); use a new run directory or the same parameters")]
+    #[error(
+        "checkpoint {path} was written with a different configuration ({differences}); use a new run directory or the same parameters"
+    )]
     ConfigMismatch { path: PathBuf, differences: String },
     #[error("{0}")]
     Config(String),
@@ -59,7 +61,11 @@ fn hex_sha256(bytes: &[u8]) -> String {
 pub(crate) fn save(state: &LearnerState, run_dir: &Path) -> io::Result<()> {
     fs::create_dir_all(run_dir)?;
     let body = serde_json::to_vec(state).map_err(io::Error::other)?;
-    let header = Header { format: FORMAT.into(), version: VERSION, sha256: hex_sha256(&body) };
+    let header = Header {
+        format: FORMAT.into(),
+        version: VERSION,
+        sha256: hex_sha256(&body),
+    };
     let target = path(run_dir);
     let tmp = run_dir.join(format!("{FILE_NAME}.tmp"));
     {
@@ -80,7 +86,10 @@ pub(crate) fn load(run_dir: &Path, cfg: &LearnerConfig) -> Result<Option<Learner
         Err(e) if e.kind() == io::ErrorKind::NotFound => return Ok(None),
         Err(source) => return Err(CheckpointError::Io { path, source }),
     };
-    let corrupt = |problem: String| CheckpointError::Corrupt { path: path.clone(), problem };
+    let corrupt = |problem: String| CheckpointError::Corrupt {
+        path: path.clone(),
+        problem,
+    };
     let Some(nl) = bytes.iter().position(|&b| b == b'\n') else {
         return Err(corrupt("no header line (empty or truncated file)".into()));
     };
@@ -91,7 +100,11 @@ pub(crate) fn load(run_dir: &Path, cfg: &LearnerConfig) -> Result<Option<Learner
         return Err(corrupt(format!("format is {:?}, expected {FORMAT:?}", header.format)));
     }
     if header.version != VERSION {
-        return Err(CheckpointError::Version { path, found: header.version, expected: VERSION });
+        return Err(CheckpointError::Version {
+            path,
+            found: header.version,
+            expected: VERSION,
+        });
     }
     let actual = hex_sha256(body);
     if actual != header.sha256 {
@@ -100,13 +113,17 @@ pub(crate) fn load(run_dir: &Path, cfg: &LearnerConfig) -> Result<Option<Learner
             header.sha256
         )));
     }
-    let state: LearnerState = serde_json::from_slice(body).map_err(|e| corrupt(format!("state does not parse: {e}")))?;
+    let state: LearnerState =
+        serde_json::from_slice(body).map_err(|e| corrupt(format!("state does not parse: {e}")))?;
     if &state.cfg != cfg {
         let a = serde_json::to_value(&state.cfg).expect("config serialises");
         let b = serde_json::to_value(cfg).expect("config serialises");
         let mut differences = Vec::new();
         diff("", &a, &b, &mut differences);
-        return Err(CheckpointError::ConfigMismatch { path, differences: differences.join("; ") });
+        return Err(CheckpointError::ConfigMismatch {
+            path,
+            differences: differences.join("; "),
+        });
     }
     Ok(Some(state))
 }

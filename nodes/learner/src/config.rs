@@ -150,7 +150,12 @@ pub struct RollConfig {
 
 impl Default for RollConfig {
     fn default() -> Self {
-        Self { mode: RollMode::Sway, hip_gain: -0.25, ankle_gain: 0.25, sensitivity: 28.0 }
+        Self {
+            mode: RollMode::Sway,
+            hip_gain: -0.25,
+            ankle_gain: 0.25,
+            sensitivity: 28.0,
+        }
     }
 }
 
@@ -346,7 +351,12 @@ impl LearnerConfig {
         c.cpg.knee = KneeChannel::PaperSum;
         // The paper gives no roll gain; the printed sign (+ on the left) at the
         // measured magnitude.
-        c.cpg.roll = RollConfig { mode: RollMode::Mirror, hip_gain: 0.25, ankle_gain: 0.25, sensitivity: 28.0 };
+        c.cpg.roll = RollConfig {
+            mode: RollMode::Mirror,
+            hip_gain: 0.25,
+            ankle_gain: 0.25,
+            sensitivity: 28.0,
+        };
         c.learning.step = StepRule::Alpha { alpha: 0.01 };
         c.learning.gar_window = None;
         c.learning.ar_horizon = ArHorizon::Lasted;
@@ -377,7 +387,11 @@ impl LearnerConfig {
             return err("hopf.a, hopf.m, hopf.omega_down_hz and motorneuron_rate must be > 0".into());
         }
         let a = &self.actor;
-        if a.sigma_feedback.iter().chain(&a.sigma_posture).any(|s| s.is_nan() || *s < 0.0) {
+        if a.sigma_feedback
+            .iter()
+            .chain(&a.sigma_posture)
+            .any(|s| s.is_nan() || *s < 0.0)
+        {
             return err("exploration σ must be ≥ 0".into());
         }
         let l = &self.learning;

@@ -45,7 +45,10 @@ impl Cpg {
     /// Episode start: the cells on their limit cycle, the motorneurons at rest (y = 0,
     /// so every pitch offset starts at 0 and the robot leaves StandInit smoothly).
     pub fn start_state(&self) -> CpgState {
-        CpgState { hopf: self.hopf.start_state(), y: [0.0; N_NEURONS] }
+        CpgState {
+            hopf: self.hopf.start_state(),
+            y: [0.0; N_NEURONS],
+        }
     }
 
     /// Integrates one control period with the actor's outputs `u` held (fixed step:

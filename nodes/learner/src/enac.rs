@@ -145,7 +145,9 @@ impl Enac {
     /// baseline: (g − ψ r̄/M) / M, policy entries only. For comparisons.
     pub fn vanilla_gradient(&self) -> Vec<f64> {
         let m = self.m.max(f64::MIN_POSITIVE);
-        (0..self.n_params).map(|i| (self.g[i] - self.eligibility[i] * self.r_sum / m) / m).collect()
+        (0..self.n_params)
+            .map(|i| (self.g[i] - self.eligibility[i] * self.r_sum / m) / m)
+            .collect()
     }
 }
 

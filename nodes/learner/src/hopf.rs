@@ -65,7 +65,10 @@ impl Hopf {
     /// anti-phase, so an episode starts walking at once instead of after a transient.
     pub fn start_state(&self) -> HopfState {
         let r = self.m.sqrt();
-        HopfState { z: [r, -r, -r, r], s: [0.0; 4] }
+        HopfState {
+            z: [r, -r, -r, r],
+            s: [0.0; 4],
+        }
     }
 
     /// Eq. 3: ω_i = 2π (ω_up / (1 + e^(−100 s_i)) + ω_down / (1 + e^(100 s_i)))
@@ -81,7 +84,10 @@ impl Hopf {
     /// (the standard Hopf bracket; the PDF's "+ s²" is an extraction error, SPEC 2.1).
     #[inline]
     fn derivative(&self, x: &HopfState) -> HopfState {
-        let mut d = HopfState { z: [0.0; 4], s: [0.0; 4] };
+        let mut d = HopfState {
+            z: [0.0; 4],
+            s: [0.0; 4],
+        };
         for i in 0..4 {
             let (z, s) = (x.z[i], x.s[i]);
             let radial = self.a * (self.m - z * z - s * s);

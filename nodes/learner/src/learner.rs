@@ -20,8 +20,18 @@ use crate::update_rule::{Finish, Gate, UpdateRule};
 
 /// NAOqi leg joint names, the order of [`Command::positions`].
 pub const JOINT_NAMES: [&str; 12] = [
-    "LHipYawPitch", "LHipRoll", "LHipPitch", "LKneePitch", "LAnklePitch", "LAnkleRoll",
-    "RHipYawPitch", "RHipRoll", "RHipPitch", "RKneePitch", "RAnklePitch", "RAnkleRoll",
+    "LHipYawPitch",
+    "LHipRoll",
+    "LHipPitch",
+    "LKneePitch",
+    "LAnklePitch",
+    "LAnkleRoll",
+    "RHipYawPitch",
+    "RHipRoll",
+    "RHipPitch",
+    "RKneePitch",
+    "RAnklePitch",
+    "RAnkleRoll",
 ];
 
 /// Absolute joint position targets (rad) = StandInit + CPG offsets.
@@ -172,7 +182,11 @@ impl Learner {
     }
 
     fn from_state(state: LearnerState) -> Self {
-        Self { cpg: Cpg::new(&state.cfg.cpg), actor: Actor::new(&state.cfg.actor), state }
+        Self {
+            cpg: Cpg::new(&state.cfg.cpg),
+            actor: Actor::new(&state.cfg.actor),
+            state,
+        }
     }
 
     /// Starts episode `episode`: resets the CPG to its start state and draws the
@@ -211,7 +225,12 @@ impl Learner {
                 ep.step += 1;
                 (u, ep.u_posture, ep.index, ep.step - 1)
             }
-            None => (Actor::mean_feedback(&st.theta, &x), Actor::mean_posture(&st.theta), 0, 0),
+            None => (
+                Actor::mean_feedback(&st.theta, &x),
+                Actor::mean_posture(&st.theta),
+                0,
+                0,
+            ),
         };
         self.cpg.advance(&mut st.cpg, &u);
         let tau = Cpg::tau(&st.cpg);
@@ -241,7 +260,13 @@ impl Learner {
             u_posture,
             offsets,
         };
-        (Command { names: &JOINT_NAMES, positions }, snapshot)
+        (
+            Command {
+                names: &JOINT_NAMES,
+                positions,
+            },
+            snapshot,
+        )
     }
 
     /// The immediate reward r of the latest step (Eq. 30); ignored outside an episode.
@@ -308,7 +333,8 @@ impl Learner {
             ReturnKind::Sum => ep.ret,
             ReturnKind::Mean => d.ar,
         };
-        st.enac.add_episode(&ep.phi, &[lc.terminal_basis_scale * ep.last_hip_pitch], ret);
+        st.enac
+            .add_episode(&ep.phi, &[lc.terminal_basis_scale * ep.last_hip_pitch], ret);
         let j = st.rule.judge(lc, d.ar, st.enac.episodes());
         d.ar = j.ar;
         d.gar = j.gar;
@@ -319,7 +345,10 @@ impl Learner {
             Gate::Failed => Reason::ArNotAboveGar,
         };
         if j.gate != Gate::Evaluating {
-            let ng = st.enac.solve(Ridge { diag: lc.ridge_diag, identity: lc.ridge_identity });
+            let ng = st.enac.solve(Ridge {
+                diag: lc.ridge_diag,
+                identity: lc.ridge_identity,
+            });
             d.w.copy_from_slice(&ng.w);
             d.fisher_rank = ng.fisher_rank;
             d.fisher_condition = ng.fisher_condition;

@@ -35,7 +35,10 @@ fn main() -> ExitCode {
         tracing::info!("run directory {}, seed {}", cfg.run_dir.display(), cfg.seed);
         let (mut node, republish) = LearnerNode::start(cfg).map_err(KitError::Other)?;
         if let Some(d) = node.last_decided() {
-            tracing::info!("resumed after episode {d} ({} updates so far)", republish.as_ref().map_or(0, |p| p.updates));
+            tracing::info!(
+                "resumed after episode {d} ({} updates so far)",
+                republish.as_ref().map_or(0, |p| p.updates)
+            );
         }
 
         let commands: Publisher<JointState> = kit.publisher("joint_commands", qos::command())?;

@@ -13,8 +13,18 @@ pub const N_NEURONS: usize = 12;
 /// by its flexor cell. (The paper fixes V ∈ {−1, +1} without listing it; +1 from the
 /// cell of the same name and leg is the reading under which SPEC 10.1's gait steps.)
 pub const DRIVER: [usize; N_NEURONS] = [
-    LEFT_EXTENSOR, LEFT_FLEXOR, LEFT_EXTENSOR, LEFT_FLEXOR, LEFT_EXTENSOR, LEFT_FLEXOR,
-    RIGHT_EXTENSOR, RIGHT_FLEXOR, RIGHT_EXTENSOR, RIGHT_FLEXOR, RIGHT_EXTENSOR, RIGHT_FLEXOR,
+    LEFT_EXTENSOR,
+    LEFT_FLEXOR,
+    LEFT_EXTENSOR,
+    LEFT_FLEXOR,
+    LEFT_EXTENSOR,
+    LEFT_FLEXOR,
+    RIGHT_EXTENSOR,
+    RIGHT_FLEXOR,
+    RIGHT_EXTENSOR,
+    RIGHT_FLEXOR,
+    RIGHT_EXTENSOR,
+    RIGHT_FLEXOR,
 ];
 
 /// Eq. 7–8: I_k = Σ_j V_kj z_j + Σ W_k X_k, where the actor's output U_k = W_k X_k
@@ -40,7 +50,9 @@ pub struct Motorneurons {
 impl Motorneurons {
     /// `rate` = 1/ς in s⁻¹ (see `CpgConfig::motorneuron_rate`), `dt` the step.
     pub fn new(rate: f64, dt: f64) -> Self {
-        Self { decay: (-rate * dt).exp() }
+        Self {
+            decay: (-rate * dt).exp(),
+        }
     }
 
     /// Eq. 5–6: ς dy/dt = −y + I, solved exactly over one step with I held at its

@@ -100,7 +100,10 @@ fn unhex(s: &str) -> Option<Vec<u8>> {
     if !s.len().is_multiple_of(2) {
         return None;
     }
-    (0..s.len()).step_by(2).map(|i| u8::from_str_radix(s.get(i..i + 2)?, 16).ok()).collect()
+    (0..s.len())
+        .step_by(2)
+        .map(|i| u8::from_str_radix(s.get(i..i + 2)?, 16).ok())
+        .collect()
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -129,7 +132,16 @@ struct Stream {
 
 impl Stream {
     fn new(episode: u32, mode: Mode, start_ns: u64) -> Self {
-        Stream { episode, mode, start_ns, answered: 0, last_key: None, dup: [false; 3], limit: None, warned: false }
+        Stream {
+            episode,
+            mode,
+            start_ns,
+            answered: 0,
+            last_key: None,
+            dup: [false; 3],
+            limit: None,
+            warned: false,
+        }
     }
 }
 
@@ -190,7 +202,10 @@ impl LearnerNode {
                 if policy.episode != a.last_decided {
                     return Err(bad("policy of another episode"));
                 }
-                Some(Decided { episode: a.last_decided, policy })
+                Some(Decided {
+                    episode: a.last_decided,
+                    policy,
+                })
             }
         };
         let republish = decided.as_ref().map(|d| d.policy.clone());
@@ -256,7 +271,10 @@ impl LearnerNode {
 
     fn repeat(&mut self, key: u64) -> Option<Answer> {
         self.stats.repeated += 1;
-        self.responder.handle(key, || unreachable!("only the cached key is repeated")).answer().cloned()
+        self.responder
+            .handle(key, || unreachable!("only the cached key is repeated"))
+            .answer()
+            .cloned()
     }
 
     /// One joined sample of stamp `key` (ns).
@@ -276,7 +294,11 @@ impl LearnerNode {
         }
         let refuse = |st: &mut Stream, why: String| {
             if !st.warned {
-                tracing::warn!("episode {}: sample at t = {:.3} s not answered: {why}", st.episode, key as f64 * 1e-9);
+                tracing::warn!(
+                    "episode {}: sample at t = {:.3} s not answered: {why}",
+                    st.episode,
+                    key as f64 * 1e-9
+                );
                 st.warned = true;
             }
         };
@@ -333,7 +355,12 @@ impl LearnerNode {
         }
         if !r.r.is_finite() {
             if !open.warned {
-                tracing::error!("episode {}: reward of step {} is {}; not learned from", open.episode, r.step, r.r);
+                tracing::error!(
+                    "episode {}: reward of step {} is {}; not learned from",
+                    open.episode,
+                    r.step,
+                    r.r
+                );
                 open.warned = true;
             }
             self.stats.rewards_ignored += 1;
@@ -355,13 +382,21 @@ impl LearnerNode {
         if let Some(d) = self.decided.as_ref().filter(|d| e <= d.episode) {
             self.stats.replayed_events += 1;
             if e < d.episode {
-                tracing::debug!("ignoring phase {} of episode {e}: episode {} is already decided", ev.phase, d.episode);
+                tracing::debug!(
+                    "ignoring phase {} of episode {e}: episode {} is already decided",
+                    ev.phase,
+                    d.episode
+                );
                 return Ok(None);
             }
             let policy = d.policy.clone();
             match ev.phase {
                 EpisodeEvent::PHASE_START => {
-                    if self.stream.as_ref().is_none_or(|s| s.episode != e || s.mode != Mode::Replay) {
+                    if self
+                        .stream
+                        .as_ref()
+                        .is_none_or(|s| s.episode != e || s.mode != Mode::Replay)
+                    {
                         tracing::info!(
                             "episode {e} is already decided (its update is applied once): repeating the decision; \
                              a re-run of it gets mean-policy answers and is not learned from"
@@ -418,7 +453,11 @@ impl LearnerNode {
                     open.end = Some((ev.steps, ev.header.stamp));
                     open.early.retain(|step, _| *step < ev.steps);
                     if open.next_reward > ev.steps {
-                        tracing::warn!("episode {e}: END says {} steps but {} rewards came", ev.steps, open.next_reward);
+                        tracing::warn!(
+                            "episode {e}: END says {} steps but {} rewards came",
+                            ev.steps,
+                            open.next_reward
+                        );
                     }
                 }
                 self.try_finish()
@@ -467,21 +506,38 @@ impl LearnerNode {
 
     fn try_finish(&mut self) -> Result<Option<PolicyUpdate>, String> {
         let Some(open) = &self.open else { return Ok(None) };
-        let Some((steps, end_stamp)) = open.end else { return Ok(None) };
+        let Some((steps, end_stamp)) = open.end else {
+            return Ok(None);
+        };
         if open.next_reward < steps {
             return Ok(None);
         }
-        if self.stream.as_ref().is_some_and(|s| s.episode == open.episode && s.mode == Mode::Learning && s.answered < steps) {
+        if self
+            .stream
+            .as_ref()
+            .is_some_and(|s| s.episode == open.episode && s.mode == Mode::Learning && s.answered < steps)
+        {
             return Ok(None);
         }
-        let stamp = if steps > 0 { open.last_reward_stamp.unwrap_or(end_stamp) } else { end_stamp };
+        let stamp = if steps > 0 {
+            open.last_reward_stamp.unwrap_or(end_stamp)
+        } else {
+            end_stamp
+        };
         let episode = open.episode;
         let d = self.learner.end_episode();
         let policy = policy_msg(&d, stamp);
-        let annex = Annex { last_decided: episode, policy_cdr: hex(&to_cdr(&policy)) };
-        self.learner.set_annex(serde_json::to_value(annex).expect("annex serialises"));
+        let annex = Annex {
+            last_decided: episode,
+            policy_cdr: hex(&to_cdr(&policy)),
+        };
+        self.learner
+            .set_annex(serde_json::to_value(annex).expect("annex serialises"));
         self.learner.save(&self.run_dir).map_err(|e| {
-            format!("cannot write checkpoint {}: {e}", checkpoint::path(&self.run_dir).display())
+            format!(
+                "cannot write checkpoint {}: {e}",
+                checkpoint::path(&self.run_dir).display()
+            )
         })?;
         tracing::info!(
             "episode {episode}: {} AR {:.4} GAR {} updates {} failures {}{} θ {:?}",
@@ -493,7 +549,10 @@ impl LearnerNode {
             if policy.converged { " converged" } else { "" },
             policy.theta
         );
-        self.decided = Some(Decided { episode, policy: policy.clone() });
+        self.decided = Some(Decided {
+            episode,
+            policy: policy.clone(),
+        });
         self.open = None;
         if let Some(st) = self.stream.as_mut().filter(|s| s.episode == episode) {
             // The simulator may still want the answer to the last sample.
@@ -560,7 +619,11 @@ mod tests {
     const MS10: u64 = 10_000_000;
 
     fn cfg(dir: &Path) -> NodeConfig {
-        NodeConfig { learner: LearnerConfig::default(), seed: SEED, run_dir: dir.to_path_buf() }
+        NodeConfig {
+            learner: LearnerConfig::default(),
+            seed: SEED,
+            run_dir: dir.to_path_buf(),
+        }
     }
 
     fn start(dir: &Path) -> (LearnerNode, Option<PolicyUpdate>) {
@@ -593,7 +656,12 @@ mod tests {
         let (s, c) = (input.torso_pitch / 2.0).sin_cos();
         let imu = Imu {
             header: Header::new(stamp, "torso"),
-            orientation: Quaternion { x: 0.0, y: s, z: 0.0, w: c },
+            orientation: Quaternion {
+                x: 0.0,
+                y: s,
+                z: 0.0,
+                w: c,
+            },
             ..Default::default()
         };
         let feet = FootPressure {
@@ -615,12 +683,24 @@ mod tests {
 
     fn event(phase: u8, episode: u32, steps: u32) -> EpisodeEvent {
         let stamp = Time::from_nanos(steps.saturating_sub(1) as u64 * MS10);
-        EpisodeEvent { header: Header::new(stamp, ""), episode, phase, steps, ..Default::default() }
+        EpisodeEvent {
+            header: Header::new(stamp, ""),
+            episode,
+            phase,
+            steps,
+            ..Default::default()
+        }
     }
 
     fn reward(episode: u32, step: u32) -> StepReward {
         let r = 0.5 + 0.1 * step as f64;
-        StepReward { header: Header::new(Time::from_nanos(step as u64 * MS10), ""), episode, step, r, ..Default::default() }
+        StepReward {
+            header: Header::new(Time::from_nanos(step as u64 * MS10), ""),
+            episode,
+            step,
+            r,
+            ..Default::default()
+        }
     }
 
     fn bytes(p: &PolicyUpdate) -> Vec<u8> {
@@ -629,12 +709,18 @@ mod tests {
 
     /// Runs episode `e` of `steps` steps to its decision.
     fn episode(node: &mut LearnerNode, e: u32, steps: u32) -> PolicyUpdate {
-        assert!(node.on_event(&event(EpisodeEvent::PHASE_START, e, 0)).unwrap().is_none());
+        assert!(
+            node.on_event(&event(EpisodeEvent::PHASE_START, e, 0))
+                .unwrap()
+                .is_none()
+        );
         for k in 0..steps {
             feed(node, k as u64).expect("answered");
             assert!(node.on_reward(&reward(e, k)).unwrap().is_none());
         }
-        node.on_event(&event(EpisodeEvent::PHASE_END, e, steps)).unwrap().expect("decided")
+        node.on_event(&event(EpisodeEvent::PHASE_END, e, steps))
+            .unwrap()
+            .expect("decided")
     }
 
     /// END and the last reward before the learner's join of the last sample
@@ -648,7 +734,11 @@ mod tests {
             let dir = tempfile::tempdir().unwrap();
             let (mut node, _) = start(dir.path());
             let last = {
-                assert!(node.on_event(&event(EpisodeEvent::PHASE_START, 0, 0)).unwrap().is_none());
+                assert!(
+                    node.on_event(&event(EpisodeEvent::PHASE_START, 0, 0))
+                        .unwrap()
+                        .is_none()
+                );
                 let mut last = None;
                 for k in 0..steps {
                     last = feed(&mut node, k as u64);
@@ -656,18 +746,30 @@ mod tests {
                 }
                 last.unwrap()
             };
-            let p = node.on_event(&event(EpisodeEvent::PHASE_END, 0, steps)).unwrap().expect("decided");
+            let p = node
+                .on_event(&event(EpisodeEvent::PHASE_END, 0, steps))
+                .unwrap()
+                .expect("decided");
             (last, bytes(&p))
         };
         let dir = tempfile::tempdir().unwrap();
         let (mut node, _) = start(dir.path());
-        assert!(node.on_event(&event(EpisodeEvent::PHASE_START, 0, 0)).unwrap().is_none());
+        assert!(
+            node.on_event(&event(EpisodeEvent::PHASE_START, 0, 0))
+                .unwrap()
+                .is_none()
+        );
         for k in 0..steps - 1 {
             feed(&mut node, k as u64).expect("answered");
             assert!(node.on_reward(&reward(0, k)).unwrap().is_none());
         }
         assert!(node.on_reward(&reward(0, steps - 1)).unwrap().is_none());
-        assert!(node.on_event(&event(EpisodeEvent::PHASE_END, 0, steps)).unwrap().is_none(), "decided before the last answer");
+        assert!(
+            node.on_event(&event(EpisodeEvent::PHASE_END, 0, steps))
+                .unwrap()
+                .is_none(),
+            "decided before the last answer"
+        );
         assert!(node.poll_decision().unwrap().is_none());
         let last = feed(&mut node, (steps - 1) as u64).expect("last sample answered");
         assert_eq!(last, in_order.0, "last answer as in order (exploring, same RNG draw)");
@@ -686,7 +788,10 @@ mod tests {
         let a0 = feed(&mut node, 0).expect("answered after START (the sim's re-send)");
         assert_eq!(a0.0.header.stamp, Time::from_nanos(0));
         assert_eq!(a0.0.name, JOINT_NAMES.map(String::from).to_vec());
-        assert_eq!((a0.1.episode, a0.1.step, a0.1.header.stamp), (0, 0, Time::from_nanos(0)));
+        assert_eq!(
+            (a0.1.episode, a0.1.step, a0.1.header.stamp),
+            (0, 0, Time::from_nanos(0))
+        );
         // One duplicate topic is not a re-send yet; the full set is, answered from cache.
         let (js, imu, feet, _) = sample(0);
         assert!(node.on_sensor(Sensor::Joints(js)).is_none());
@@ -739,10 +844,17 @@ mod tests {
         for r in [reward(0, 2), reward(0, 0), reward(0, 0), reward(7, 1), reward(0, 2)] {
             assert!(node.on_reward(&r).unwrap().is_none());
         }
-        assert!(node.on_event(&event(EpisodeEvent::PHASE_END, 0, 3)).unwrap().is_none(), "reward of step 1 missing");
+        assert!(
+            node.on_event(&event(EpisodeEvent::PHASE_END, 0, 3)).unwrap().is_none(),
+            "reward of step 1 missing"
+        );
         assert!(!checkpoint::path(dir.path()).exists());
         let p = node.on_reward(&reward(0, 1)).unwrap().expect("decided");
-        assert_eq!((p.episode, p.header.stamp), (0, Time::from_nanos(2 * MS10)), "stamp of the last sample");
+        assert_eq!(
+            (p.episode, p.header.stamp),
+            (0, Time::from_nanos(2 * MS10)),
+            "stamp of the last sample"
+        );
         assert_eq!(p.reason, "too_few_episodes");
         assert!(!p.accepted);
         assert!((p.ar - (0.5 + 0.6 + 0.7) / 3.0).abs() < 1e-12, "{}", p.ar);
@@ -772,9 +884,15 @@ mod tests {
         for (phase, e, steps) in [(EpisodeEvent::PHASE_START, 0, 0), (EpisodeEvent::PHASE_END, 0, 4)] {
             assert!(node.on_event(&event(phase, e, steps)).unwrap().is_none());
         }
-        let again = node.on_event(&event(EpisodeEvent::PHASE_START, 1, 0)).unwrap().expect("decision repeated");
+        let again = node
+            .on_event(&event(EpisodeEvent::PHASE_START, 1, 0))
+            .unwrap()
+            .expect("decision repeated");
         assert_eq!(bytes(&again), bytes(&p1));
-        let again = node.on_event(&event(EpisodeEvent::PHASE_END, 1, 5)).unwrap().expect("decision repeated");
+        let again = node
+            .on_event(&event(EpisodeEvent::PHASE_END, 1, 5))
+            .unwrap()
+            .expect("decision repeated");
         assert_eq!(bytes(&again), bytes(&p1));
         assert!(node.on_reward(&reward(1, 0)).unwrap().is_none());
         assert_eq!(fs_read(dir.path()), file, "checkpoint untouched");
@@ -794,7 +912,10 @@ mod tests {
         let p = episode(&mut node, 0, 3);
         let file = fs_read(dir.path());
         // The supervisor retries episode 0 (it missed the decision).
-        let again = node.on_event(&event(EpisodeEvent::PHASE_START, 0, 0)).unwrap().expect("decision repeated");
+        let again = node
+            .on_event(&event(EpisodeEvent::PHASE_START, 0, 0))
+            .unwrap()
+            .expect("decision repeated");
         assert_eq!(bytes(&again), bytes(&p));
         let a = feed(&mut node, 0).expect("the re-run can step");
         assert_eq!((a.1.episode, a.1.step), (0, 0));
@@ -812,9 +933,16 @@ mod tests {
         node.on_event(&event(EpisodeEvent::PHASE_START, 0, 0)).unwrap();
         feed(&mut node, 0).unwrap();
         node.on_reward(&reward(0, 0)).unwrap();
-        assert!(node.on_event(&event(EpisodeEvent::PHASE_ABORT, 0, 0)).unwrap().is_none());
+        assert!(
+            node.on_event(&event(EpisodeEvent::PHASE_ABORT, 0, 0))
+                .unwrap()
+                .is_none()
+        );
         assert!(feed(&mut node, 1).is_none());
-        assert!(node.on_event(&event(EpisodeEvent::PHASE_END, 0, 1)).unwrap().is_none(), "END after ABORT: ignored");
+        assert!(
+            node.on_event(&event(EpisodeEvent::PHASE_END, 0, 1)).unwrap().is_none(),
+            "END after ABORT: ignored"
+        );
         assert!(!checkpoint::path(dir.path()).exists());
         // The retry, same index, from step 0.
         let p = episode(&mut node, 0, 2);
@@ -830,7 +958,11 @@ mod tests {
         let a = feed(&mut node, 0).unwrap();
         let mut reference = Learner::new(LearnerConfig::default(), SEED).unwrap();
         reference.begin_episode(0);
-        assert_eq!(a.0.position, reference.on_sensors(&sample(0).3).0.positions.to_vec(), "one begin_episode");
+        assert_eq!(
+            a.0.position,
+            reference.on_sensors(&sample(0).3).0.positions.to_vec(),
+            "one begin_episode"
+        );
         node.on_event(&event(EpisodeEvent::PHASE_START, 1, 0)).unwrap();
         assert!(node.on_reward(&reward(0, 0)).unwrap().is_none());
         assert!(feed(&mut node, 0).is_some(), "episode 1 from its step 0");
@@ -845,9 +977,17 @@ mod tests {
         let (mut node, _) = start(dir.path());
         episode(&mut node, 0, 2);
         let path = checkpoint::path(dir.path()).display().to_string();
-        let e = LearnerNode::start(NodeConfig { seed: SEED + 1, ..cfg(dir.path()) }).err().unwrap();
+        let e = LearnerNode::start(NodeConfig {
+            seed: SEED + 1,
+            ..cfg(dir.path())
+        })
+        .err()
+        .unwrap();
         assert!(e.contains(&path) && e.contains("seed"), "{e}");
-        let other = NodeConfig { learner: LearnerConfig::paper(), ..cfg(dir.path()) };
+        let other = NodeConfig {
+            learner: LearnerConfig::paper(),
+            ..cfg(dir.path())
+        };
         let e = LearnerNode::start(other).err().unwrap();
         assert!(e.contains(&path) && e.contains("different configuration"), "{e}");
         std::fs::write(checkpoint::path(dir.path()), b"{}\n{}").unwrap();

@@ -175,7 +175,10 @@ fn per_term<const N: usize>(p: &Params, name: &str) -> Result<[f64; N], KitError
     match p.double_array(name) {
         [v] => Ok([*v; N]),
         v if v.len() == N => Ok(v.try_into().expect("length checked")),
-        v => Err(param_err(name, format!("{} values given, expected {N} (or 1 for all)", v.len()))),
+        v => Err(param_err(
+            name,
+            format!("{} values given, expected {N} (or 1 for all)", v.len()),
+        )),
     }
 }
 
@@ -185,11 +188,22 @@ pub fn node_config(p: &Params) -> Result<NodeConfig, KitError> {
     let mut c = match p.string("preset") {
         "stepping" => LearnerConfig::default(),
         "paper" => LearnerConfig::paper(),
-        other => return Err(param_err("preset", format!("{other:?} is not a preset (allowed: stepping, paper)"))),
+        other => {
+            return Err(param_err(
+                "preset",
+                format!("{other:?} is not a preset (allowed: stepping, paper)"),
+            ));
+        }
     };
     let theta = p.double_array("theta_init");
     c.actor.initial_theta = theta.try_into().map_err(|_| {
-        param_err("theta_init", format!("{} values given, expected {N_THETA} ([θ1..θ6, θp1, θp2, θ9])", theta.len()))
+        param_err(
+            "theta_init",
+            format!(
+                "{} values given, expected {N_THETA} ([θ1..θ6, θp1, θp2, θ9])",
+                theta.len()
+            ),
+        )
     })?;
     c.actor.sigma_feedback = per_term::<6>(p, "sigma_feedback")?;
     c.actor.sigma_posture = per_term::<2>(p, "sigma_posture")?;
@@ -219,13 +233,23 @@ pub fn node_config(p: &Params) -> Result<NodeConfig, KitError> {
     l.return_kind = match p.string("return_mode") {
         "sum" => ReturnKind::Sum,
         "mean" => ReturnKind::Mean,
-        other => return Err(param_err("return_mode", format!("{other:?} is not a return mode (allowed: sum, mean)"))),
+        other => {
+            return Err(param_err(
+                "return_mode",
+                format!("{other:?} is not a return mode (allowed: sum, mean)"),
+            ));
+        }
     };
     l.ar_horizon = match p.string("ar_horizon") {
         "" => l.ar_horizon,
         "planned" => ArHorizon::Planned,
         "lasted" => ArHorizon::Lasted,
-        other => return Err(param_err("ar_horizon", format!("{other:?} is not an AR horizon (allowed: planned, lasted)"))),
+        other => {
+            return Err(param_err(
+                "ar_horizon",
+                format!("{other:?} is not an AR horizon (allowed: planned, lasted)"),
+            ));
+        }
     };
     l.gamma = p.double("gamma");
     match p.integer("gar_window") {
@@ -251,7 +275,11 @@ pub fn node_config(p: &Params) -> Result<NodeConfig, KitError> {
         "" => PathBuf::from("bags").join(format!("seed{seed}")),
         dir => PathBuf::from(dir),
     };
-    Ok(NodeConfig { learner: c, seed, run_dir })
+    Ok(NodeConfig {
+        learner: c,
+        seed,
+        run_dir,
+    })
 }
 
 #[cfg(test)]
@@ -326,10 +354,20 @@ mod tests {
         assert_eq!((p.hopf.omega_down_hz, p.output_strength), (1.0, 0.25));
         assert_eq!(p.knee, KneeChannel::SwingHalf { gain: 0.6 });
 
-        let c = config(&["preset:=paper", "step_rule:=normalised", "step_epsilon:=0.3", "gar_window:=7"]).unwrap();
+        let c = config(&[
+            "preset:=paper",
+            "step_rule:=normalised",
+            "step_epsilon:=0.3",
+            "gar_window:=7",
+        ])
+        .unwrap();
         assert_eq!(c.learner.learning.step, StepRule::Normalised { epsilon: 0.3 });
         assert_eq!(c.learner.learning.gar_window, Some(7));
-        assert_eq!(c.learner.cpg.knee, KneeChannel::PaperSum, "knee_gain does not touch the paper's knee");
+        assert_eq!(
+            c.learner.cpg.knee,
+            KneeChannel::PaperSum,
+            "knee_gain does not touch the paper's knee"
+        );
         let c = config(&["preset:=paper", "step_alpha:=0.02"]).unwrap();
         assert_eq!(c.learner.learning.step, StepRule::Alpha { alpha: 0.02 });
     }

@@ -25,12 +25,18 @@ pub fn roll_offsets(cfg: &RollConfig, stand: &StandPosture, s: &SensorInput) -> 
         RollMode::Mirror => {
             let hip = cfg.hip_gain * d_hip;
             let ankle = cfg.ankle_gain * diff(stand.ankle_pitch, s.ankle_pitch);
-            RollOffsets { hip: [hip, -hip], ankle: [ankle, -ankle] }
+            RollOffsets {
+                hip: [hip, -hip],
+                ankle: [ankle, -ankle],
+            }
         }
         RollMode::Sway => {
             let hip = cfg.hip_gain * d_hip;
             let ankle = cfg.ankle_gain * d_hip;
-            RollOffsets { hip: [hip, hip], ankle: [ankle, ankle] }
+            RollOffsets {
+                hip: [hip, hip],
+                ankle: [ankle, ankle],
+            }
         }
     }
 }

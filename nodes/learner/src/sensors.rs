@@ -23,16 +23,24 @@ pub fn torso_pitch(q: &Quaternion) -> f64 {
 }
 
 fn position(js: &JointState, name: &str) -> Result<f64, String> {
-    let i = js.name.iter().position(|n| n == name).ok_or_else(|| format!("joint_states has no joint {name:?}"))?;
-    js.position
-        .get(i)
-        .copied()
-        .ok_or_else(|| format!("joint_states names {} joints but has {} positions", js.name.len(), js.position.len()))
+    let i = js
+        .name
+        .iter()
+        .position(|n| n == name)
+        .ok_or_else(|| format!("joint_states has no joint {name:?}"))?;
+    js.position.get(i).copied().ok_or_else(|| {
+        format!(
+            "joint_states names {} joints but has {} positions",
+            js.name.len(),
+            js.position.len()
+        )
+    })
 }
 
 /// The learner's view of one joined sample. An error names what is missing.
 pub fn sensor_input(js: &JointState, imu: &Imu, feet: &FootPressure) -> Result<SensorInput, String> {
-    let pair = |names: [&str; 2]| -> Result<[f64; 2], String> { Ok([position(js, names[0])?, position(js, names[1])?]) };
+    let pair =
+        |names: [&str; 2]| -> Result<[f64; 2], String> { Ok([position(js, names[0])?, position(js, names[1])?]) };
     Ok(SensorInput {
         hip_pitch: pair(HIP_PITCH)?,
         knee_pitch: pair(KNEE_PITCH)?,
@@ -49,7 +57,12 @@ mod tests {
     /// Rotation by `angle` about the unit `axis`.
     fn quat(axis: [f64; 3], angle: f64) -> Quaternion {
         let (s, c) = (angle / 2.0).sin_cos();
-        Quaternion { x: axis[0] * s, y: axis[1] * s, z: axis[2] * s, w: c }
+        Quaternion {
+            x: axis[0] * s,
+            y: axis[1] * s,
+            z: axis[2] * s,
+            w: c,
+        }
     }
 
     /// Hamilton product a·b (rotate by b, then by a).
@@ -64,7 +77,11 @@ mod tests {
 
     /// The torso's z axis in the world for orientation q.
     fn z_axis(q: &Quaternion) -> [f64; 3] {
-        [2.0 * (q.x * q.z + q.w * q.y), 2.0 * (q.y * q.z - q.w * q.x), 1.0 - 2.0 * (q.x * q.x + q.y * q.y)]
+        [
+            2.0 * (q.x * q.z + q.w * q.y),
+            2.0 * (q.y * q.z - q.w * q.x),
+            1.0 - 2.0 * (q.x * q.x + q.y * q.y),
+        ]
     }
 
     #[test]
@@ -82,7 +99,12 @@ mod tests {
         // torso's own y axis: still a forward lean of 0.15.
         let q = mul(&quat([0.0, 0.0, 1.0], 1.0), &quat([0.0, 1.0, 0.0], 0.15));
         assert!((torso_pitch(&q) - 0.15).abs() < 1e-12);
-        let scaled = Quaternion { x: 2.0 * q.x, y: 2.0 * q.y, z: 2.0 * q.z, w: 2.0 * q.w };
+        let scaled = Quaternion {
+            x: 2.0 * q.x,
+            y: 2.0 * q.y,
+            z: 2.0 * q.z,
+            w: 2.0 * q.w,
+        };
         assert!((torso_pitch(&scaled) - 0.15).abs() < 1e-12);
         // A pure roll is no pitch.
         assert!(torso_pitch(&quat([1.0, 0.0, 0.0], 0.4)).abs() < 1e-12);
@@ -91,10 +113,32 @@ mod tests {
     fn joints() -> JointState {
         // 26 URDF joints in an order unlike the learner's.
         let names = [
-            "HeadYaw", "HeadPitch", "RHipYawPitch", "RHipRoll", "RHipPitch", "RKneePitch", "RAnklePitch",
-            "RAnkleRoll", "LHipYawPitch", "LHipRoll", "LHipPitch", "LKneePitch", "LAnklePitch", "LAnkleRoll",
-            "LShoulderPitch", "LShoulderRoll", "LElbowYaw", "LElbowRoll", "LWristYaw", "LHand", "RShoulderPitch",
-            "RShoulderRoll", "RElbowYaw", "RElbowRoll", "RWristYaw", "RHand",
+            "HeadYaw",
+            "HeadPitch",
+            "RHipYawPitch",
+            "RHipRoll",
+            "RHipPitch",
+            "RKneePitch",
+            "RAnklePitch",
+            "RAnkleRoll",
+            "LHipYawPitch",
+            "LHipRoll",
+            "LHipPitch",
+            "LKneePitch",
+            "LAnklePitch",
+            "LAnkleRoll",
+            "LShoulderPitch",
+            "LShoulderRoll",
+            "LElbowYaw",
+            "LElbowRoll",
+            "LWristYaw",
+            "LHand",
+            "RShoulderPitch",
+            "RShoulderRoll",
+            "RElbowYaw",
+            "RElbowRoll",
+            "RWristYaw",
+            "RHand",
         ];
         JointState {
             name: names.iter().map(|s| s.to_string()).collect(),
@@ -105,8 +149,15 @@ mod tests {
 
     #[test]
     fn joints_are_found_by_name_and_contacts_copied() {
-        let imu = Imu { orientation: quat([0.0, 1.0, 0.0], 0.1), ..Default::default() };
-        let feet = FootPressure { left_contact: true, right_contact: false, ..Default::default() };
+        let imu = Imu {
+            orientation: quat([0.0, 1.0, 0.0], 0.1),
+            ..Default::default()
+        };
+        let feet = FootPressure {
+            left_contact: true,
+            right_contact: false,
+            ..Default::default()
+        };
         let s = sensor_input(&joints(), &imu, &feet).unwrap();
         assert_eq!(s.hip_pitch, [1.0, 0.4]);
         assert_eq!(s.knee_pitch, [1.1, 0.5]);

@@ -88,7 +88,11 @@ impl UpdateRule {
         let gar = self.gar(cfg.gar_window);
         self.pending.push(ar);
         if self.pending.len() < cfg.episodes_per_evaluation as usize {
-            return Judgement { gate: Gate::Evaluating, ar, gar };
+            return Judgement {
+                gate: Gate::Evaluating,
+                ar,
+                gar,
+            };
         }
         let ar = self.pending.iter().sum::<f64>() / self.pending.len() as f64;
         self.pending.clear();

@@ -54,7 +54,11 @@ fn grad_log_pi_matches_central_differences() {
 
 #[test]
 fn zero_sigma_terms_are_deterministic_and_carry_no_gradient() {
-    let actor = Actor::new(&ActorConfig { sigma_feedback: [0.0; 6], sigma_posture: [0.0, 0.05], ..Default::default() });
+    let actor = Actor::new(&ActorConfig {
+        sigma_feedback: [0.0; 6],
+        sigma_posture: [0.0, 0.05],
+        ..Default::default()
+    });
     let mut rng = ChaCha8Rng::seed_from_u64(1);
     let theta = ActorConfig::default().initial_theta;
     let x = [0.5; 12];

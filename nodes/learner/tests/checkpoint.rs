@@ -23,7 +23,10 @@ fn kill_and_resume_equals_running_straight() {
     let mut robot = ToyRobot::new(1.0);
     let mut straight = Learner::new(cfg(), SEED).unwrap();
     let all = run(&mut straight, &mut robot, 0, N, STEPS);
-    assert!(all.iter().filter(|d| d.accepted).count() >= 2, "updates happen in the test run");
+    assert!(
+        all.iter().filter(|d| d.accepted).count() >= 2,
+        "updates happen in the test run"
+    );
 
     let dir = tempfile::tempdir().unwrap();
     let mut first = Learner::new(cfg(), SEED).unwrap();
@@ -66,14 +69,20 @@ fn saved() -> (tempfile::TempDir, Vec<u8>) {
     run(&mut l, &mut ToyRobot::new(1.0), 0, 3, STEPS);
     l.save(dir.path()).unwrap();
     let bytes = fs::read(path(dir.path())).unwrap();
-    assert!(!dir.path().join(format!("{FILE_NAME}.tmp")).exists(), "temporary file renamed away");
+    assert!(
+        !dir.path().join(format!("{FILE_NAME}.tmp")).exists(),
+        "temporary file renamed away"
+    );
     (dir, bytes)
 }
 
 fn resume_error(dir: &Path, cfg: &LearnerConfig) -> String {
     let e = Learner::resume(dir, cfg).err().expect("an error, not a fresh start");
     let msg = e.to_string();
-    assert!(msg.contains(&path(dir).display().to_string()), "message names the file: {msg}");
+    assert!(
+        msg.contains(&path(dir).display().to_string()),
+        "message names the file: {msg}"
+    );
     msg
 }
 
@@ -94,7 +103,10 @@ fn modified_checkpoint_is_an_error() {
     bytes[i] = if bytes[i] == b'1' { b'2' } else { b'1' };
     fs::write(path(dir.path()), &bytes).unwrap();
     let msg = resume_error(dir.path(), &cfg());
-    assert!(msg.contains("corrupt checkpoint") && msg.contains("checksum mismatch"), "{msg}");
+    assert!(
+        msg.contains("corrupt checkpoint") && msg.contains("checksum mismatch"),
+        "{msg}"
+    );
 }
 
 #[test]
@@ -107,11 +119,16 @@ fn garbage_is_not_a_checkpoint() {
 #[test]
 fn other_version_is_an_error() {
     let (dir, bytes) = saved();
-    let text = String::from_utf8(bytes).unwrap().replacen("\"version\":1", "\"version\":99", 1);
+    let text = String::from_utf8(bytes)
+        .unwrap()
+        .replacen("\"version\":1", "\"version\":99", 1);
     fs::write(path(dir.path()), text).unwrap();
     let msg = resume_error(dir.path(), &cfg());
     assert!(msg.contains("version 99"), "{msg}");
-    assert!(matches!(Learner::resume(dir.path(), &cfg()), Err(CheckpointError::Version { found: 99, .. })));
+    assert!(matches!(
+        Learner::resume(dir.path(), &cfg()),
+        Err(CheckpointError::Version { found: 99, .. })
+    ));
 }
 
 #[test]

@@ -10,8 +10,14 @@ fn presets_are_valid_and_differ_where_the_paper_is_printed_differently() {
     g.validate().unwrap();
     p.validate().unwrap();
     assert_eq!(g.substeps(), 10);
-    assert_eq!((g.cpg.directions, g.cpg.knee), (Directions::AppendixA1, KneeChannel::SwingHalf { gain: 0.5 }));
-    assert_eq!((p.cpg.directions, p.cpg.knee), (Directions::PaperA2, KneeChannel::PaperSum));
+    assert_eq!(
+        (g.cpg.directions, g.cpg.knee),
+        (Directions::AppendixA1, KneeChannel::SwingHalf { gain: 0.5 })
+    );
+    assert_eq!(
+        (p.cpg.directions, p.cpg.knee),
+        (Directions::PaperA2, KneeChannel::PaperSum)
+    );
     assert_eq!((g.cpg.roll.mode, p.cpg.roll.mode), (RollMode::Sway, RollMode::Mirror));
     assert_eq!(g.learning.step, StepRule::Normalised { epsilon: 0.5 });
     assert_eq!(p.learning.step, StepRule::Alpha { alpha: 0.01 });
@@ -32,7 +38,13 @@ fn serde_round_trip_partial_fill_and_unknown_keys() {
     .unwrap();
     assert_eq!(partial.cpg.output_strength, 0.2);
     assert_eq!(partial.cpg.knee, KneeChannel::SwingHalf { gain: 0.7 });
-    assert_eq!(partial.learning.step, StepRule::Capped { alpha: 0.001, cap: 0.02 });
+    assert_eq!(
+        partial.learning.step,
+        StepRule::Capped {
+            alpha: 0.001,
+            cap: 0.02
+        }
+    );
     assert_eq!(partial.learning.gar_window, None);
     assert_eq!(partial.cpg.hopf, g.cpg.hopf);
     assert_eq!(partial.actor, g.actor);

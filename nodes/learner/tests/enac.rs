@@ -12,7 +12,10 @@ use toddler_learner::enac::{Enac, Ridge};
 
 const SIGMA: f64 = 0.1;
 const TARGET: [f64; 2] = [1.0, -0.5];
-const RIDGE: Ridge = Ridge { diag: 1e-3, identity: 1e-9 };
+const RIDGE: Ridge = Ridge {
+    diag: 1e-3,
+    identity: 1e-9,
+};
 const EPISODES_PER_UPDATE: usize = 30;
 const UPDATES: usize = 40;
 const TOLERANCE: f64 = 0.05;
@@ -36,7 +39,9 @@ fn learn(scale: [f64; 2], method: Method) -> Vec<[f64; 2]> {
             let n: [f64; 2] = std::array::from_fn(|_| StandardNormal.sample(&mut rng));
             let u: [f64; 2] = std::array::from_fn(|k| scale[k] * theta[k] + SIGMA * n[k]);
             // ∇θ log N(u; Sθ, σ²) = S (u − Sθ) / σ².
-            let phi: Vec<f64> = (0..2).map(|k| scale[k] * (u[k] - scale[k] * theta[k]) / (SIGMA * SIGMA)).collect();
+            let phi: Vec<f64> = (0..2)
+                .map(|k| scale[k] * (u[k] - scale[k] * theta[k]) / (SIGMA * SIGMA))
+                .collect();
             let r = -(0..2).map(|k| (u[k] - TARGET[k]).powi(2)).sum::<f64>();
             enac.add_episode(&phi, &[], r);
         }
@@ -64,7 +69,9 @@ fn error(mu: &[f64; 2]) -> f64 {
 /// Updates until the mean is first within tolerance of the optimum for three
 /// updates in a row (estimation noise keeps it jittering around u* afterwards).
 fn updates_to_converge(path: &[[f64; 2]]) -> Option<usize> {
-    path.windows(3).position(|w| w.iter().all(|mu| error(mu) < TOLERANCE)).map(|i| i + 1)
+    path.windows(3)
+        .position(|w| w.iter().all(|mu| error(mu) < TOLERANCE))
+        .map(|i| i + 1)
 }
 
 // α such that one exact update halves the error: the natural step moves the mean by
@@ -76,14 +83,20 @@ const ALPHA_VANILLA: f64 = 0.25;
 fn natural_gradient_converges_to_the_optimum_whatever_the_scale() {
     let plain = learn([1.0, 1.0], Method::Natural(ALPHA_NATURAL));
     let scaled = learn([100.0, 1.0], Method::Natural(ALPHA_NATURAL));
-    let (a, b) = (updates_to_converge(&plain).unwrap(), updates_to_converge(&scaled).unwrap());
+    let (a, b) = (
+        updates_to_converge(&plain).unwrap(),
+        updates_to_converge(&scaled).unwrap(),
+    );
     println!("natural: {a} updates (plain), {b} updates (θ1 × 100)");
     assert!(a <= 10, "{a} updates");
     assert!(a.abs_diff(b) <= 1, "plain {a} vs scaled {b}");
     // The same random numbers give the same path: invariance to the parameterisation
     // (up to the 1e-9·I part of the ridge).
     for (p, s) in plain.iter().zip(&scaled) {
-        assert!((p[0] - s[0]).abs() < 1e-6 && (p[1] - s[1]).abs() < 1e-6, "{p:?} vs {s:?}");
+        assert!(
+            (p[0] - s[0]).abs() < 1e-6 && (p[1] - s[1]).abs() < 1e-6,
+            "{p:?} vs {s:?}"
+        );
     }
     // And it stays there.
     assert!(plain[a..].iter().all(|mu| error(mu) < 2.0 * TOLERANCE));
@@ -116,9 +129,19 @@ fn step_rules() {
     let quad = |d: &[f64]| d[0] * d[0] * 2.0 + d[0] * d[1] + d[1] * d[1];
     assert!((quad(&d) - 0.25).abs() < 1e-12, "the step has Fisher length ε");
     assert!((d[0] - 1.5 / 22f64.sqrt()).abs() < 1e-12);
-    assert_eq!(StepRule::Normalised { epsilon: 0.5 }.delta(&[0.0, 0.0], &f, 1.0), [0.0, 0.0]);
+    assert_eq!(
+        StepRule::Normalised { epsilon: 0.5 }.delta(&[0.0, 0.0], &f, 1.0),
+        [0.0, 0.0]
+    );
     assert_eq!(StepRule::Alpha { alpha: 0.01 }.delta(&w, &f, 0.5), [0.015, -0.02]);
-    assert_eq!(StepRule::Capped { alpha: 0.01, cap: 0.035 }.delta(&w, &f, 1.0), [0.03, -0.035]);
+    assert_eq!(
+        StepRule::Capped {
+            alpha: 0.01,
+            cap: 0.035
+        }
+        .delta(&w, &f, 1.0),
+        [0.03, -0.035]
+    );
 }
 
 #[test]
@@ -140,7 +163,10 @@ fn schema1_formulas_equal_least_squares_with_a_baseline() {
     let a = DMatrix::from_row_slice(m, n + 1, &rows);
     let y = nalgebra::DVector::from_vec(rets);
     let ls = (a.transpose() * &a).lu().solve(&(a.transpose() * y)).unwrap();
-    let ng = enac.solve(Ridge { diag: 0.0, identity: 0.0 });
+    let ng = enac.solve(Ridge {
+        diag: 0.0,
+        identity: 0.0,
+    });
     for i in 0..n {
         assert!((ng.w[i] - ls[i]).abs() < 1e-9, "w{i}: {} vs {}", ng.w[i], ls[i]);
     }

@@ -37,21 +37,30 @@ fn commands(cfg: LearnerConfig) -> Vec<[f64; 12]> {
 }
 
 fn check(name: &str, cfg: LearnerConfig) {
-    let file = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/golden").join(format!("{name}.json"));
+    let file = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/golden")
+        .join(format!("{name}.json"));
     let got = commands(cfg);
     if std::env::var_os("UPDATE_GOLDEN").is_some() {
         let doc = json!({ "seed": SEED, "steps": STEPS, "joints": toddler_learner::JOINT_NAMES, "positions": got });
         std::fs::write(&file, serde_json::to_string_pretty(&doc).unwrap() + "\n").unwrap();
         return;
     }
-    let text = std::fs::read_to_string(&file).unwrap_or_else(|e| panic!("{}: {e} (UPDATE_GOLDEN=1 creates it)", file.display()));
+    let text = std::fs::read_to_string(&file)
+        .unwrap_or_else(|e| panic!("{}: {e} (UPDATE_GOLDEN=1 creates it)", file.display()));
     let doc: serde_json::Value = serde_json::from_str(&text).unwrap();
     let want: Vec<[f64; 12]> = serde_json::from_value(doc["positions"].clone()).unwrap();
     assert_eq!(want.len(), got.len());
     for (k, (w, g)) in want.iter().zip(&got).enumerate() {
         for j in 0..12 {
             // Tolerance only for a different libm's last bits; any behaviour change is larger.
-            assert!((w[j] - g[j]).abs() <= 1e-12, "{name}: step {k}, joint {}: golden {} vs {}", toddler_learner::JOINT_NAMES[j], w[j], g[j]);
+            assert!(
+                (w[j] - g[j]).abs() <= 1e-12,
+                "{name}: step {k}, joint {}: golden {} vs {}",
+                toddler_learner::JOINT_NAMES[j],
+                w[j],
+                g[j]
+            );
         }
     }
 }

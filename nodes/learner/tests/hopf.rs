@@ -55,7 +55,10 @@ fn half_periods(z: &[f64]) -> (f64, f64) {
 #[test]
 fn isolated_cell_converges_to_amplitude_sqrt_m_from_any_nonzero_start() {
     for m in [1.0, 2.25] {
-        let cfg = HopfConfig { m, ..HopfConfig::default() };
+        let cfg = HopfConfig {
+            m,
+            ..HopfConfig::default()
+        };
         let h = isolated(&cfg);
         for (z0, s0) in [(0.01, 0.0), (0.0, -0.01), (2.0, -1.5), (-0.5, 3.0), (1e-4, 1e-4)] {
             let mut x = HopfState { z: [z0; 4], s: [s0; 4] };
@@ -77,26 +80,45 @@ fn rising_half_is_five_times_faster_than_falling_half() {
     let z: Vec<f64> = run(&h, &mut x, 5.0).iter().map(|z| z[0]).collect();
     let (rise, fall) = half_periods(&z);
     let ratio = rise / fall;
-    assert!((ratio - 0.2).abs() <= 0.02, "rise {rise} s, fall {fall} s, ratio {ratio}");
+    assert!(
+        (ratio - 0.2).abs() <= 0.02,
+        "rise {rise} s, fall {fall} s, ratio {ratio}"
+    );
     // The period is half a turn at each frequency: 1/(2 ω_up) + 1/(2 ω_down).
     let expected = 0.5 / (5.0 * cfg.omega_down_hz) + 0.5 / cfg.omega_down_hz;
-    assert!(((rise + fall) - expected).abs() < 0.02 * expected, "period {} vs {expected}", rise + fall);
+    assert!(
+        ((rise + fall) - expected).abs() < 0.02 * expected,
+        "period {} vs {expected}",
+        rise + fall
+    );
 
     // Eq. 3 as printed runs the other way: z falls fast.
-    let h = isolated(&HopfConfig { fast_half: FastHalf::Printed, ..cfg });
+    let h = isolated(&HopfConfig {
+        fast_half: FastHalf::Printed,
+        ..cfg
+    });
     let mut x = h.start_state();
     run(&h, &mut x, 3.0);
     let z: Vec<f64> = run(&h, &mut x, 5.0).iter().map(|z| z[0]).collect();
     let (rise, fall) = half_periods(&z);
-    assert!((fall / rise - 0.2).abs() <= 0.02, "printed: rise {rise} s, fall {fall} s");
+    assert!(
+        (fall / rise - 0.2).abs() <= 0.02,
+        "printed: rise {rise} s, fall {fall} s"
+    );
 }
 
 #[test]
 fn network_legs_are_in_anti_phase_on_the_limit_cycle() {
     for fast_half in [FastHalf::Text, FastHalf::Printed] {
-        let h = Hopf::new(&HopfConfig { fast_half, ..HopfConfig::default() });
+        let h = Hopf::new(&HopfConfig {
+            fast_half,
+            ..HopfConfig::default()
+        });
         // Start off the cycle and away from the anti-phase pattern.
-        let mut x = HopfState { z: [0.3, 0.1, -0.2, 0.05], s: [0.0, 0.2, 0.1, -0.1] };
+        let mut x = HopfState {
+            z: [0.3, 0.1, -0.2, 0.05],
+            s: [0.0, 0.2, 0.1, -0.1],
+        };
         run(&h, &mut x, 20.0);
         let zs = run(&h, &mut x, 10.0);
         let cell = |c: usize| upward_crossings(&zs.iter().map(|z| z[c]).collect::<Vec<_>>());

@@ -69,8 +69,17 @@ const TAU: [f64; 12] = [0.7, 0.2, 0.8, 0.3, 0.4, 0.6, 0.2, 0.7, 0.3, 0.8, 0.6, 0
 const POSTURE: [f64; 2] = [0.05, -0.02];
 
 fn pitch_offsets(directions: Directions, knee: KneeChannel) -> [f64; 6] {
-    let cfg = CpgConfig { directions, knee, ..CpgConfig::default() };
-    let s = SensorInput { hip_pitch: [-0.45; 2], knee_pitch: [0.7; 2], ankle_pitch: [-0.35; 2], ..Default::default() };
+    let cfg = CpgConfig {
+        directions,
+        knee,
+        ..CpgConfig::default()
+    };
+    let s = SensorInput {
+        hip_pitch: [-0.45; 2],
+        knee_pitch: [0.7; 2],
+        ankle_pitch: [-0.35; 2],
+        ..Default::default()
+    };
     let o = Cpg::new(&cfg).offsets(&TAU, &POSTURE, &s);
     assert_eq!([o[3], o[4], o[8], o[9]], [0.0; 4], "no roll at StandInit");
     [o[0], o[1], o[2], o[5], o[6], o[7]]
@@ -110,7 +119,12 @@ fn roll_joints_mirror_and_sway() {
     };
     // d_hip = 1/(1 + e^(28·(−0.05))) − 1/(1 + e^(28·0.05)); d_ankle = 0.5 − 1/(1 + e^(−1.4)).
     let (d_hip, d_ankle) = (0.6043677771171634, -0.3021838885585817);
-    let mirror = RollConfig { mode: RollMode::Mirror, hip_gain: 0.25, ankle_gain: 0.1, sensitivity: 28.0 };
+    let mirror = RollConfig {
+        mode: RollMode::Mirror,
+        hip_gain: 0.25,
+        ankle_gain: 0.1,
+        sensitivity: 28.0,
+    };
     let r = roll_offsets(&mirror, &stand, &s);
     close(r.hip[0], 0.25 * d_hip);
     close(r.hip[1], -0.25 * d_hip);

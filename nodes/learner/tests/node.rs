@@ -61,7 +61,10 @@ impl Learner {
             .stderr(File::create(log).unwrap())
             .spawn()
             .unwrap_or_else(|e| panic!("spawn {LEARNER}: {e}"));
-        Learner { child: Some(child), log: log.to_path_buf() }
+        Learner {
+            child: Some(child),
+            log: log.to_path_buf(),
+        }
     }
 
     fn stderr(&self) -> String {
@@ -77,7 +80,11 @@ impl Learner {
                 self.child = None;
                 return status;
             }
-            assert!(since.elapsed() < PATIENCE, "learner did not exit; stderr:\n{}", self.stderr());
+            assert!(
+                since.elapsed() < PATIENCE,
+                "learner did not exit; stderr:\n{}",
+                self.stderr()
+            );
             std::thread::sleep(Duration::from_millis(20));
         }
     }
@@ -115,8 +122,14 @@ struct Peers {
 
 impl Peers {
     fn new(index: u32) -> Peers {
-        let args = RosArgs { namespace: Some(namespace(index)), ..Default::default() };
-        let config = ContextConfig { domain_id: domain(index), range: DiscoveryRange::Localhost };
+        let args = RosArgs {
+            namespace: Some(namespace(index)),
+            ..Default::default()
+        };
+        let config = ContextConfig {
+            domain_id: domain(index),
+            range: DiscoveryRange::Localhost,
+        };
         let mut kit = Kit::new("fake_peers", vec![], args, config, Shutdown::manual()).unwrap();
         Peers {
             joints: kit.publisher("joint_states", qos::sensor()).unwrap(),
@@ -140,7 +153,11 @@ impl Peers {
             phase,
             max_steps: 20,
             steps,
-            end_reason: if phase == EpisodeEvent::PHASE_END { "time_limit".into() } else { String::new() },
+            end_reason: if phase == EpisodeEvent::PHASE_END {
+                "time_limit".into()
+            } else {
+                String::new()
+            },
             ..Default::default()
         };
         self.events.publish(ev).unwrap();
@@ -151,13 +168,38 @@ impl Peers {
         let stamp = Time::from_nanos(k * MS10);
         let sway = 0.02 * (k as f64 * 0.3).sin();
         let stand = [0.0, 0.0, -0.45, 0.70, -0.35, 0.0];
-        let position = (0..12).map(|i| stand[i % 6] + if i % 6 == 2 { sway } else { 0.0 }).collect();
+        let position = (0..12)
+            .map(|i| stand[i % 6] + if i % 6 == 2 { sway } else { 0.0 })
+            .collect();
         let name = JOINT_NAMES.iter().map(|n| n.to_string()).collect();
-        self.joints.publish(JointState { header: Header::new(stamp, ""), name, position, ..Default::default() }).unwrap();
+        self.joints
+            .publish(JointState {
+                header: Header::new(stamp, ""),
+                name,
+                position,
+                ..Default::default()
+            })
+            .unwrap();
         let (s, c) = (0.01f64).sin_cos();
-        let orientation = Quaternion { x: 0.0, y: s, z: 0.0, w: c };
-        self.imu.publish(Imu { header: Header::new(stamp, "torso"), orientation, ..Default::default() }).unwrap();
-        let feet = FootPressure { header: Header::new(stamp, ""), left_contact: true, right_contact: true, ..Default::default() };
+        let orientation = Quaternion {
+            x: 0.0,
+            y: s,
+            z: 0.0,
+            w: c,
+        };
+        self.imu
+            .publish(Imu {
+                header: Header::new(stamp, "torso"),
+                orientation,
+                ..Default::default()
+            })
+            .unwrap();
+        let feet = FootPressure {
+            header: Header::new(stamp, ""),
+            left_contact: true,
+            right_contact: true,
+            ..Default::default()
+        };
         self.feet.publish(feet).unwrap();
     }
 
@@ -197,7 +239,11 @@ impl Peers {
                     cpg = true;
                 }
             }
-            assert!(since.elapsed() < PATIENCE, "no answer to sample {k}; learner stderr:\n{}", learner.stderr());
+            assert!(
+                since.elapsed() < PATIENCE,
+                "no answer to sample {k}; learner stderr:\n{}",
+                learner.stderr()
+            );
             std::thread::sleep(Duration::from_millis(2));
         }
         for c in &commands[1..] {
@@ -216,7 +262,11 @@ impl Peers {
                     return p;
                 }
             }
-            assert!(since.elapsed() < PATIENCE, "no policy for episode {episode}; learner stderr:\n{}", learner.stderr());
+            assert!(
+                since.elapsed() < PATIENCE,
+                "no policy for episode {episode}; learner stderr:\n{}",
+                learner.stderr()
+            );
             if nudged.elapsed() > Duration::from_secs(1) {
                 nudge();
                 nudged = Instant::now();
@@ -248,7 +298,11 @@ fn one_episode_over_dds_then_restart_republishes_the_decision() {
     // Rewards re-sent while waiting must not count twice (the AR below says so).
     let resend_rewards = || (0..STEPS).for_each(|k| peers.reward(0, k));
     let p = peers.policy(0, &learner, resend_rewards);
-    assert_eq!(p.header.stamp, Time::from_nanos((STEPS as u64 - 1) * MS10), "stamp of the last sample");
+    assert_eq!(
+        p.header.stamp,
+        Time::from_nanos((STEPS as u64 - 1) * MS10),
+        "stamp of the last sample"
+    );
     assert_eq!(p.reason, "too_few_episodes");
     assert_eq!((p.theta.len(), p.w.len(), p.delta.len()), (9, 9, 9));
     assert_eq!(p.theta, vec![0.0, 0.0, 0.0, 0.0, 3.0, 3.0, 0.0, 0.0, 0.0]);
@@ -256,14 +310,22 @@ fn one_episode_over_dds_then_restart_republishes_the_decision() {
     assert!((p.ar - mean).abs() < 1e-12, "AR {} vs {mean}", p.ar);
 
     let status = learner.terminate();
-    assert!(status.success(), "SIGTERM → exit 0, got {status:?}; stderr:\n{}", learner.stderr());
+    assert!(
+        status.success(),
+        "SIGTERM → exit 0, got {status:?}; stderr:\n{}",
+        learner.stderr()
+    );
     assert!(checkpoint::path(&run_dir).exists(), "checkpoint written");
 
     // Restarted on the same run directory: the same decision, bit for bit (gar is NaN).
     let mut learner = Learner::spawn(&run_dir, 0, &[], &dir.path().join("learner2.log"));
     let again = peers.policy(0, &learner, || {});
     assert_eq!(to_cdr(&again), to_cdr(&p));
-    assert!(learner.stderr().contains("resumed after episode 0"), "{}", learner.stderr());
+    assert!(
+        learner.stderr().contains("resumed after episode 0"),
+        "{}",
+        learner.stderr()
+    );
     let status = learner.terminate();
     assert!(status.success(), "{status:?}; stderr:\n{}", learner.stderr());
 }
@@ -289,7 +351,10 @@ fn corrupt_checkpoint_stops_the_binary_with_one_line_naming_the_file() {
 #[test]
 fn bad_parameter_stops_the_binary_with_one_line() {
     let dir = tempfile::tempdir().unwrap();
-    for (i, (arg, name)) in [("preset:=walking", "'preset'"), ("theta_init:=[1, 2]", "'theta_init'")].iter().enumerate() {
+    for (i, (arg, name)) in [("preset:=walking", "'preset'"), ("theta_init:=[1, 2]", "'theta_init'")]
+        .iter()
+        .enumerate()
+    {
         let log = dir.path().join(format!("learner{i}.log"));
         let mut learner = Learner::spawn(&dir.path().join("run"), 2, &["-p", arg], &log);
         let status = learner.wait();
@@ -297,6 +362,9 @@ fn bad_parameter_stops_the_binary_with_one_line() {
         assert_eq!(status.code(), Some(2), "{err}");
         let errors: Vec<&str> = err.lines().filter(|l| l.contains("error")).collect();
         assert_eq!(errors.len(), 1, "{err}");
-        assert!(errors[0].starts_with("learner: error: parameter") && errors[0].contains(name), "{err}");
+        assert!(
+            errors[0].starts_with("learner: error: parameter") && errors[0].contains(name),
+            "{err}"
+        );
     }
 }

@@ -40,7 +40,12 @@ fn normalised_step_theta_is_invariant_to_reward_scale() {
     assert!(a.last().unwrap().theta[..8] != LearnerConfig::default().actor.initial_theta[..8]);
     // θ9 is a value weight in reward units: it scales with the reward.
     let last = a.iter().rev().find(|d| d.accepted).unwrap().episode as usize;
-    assert!((b[last].theta[8] / a[last].theta[8] / 1000.0 - 1.0).abs() < 1e-6, "{} {}", a[last].theta[8], b[last].theta[8]);
+    assert!(
+        (b[last].theta[8] / a[last].theta[8] / 1000.0 - 1.0).abs() < 1e-6,
+        "{} {}",
+        a[last].theta[8],
+        b[last].theta[8]
+    );
 }
 
 #[test]

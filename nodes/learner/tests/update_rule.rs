@@ -9,7 +9,12 @@ use toddler_learner::update_rule::{Finish, Gate, UpdateRule};
 use toddler_learner::{Learner, LearnerConfig, Reason, SensorInput};
 
 fn cfg(window: Option<u32>, nrep: u32, k: u32) -> LearningConfig {
-    LearningConfig { gar_window: window, episodes_per_evaluation: nrep, max_consecutive_failures: k, ..Default::default() }
+    LearningConfig {
+        gar_window: window,
+        episodes_per_evaluation: nrep,
+        max_consecutive_failures: k,
+        ..Default::default()
+    }
 }
 
 #[test]
@@ -52,7 +57,10 @@ fn a_success_resets_the_failure_count() {
 fn gar_window_uses_only_recent_evaluations() {
     let mut rule = UpdateRule::default();
     let c = cfg(Some(2), 1, 5);
-    for (m, ar) in [5.0, 5.0, 5.0, 5.0, 5.0, 5.0, 5.0, 5.0, 1.0, 1.0].into_iter().enumerate() {
+    for (m, ar) in [5.0, 5.0, 5.0, 5.0, 5.0, 5.0, 5.0, 5.0, 1.0, 1.0]
+        .into_iter()
+        .enumerate()
+    {
         rule.judge(&c, ar, m as u64 + 1);
     }
     assert_eq!(rule.gar(Some(2)), Some(1.0));
@@ -68,7 +76,14 @@ fn several_episodes_per_evaluation_are_averaged() {
     let c = cfg(None, 2, 5);
     for m in 1..=8 {
         let j = rule.judge(&c, 4.0, m);
-        assert_eq!(j.gate, if m % 2 == 1 { Gate::Evaluating } else { Gate::TooFewEpisodes });
+        assert_eq!(
+            j.gate,
+            if m % 2 == 1 {
+                Gate::Evaluating
+            } else {
+                Gate::TooFewEpisodes
+            }
+        );
     }
     assert_eq!(rule.judge(&c, 6.0, 9).gate, Gate::Evaluating);
     // (6 + 2.2)/2 = 4.1 > 4.
@@ -79,7 +94,10 @@ fn several_episodes_per_evaluation_are_averaged() {
 
 #[test]
 fn episode_cap_stops_learning() {
-    let c = LearningConfig { max_episodes: 12, ..cfg(None, 1, 100) };
+    let c = LearningConfig {
+        max_episodes: 12,
+        ..cfg(None, 1, 100)
+    };
     let mut rule = UpdateRule::default();
     for m in 1..=11 {
         rule.judge(&c, 4.0, m);
@@ -91,7 +109,10 @@ fn episode_cap_stops_learning() {
 
 #[test]
 fn step_decay_shrinks_later_updates() {
-    let c = LearningConfig { step_decay: Some(5.0), ..cfg(None, 1, 100) };
+    let c = LearningConfig {
+        step_decay: Some(5.0),
+        ..cfg(None, 1, 100)
+    };
     let mut rule = UpdateRule::default();
     for m in 1..=10 {
         rule.judge(&c, m as f64, m);
@@ -123,7 +144,14 @@ fn episode_with_reward(l: &mut Learner, index: u32, r: f64) -> toddler_learner::
 
 #[test]
 fn learner_below_gar_leaves_theta_unchanged_and_above_it_moves() {
-    let mut l = Learner::new(LearnerConfig { learning: cfg(None, 1, 2), ..Default::default() }, 1).unwrap();
+    let mut l = Learner::new(
+        LearnerConfig {
+            learning: cfg(None, 1, 2),
+            ..Default::default()
+        },
+        1,
+    )
+    .unwrap();
     let theta0 = *l.theta();
     for i in 0..9 {
         let d = episode_with_reward(&mut l, i, 4.0 + 0.01 * i as f64);
@@ -173,7 +201,10 @@ fn aborted_episodes_leave_no_trace() {
     b.on_sensors(&robot.sensors());
     assert_eq!(b.end_episode().reason, Reason::NoRewards);
     assert_eq!(a.statistics(), b.statistics());
-    let (da, db) = (run_episode(&mut a, &mut robot, 3, 30), run_episode(&mut b, &mut robot, 3, 30));
+    let (da, db) = (
+        run_episode(&mut a, &mut robot, 3, 30),
+        run_episode(&mut b, &mut robot, 3, 30),
+    );
     assert_eq!(da.gar, db.gar);
     assert_eq!(a.statistics().episodes(), b.statistics().episodes());
 }
@@ -210,7 +241,18 @@ fn a_planned_horizon_makes_an_early_fall_cost_its_lost_steps() {
         }
         l.end_episode().ar
     };
-    assert_eq!(run(ArHorizon::Lasted, Some(3000)), 4.5, "the paper's mean over the steps it lasted");
-    assert!((run(ArHorizon::Planned, Some(3000)) - 4.5 * 30.0 / 3000.0).abs() < 1e-12, "the 2970 lost steps count 0");
-    assert_eq!(run(ArHorizon::Planned, None), 4.5, "no planned length: the steps it lasted");
+    assert_eq!(
+        run(ArHorizon::Lasted, Some(3000)),
+        4.5,
+        "the paper's mean over the steps it lasted"
+    );
+    assert!(
+        (run(ArHorizon::Planned, Some(3000)) - 4.5 * 30.0 / 3000.0).abs() < 1e-12,
+        "the 2970 lost steps count 0"
+    );
+    assert_eq!(
+        run(ArHorizon::Planned, None),
+        4.5,
+        "no planned length: the steps it lasted"
+    );
 }

@@ -11,11 +11,20 @@ use toddler_msgs::{FootPressure, GroundTruth};
 use toddler_sim::{LinkTransform, Sensors};
 
 fn quat(q: [f64; 4]) -> Quaternion {
-    Quaternion { x: q[0], y: q[1], z: q[2], w: q[3] }
+    Quaternion {
+        x: q[0],
+        y: q[1],
+        z: q[2],
+        w: q[3],
+    }
 }
 
 fn vec3(v: [f64; 3]) -> Vector3 {
-    Vector3 { x: v[0], y: v[1], z: v[2] }
+    Vector3 {
+        x: v[0],
+        y: v[1],
+        z: v[2],
+    }
 }
 
 pub fn joint_states(names: &[String], s: &Sensors, stamp: Time) -> JointState {
@@ -64,10 +73,18 @@ pub fn ground_truth(s: &Sensors, slope: f64, stamp: Time) -> GroundTruth {
     GroundTruth {
         header: Header::new(stamp, toddler_sim::WORLD_FRAME),
         torso_pose: Pose {
-            position: Point { x: t.torso_position[0], y: t.torso_position[1], z: t.torso_position[2] },
+            position: Point {
+                x: t.torso_position[0],
+                y: t.torso_position[1],
+                z: t.torso_position[2],
+            },
             orientation: quat(t.torso_orientation),
         },
-        com: Point { x: t.com[0], y: t.com[1], z: t.com[2] },
+        com: Point {
+            x: t.com[0],
+            y: t.com[1],
+            z: t.com[2],
+        },
         com_height: t.com_height,
         distance: t.distance,
         tilt: t.tilt,
@@ -80,7 +97,10 @@ fn stamped(t: &LinkTransform, stamp: Time) -> TransformStamped {
     TransformStamped {
         header: Header::new(stamp, &t.parent),
         child_frame_id: t.child.clone(),
-        transform: Transform { translation: vec3(t.translation), rotation: quat(t.rotation) },
+        transform: Transform {
+            translation: vec3(t.translation),
+            rotation: quat(t.rotation),
+        },
     }
 }
 
@@ -106,13 +126,21 @@ impl TfSplit {
 
     pub fn dynamic(&self, all: &[LinkTransform], stamp: Time) -> TFMessage {
         TFMessage {
-            transforms: all.iter().filter(|t| !self.fixed_children.contains(&t.child)).map(|t| stamped(t, stamp)).collect(),
+            transforms: all
+                .iter()
+                .filter(|t| !self.fixed_children.contains(&t.child))
+                .map(|t| stamped(t, stamp))
+                .collect(),
         }
     }
 
     pub fn fixed(&self, all: &[LinkTransform], stamp: Time) -> TFMessage {
         TFMessage {
-            transforms: all.iter().filter(|t| self.fixed_children.contains(&t.child)).map(|t| stamped(t, stamp)).collect(),
+            transforms: all
+                .iter()
+                .filter(|t| self.fixed_children.contains(&t.child))
+                .map(|t| stamped(t, stamp))
+                .collect(),
         }
     }
 }

@@ -19,19 +19,63 @@ use toddler_sim::{NaoSim, SimConfig};
 fn decls() -> Vec<ParamDecl> {
     let d = SimConfig::default();
     vec![
-        ParamDecl::double("physics_dt", d.physics_dt, "Physics step, s; must divide control_period (see sim/README.md)").range(1e-4, 0.05),
-        ParamDecl::double("control_period", d.control_period, "Control period, s (NAOqi DCM: 10 ms)").range(1e-3, 0.1),
-        ParamDecl::integer("solver_iterations", d.solver_iterations as i64, "Rapier substeps per physics step").int_range(1, 64),
-        ParamDecl::integer("stabilization_iterations", d.stabilization_iterations as i64, "Rapier stabilisation iterations (0 removes the creep)").int_range(0, 16),
+        ParamDecl::double(
+            "physics_dt",
+            d.physics_dt,
+            "Physics step, s; must divide control_period (see sim/README.md)",
+        )
+        .range(1e-4, 0.05),
+        ParamDecl::double(
+            "control_period",
+            d.control_period,
+            "Control period, s (NAOqi DCM: 10 ms)",
+        )
+        .range(1e-3, 0.1),
+        ParamDecl::integer(
+            "solver_iterations",
+            d.solver_iterations as i64,
+            "Rapier substeps per physics step",
+        )
+        .int_range(1, 64),
+        ParamDecl::integer(
+            "stabilization_iterations",
+            d.stabilization_iterations as i64,
+            "Rapier stabilisation iterations (0 removes the creep)",
+        )
+        .int_range(0, 16),
         ParamDecl::double("kp", d.kp, "Servo stiffness, N m/rad").range(0.0, 1e5),
         ParamDecl::double("kd", d.kd, "Servo damping, N m s/rad").range(0.0, 1e4),
         ParamDecl::double("armature", d.armature, "Armature per joint DoF, kg m^2").range(0.0, 1.0),
-        ParamDecl::double("contact_threshold", d.contact_threshold, "Foot contact when its normal force exceeds this, N").range(0.0, 100.0),
-        ParamDecl::bool("mimic_constraint", d.mimic_constraint, "Couple RHipYawPitch to LHipYawPitch by a constraint (else: same target)"),
+        ParamDecl::double(
+            "contact_threshold",
+            d.contact_threshold,
+            "Foot contact when its normal force exceeds this, N",
+        )
+        .range(0.0, 100.0),
+        ParamDecl::bool(
+            "mimic_constraint",
+            d.mimic_constraint,
+            "Couple RHipYawPitch to LHipYawPitch by a constraint (else: same target)",
+        ),
         ParamDecl::string("urdf_file", "", "Robot model; empty = the built-in sim/urdf/nao.urdf"),
-        ParamDecl::double("settle_secs", 0.2, "StandInit simulated after each reset, before t = 0 (not published)").range(0.0, 10.0),
-        ParamDecl::double("resend_timeout", 0.05, "Wall-clock seconds before an unanswered sample is sent again").range(0.001, 60.0),
-        ParamDecl::integer("status_every", 100, "Publish sim_status every this many steps (and at episode end)").int_range(1, 1_000_000),
+        ParamDecl::double(
+            "settle_secs",
+            0.2,
+            "StandInit simulated after each reset, before t = 0 (not published)",
+        )
+        .range(0.0, 10.0),
+        ParamDecl::double(
+            "resend_timeout",
+            0.05,
+            "Wall-clock seconds before an unanswered sample is sent again",
+        )
+        .range(0.001, 60.0),
+        ParamDecl::integer(
+            "status_every",
+            100,
+            "Publish sim_status every this many steps (and at episode end)",
+        )
+        .int_range(1, 1_000_000),
     ]
 }
 
@@ -72,10 +116,16 @@ impl Outputs {
     fn send(&self, m: &StepMessages) -> Result<(), KitError> {
         let e = |what: &str, err: &dyn std::fmt::Display| KitError::Dds(format!("publish {what}: {err}"));
         self.clock.publish(m.clock.clone()).map_err(|x| e("clock", &x))?;
-        self.joint_states.publish(m.joint_states.clone()).map_err(|x| e("joint_states", &x))?;
+        self.joint_states
+            .publish(m.joint_states.clone())
+            .map_err(|x| e("joint_states", &x))?;
         self.imu.publish(m.imu.clone()).map_err(|x| e("imu", &x))?;
-        self.foot_pressure.publish(m.foot_pressure.clone()).map_err(|x| e("foot_pressure", &x))?;
-        self.ground_truth.publish(m.ground_truth.clone()).map_err(|x| e("ground_truth", &x))?;
+        self.foot_pressure
+            .publish(m.foot_pressure.clone())
+            .map_err(|x| e("foot_pressure", &x))?;
+        self.ground_truth
+            .publish(m.ground_truth.clone())
+            .map_err(|x| e("ground_truth", &x))?;
         self.tf.publish(m.tf.clone()).map_err(|x| e("tf", &x))
     }
 }
@@ -90,7 +140,13 @@ fn main() -> ExitCode {
         let mut argv: Vec<String> = std::env::args().skip(1).collect();
         argv.extend(["--ros-args", "-p", "use_sim_time:=false"].map(String::from));
         let args = RosArgs::parse(argv)?;
-        let mut kit = Kit::new("nao_sim", decls(), args, ContextConfig::from_env()?, Shutdown::install()?)?;
+        let mut kit = Kit::new(
+            "nao_sim",
+            decls(),
+            args,
+            ContextConfig::from_env()?,
+            Shutdown::install()?,
+        )?;
         let cfg = sim_config(kit.params())?;
         let urdf = match kit.params().string("urdf_file") {
             "" => NaoSim::default_urdf().to_string(),
@@ -100,8 +156,8 @@ fn main() -> ExitCode {
         let sim = NaoSim::from_urdf_str(&urdf, cfg).map_err(|e| KitError::Other(format!("robot model: {e}")))?;
         let resend = Duration::from_secs_f64(kit.params().double("resend_timeout"));
         let status_every = kit.params().integer("status_every") as u32;
-        let mut stepper =
-            Stepper::new(sim, &urdf, resend, kit.params().double("settle_secs"), status_every).map_err(KitError::Other)?;
+        let mut stepper = Stepper::new(sim, &urdf, resend, kit.params().double("settle_secs"), status_every)
+            .map_err(KitError::Other)?;
 
         let out = Outputs {
             clock: kit.publisher("/clock", qos::clock())?,
@@ -125,7 +181,10 @@ fn main() -> ExitCode {
         waiter.register(&mut commands)?;
         waiter.register(&mut rewards)?;
         waiter.register(&mut reset)?;
-        tracing::info!("nao_sim ready, control period {} s; waiting for ~/reset", kit.params().double("control_period"));
+        tracing::info!(
+            "nao_sim ready, control period {} s; waiting for ~/reset",
+            kit.params().double("control_period")
+        );
 
         let send = |m: &StepMessages| out.send(m);
         while !kit.shutdown().requested() {
@@ -134,9 +193,17 @@ fn main() -> ExitCode {
                 if !resp.success {
                     tracing::warn!("{}", resp.message);
                 }
-                reset.send_response(id, resp).map_err(|e| KitError::Dds(format!("reset response: {e:?}")))?;
+                reset
+                    .send_response(id, resp)
+                    .map_err(|e| KitError::Dds(format!("reset response: {e:?}")))?;
                 if fresh {
-                    tracing::info!("episode {} (attempt {}): slope {} rad, {} steps", req.episode, req.attempt, req.slope, req.max_steps);
+                    tracing::info!(
+                        "episode {} (attempt {}): slope {} rad, {} steps",
+                        req.episode,
+                        req.attempt,
+                        req.slope,
+                        req.max_steps
+                    );
                     stepper.start(Instant::now(), send)?;
                 }
             }
@@ -156,11 +223,17 @@ fn main() -> ExitCode {
             }
             let now = Instant::now();
             stepper.poll(now, send)?;
-            let wait = stepper.deadline().map_or(Duration::from_millis(100), |d| d.saturating_duration_since(now));
+            let wait = stepper
+                .deadline()
+                .map_or(Duration::from_millis(100), |d| d.saturating_duration_since(now));
             kit.serve_parameters()?;
             waiter.wait(wait)?;
         }
-        tracing::info!("stopping: {} re-sends, {} late answers ignored", stepper.resends(), stepper.stale_answers());
+        tracing::info!(
+            "stopping: {} re-sends, {} late answers ignored",
+            stepper.resends(),
+            stepper.stale_answers()
+        );
         Ok(())
     })
 }

@@ -71,7 +71,13 @@ pub struct Stepper {
 impl Stepper {
     /// `settle_secs` of StandInit are simulated after every reset, before the
     /// episode's first sample; a status is reported every `status_every` steps.
-    pub fn new(sim: NaoSim, urdf: &str, resend_timeout: Duration, settle_secs: f64, status_every: u32) -> Result<Self, String> {
+    pub fn new(
+        sim: NaoSim,
+        urdf: &str,
+        resend_timeout: Duration,
+        settle_secs: f64,
+        status_every: u32,
+    ) -> Result<Self, String> {
         let settle_periods = (settle_secs / sim.config().control_period).round() as u32;
         Ok(Stepper {
             tf: TfSplit::from_urdf(urdf)?,
@@ -91,7 +97,9 @@ impl Stepper {
     }
 
     pub fn robot_description(&self) -> StringMsg {
-        StringMsg { data: self.urdf.clone() }
+        StringMsg {
+            data: self.urdf.clone(),
+        }
     }
 
     /// The URDF's fixed joints (stamp 0: they never change).
@@ -112,7 +120,12 @@ impl Stepper {
         if let Some((_, resp)) = self.last_reset.as_ref().filter(|(last, _)| *last == id) {
             return (resp.clone(), false);
         }
-        if !(req.slope.is_finite() && req.slope.abs() <= 0.5 && req.friction.is_finite() && req.friction >= 0.0 && req.max_steps > 0) {
+        if !(req.slope.is_finite()
+            && req.slope.abs() <= 0.5
+            && req.friction.is_finite()
+            && req.friction >= 0.0
+            && req.max_steps > 0)
+        {
             let resp = ResetResponse {
                 success: false,
                 message: format!(
@@ -142,7 +155,10 @@ impl Stepper {
         });
         let resp = ResetResponse {
             success: true,
-            message: format!("episode {} attempt {} on slope {} rad", req.episode, req.attempt, req.slope),
+            message: format!(
+                "episode {} attempt {} on slope {} rad",
+                req.episode, req.attempt, req.slope
+            ),
             stamp: req.start,
             com_height: self.sim.sensors().truth.com_height,
         };
@@ -177,7 +193,12 @@ impl Stepper {
     }
 
     /// A `joint_commands` sample (the learner's answer).
-    pub fn on_command<E>(&mut self, cmd: JointState, now: Instant, send: impl FnMut(&StepMessages) -> Result<(), E>) -> Result<Progress, E> {
+    pub fn on_command<E>(
+        &mut self,
+        cmd: JointState,
+        now: Instant,
+        send: impl FnMut(&StepMessages) -> Result<(), E>,
+    ) -> Result<Progress, E> {
         if self.accept(LEARNER, cmd.header.stamp) {
             self.command = Some(cmd);
         }
@@ -185,7 +206,12 @@ impl Stepper {
     }
 
     /// A `reward` sample (the indicator's answer).
-    pub fn on_reward<E>(&mut self, r: StepReward, now: Instant, send: impl FnMut(&StepMessages) -> Result<(), E>) -> Result<Progress, E> {
+    pub fn on_reward<E>(
+        &mut self,
+        r: StepReward,
+        now: Instant,
+        send: impl FnMut(&StepMessages) -> Result<(), E>,
+    ) -> Result<Progress, E> {
         if self.accept(INDICATOR, r.header.stamp) {
             self.reward = Some(r);
         }
@@ -222,7 +248,10 @@ impl Stepper {
         }
         let status = (ep.step % self.status_every == 0).then(|| self.status());
         self.sim.step_control();
-        self.episode = Some(Episode { step: ep.step + 1, ..ep });
+        self.episode = Some(Episode {
+            step: ep.step + 1,
+            ..ep
+        });
         let msgs = self.messages();
         self.requester.send(msgs.clock.clock, msgs, now, send)?;
         Ok(Progress::Stepped(status))
@@ -250,7 +279,9 @@ impl Stepper {
         };
         if !self.logged[kind] {
             self.logged[kind] = true;
-            tracing::warn!("joint command rejected (previous targets hold; counted in sim_status, logged once per kind): {why}");
+            tracing::warn!(
+                "joint command rejected (previous targets hold; counted in sim_status, logged once per kind): {why}"
+            );
         }
     }
 

@@ -24,7 +24,10 @@ fn reset_req(episode: u32, attempt: u32, max_steps: u32, start_s: u64) -> ResetR
         episode,
         attempt,
         max_steps,
-        start: Time { sec: start_s as i32, nanosec: 0 },
+        start: Time {
+            sec: start_s as i32,
+            nanosec: 0,
+        },
     }
 }
 
@@ -38,7 +41,11 @@ fn cmd(stamp: Time, names: &[&str], pos: &[f64]) -> JointState {
 }
 
 fn reward(stamp: Time, fell: bool) -> StepReward {
-    StepReward { header: Header::new(stamp, ""), fell, ..Default::default() }
+    StepReward {
+        header: Header::new(stamp, ""),
+        fell,
+        ..Default::default()
+    }
 }
 
 /// Collects what the stepper publishes.
@@ -61,14 +68,25 @@ fn steps_only_when_both_answers_for_the_current_stamp_arrived() {
     assert_eq!(sent.len(), 1);
     let t0 = sent[0].clock.clock;
     assert_eq!(t0, Time { sec: 31, nanosec: 0 }, "the run's timeline: episode start");
-    for m in [&sent[0].joint_states.header.stamp, &sent[0].imu.header.stamp, &sent[0].ground_truth.header.stamp] {
+    for m in [
+        &sent[0].joint_states.header.stamp,
+        &sent[0].imu.header.stamp,
+        &sent[0].ground_truth.header.stamp,
+    ] {
         assert_eq!(*m, t0);
     }
     assert_eq!(sent[0].joint_states.name.len(), 26);
     // Only the command: wait.
-    assert_eq!(st.on_command(cmd(t0, &[], &[]), now, sink(&mut sent)).unwrap(), Progress::Waiting);
+    assert_eq!(
+        st.on_command(cmd(t0, &[], &[]), now, sink(&mut sent)).unwrap(),
+        Progress::Waiting
+    );
     // A late reward of another stamp is not this step's.
-    assert_eq!(st.on_reward(reward(Time { sec: 30, nanosec: 0 }, false), now, sink(&mut sent)).unwrap(), Progress::Waiting);
+    assert_eq!(
+        st.on_reward(reward(Time { sec: 30, nanosec: 0 }, false), now, sink(&mut sent))
+            .unwrap(),
+        Progress::Waiting
+    );
     match st.on_reward(reward(t0, false), now, sink(&mut sent)).unwrap() {
         Progress::Stepped(Some(status)) => assert_eq!(status.header.stamp, t0, "status of the completed step 0"),
         other => panic!("step 0 completes with a status (every 2 steps), got {other:?}"),
@@ -77,7 +95,10 @@ fn steps_only_when_both_answers_for_the_current_stamp_arrived() {
     let t1 = sent[1].clock.clock;
     assert_eq!(t1.as_nanos() - t0.as_nanos(), 10_000_000);
     // A duplicate answer for step 0 changes nothing.
-    assert_eq!(st.on_command(cmd(t0, &[], &[]), now, sink(&mut sent)).unwrap(), Progress::Waiting);
+    assert_eq!(
+        st.on_command(cmd(t0, &[], &[]), now, sink(&mut sent)).unwrap(),
+        Progress::Waiting
+    );
     st.on_command(cmd(t1, &[], &[]), now, sink(&mut sent)).unwrap();
     st.on_reward(reward(t1, false), now, sink(&mut sent)).unwrap();
     let t2 = sent[2].clock.clock;
@@ -123,7 +144,10 @@ fn a_repeated_reset_request_is_answered_without_resetting_again() {
     let (_, fresh) = st.reset(&reset_req(4, 1, 10, 0));
     assert!(fresh, "a new attempt resets");
     assert_eq!(st.step(), Some(0));
-    let (bad, fresh) = st.reset(&ResetRequest { slope: f64::NAN, ..reset_req(5, 0, 10, 0) });
+    let (bad, fresh) = st.reset(&ResetRequest {
+        slope: f64::NAN,
+        ..reset_req(5, 0, 10, 0)
+    });
     assert!(!bad.success && !fresh && bad.message.contains("slope"));
 }
 
@@ -141,21 +165,33 @@ fn a_fall_ends_the_episode_and_garbage_commands_are_counted_not_applied() {
     ];
     for (k, g) in garbage.into_iter().enumerate() {
         let stamp = sent[k].clock.clock;
-        let g = JointState { header: Header::new(stamp, ""), ..g };
+        let g = JointState {
+            header: Header::new(stamp, ""),
+            ..g
+        };
         st.on_command(g, t, sink(&mut sent)).unwrap();
         st.on_reward(reward(stamp, false), t, sink(&mut sent)).unwrap();
     }
     let stamp = sent[3].clock.clock;
-    st.on_command(cmd(stamp, &["LHipPitch"], &[9.0]), t, sink(&mut sent)).unwrap();
+    st.on_command(cmd(stamp, &["LHipPitch"], &[9.0]), t, sink(&mut sent))
+        .unwrap();
     let status = match st.on_reward(reward(stamp, true), t, sink(&mut sent)).unwrap() {
         Progress::Ended(s) => s,
         other => panic!("a fall ends the episode, got {other:?}"),
     };
     assert_eq!(
-        (status.rejected_non_finite, status.rejected_unknown_joint, status.rejected_length_mismatch),
+        (
+            status.rejected_non_finite,
+            status.rejected_unknown_joint,
+            status.rejected_length_mismatch
+        ),
         (1, 1, 1)
     );
-    assert_eq!((status.commands_applied, status.clamped_to_limits), (1, 1), "9 rad is clamped to the limit");
+    assert_eq!(
+        (status.commands_applied, status.clamped_to_limits),
+        (1, 1),
+        "9 rad is clamped to the limit"
+    );
     // The robot still stands on its StandInit targets after the garbage.
     let last = sent.last().unwrap();
     assert!(last.ground_truth.tilt < 0.15);

@@ -42,6 +42,11 @@ impl Default for IndicatorConfig {
 impl IndicatorConfig {
     /// The fall rule exactly as printed: raw accelerometer, no geometric check.
     pub fn paper() -> Self {
-        IndicatorConfig { acc_filter_tau: 0.0, min_com_height: 0.0, max_tilt: 0.0, ..Self::default() }
+        IndicatorConfig {
+            acc_filter_tau: 0.0,
+            min_com_height: 0.0,
+            max_tilt: 0.0,
+            ..Self::default()
+        }
     }
 }

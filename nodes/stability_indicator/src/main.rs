@@ -13,11 +13,36 @@ use toddler_stability::node::{IndicatorNode, Part};
 fn decls() -> Vec<ParamDecl> {
     let d = IndicatorConfig::default();
     vec![
-        ParamDecl::double("fall_acc_x", d.fall_acc_x, "|accX| (NAO units, 70 = 9.8 m/s^2) that means falling (paper: 25)").range(0.0, 1000.0),
-        ParamDecl::double("fall_acc_y", d.fall_acc_y, "|accY| (NAO units) that means falling (paper: 50)").range(0.0, 1000.0),
-        ParamDecl::double("acc_filter_tau", d.acc_filter_tau, "Low-pass time constant (s) before the fall rule; 0 = raw as printed").range(0.0, 10.0),
-        ParamDecl::double("min_com_height", d.min_com_height, "Fall if the CoM height along the slope normal is below this (m); 0 = off").range(0.0, 1.0),
-        ParamDecl::double("max_tilt", d.max_tilt, "Fall if the torso tilts more than this from the slope normal (rad); 0 = off").range(0.0, 3.2),
+        ParamDecl::double(
+            "fall_acc_x",
+            d.fall_acc_x,
+            "|accX| (NAO units, 70 = 9.8 m/s^2) that means falling (paper: 25)",
+        )
+        .range(0.0, 1000.0),
+        ParamDecl::double(
+            "fall_acc_y",
+            d.fall_acc_y,
+            "|accY| (NAO units) that means falling (paper: 50)",
+        )
+        .range(0.0, 1000.0),
+        ParamDecl::double(
+            "acc_filter_tau",
+            d.acc_filter_tau,
+            "Low-pass time constant (s) before the fall rule; 0 = raw as printed",
+        )
+        .range(0.0, 10.0),
+        ParamDecl::double(
+            "min_com_height",
+            d.min_com_height,
+            "Fall if the CoM height along the slope normal is below this (m); 0 = off",
+        )
+        .range(0.0, 1.0),
+        ParamDecl::double(
+            "max_tilt",
+            d.max_tilt,
+            "Fall if the torso tilts more than this from the slope normal (rad); 0 = off",
+        )
+        .range(0.0, 3.2),
         ParamDecl::double("gamma", d.gamma, "Discount of the summary's return R = sum gamma^l r_l").range(0.0, 1.0),
     ]
 }

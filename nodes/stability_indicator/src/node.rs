@@ -8,8 +8,8 @@ use toddler_kit::sync::ExactSync;
 use toddler_msgs::ros::{Imu, Time};
 use toddler_msgs::{EpisodeEvent, EpisodeSummary, GroundTruth, StepReward};
 
-use crate::indicator::{Sample, StabilityIndicator};
 use crate::IndicatorConfig;
+use crate::indicator::{Sample, StabilityIndicator};
 
 /// One input of the join.
 pub enum Part {
@@ -77,7 +77,10 @@ impl IndicatorNode {
             tilt: truth.tilt,
         };
         let indicator = &mut self.indicator;
-        self.responder.handle(stamp, || indicator.on_sample(&sample)).answer().cloned()
+        self.responder
+            .handle(stamp, || indicator.on_sample(&sample))
+            .answer()
+            .cloned()
     }
 
     /// An episode event; returns the summary to publish at the episode's end.

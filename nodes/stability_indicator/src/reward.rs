@@ -44,5 +44,9 @@ pub fn r_distance(s: f64) -> f64 {
 
 /// Eq. 30 for one control step.
 pub fn reward(h: f64, h_init: f64, acc_x: f64, acc_y: f64, s: f64) -> Reward {
-    Reward { r_height: r_height(h, h_init), r_acc: r_acc(acc_x, acc_y), r_distance: r_distance(s) }
+    Reward {
+        r_height: r_height(h, h_init),
+        r_acc: r_acc(acc_x, acc_y),
+        r_distance: r_distance(s),
+    }
 }

@@ -5,7 +5,14 @@ use toddler_stability::reward::{r_acc, r_distance, r_height, to_nao_units};
 use toddler_stability::{IndicatorConfig, Sample, StabilityIndicator};
 
 fn sample(step: u32, acc_x: f64, acc_y: f64, h: f64, s: f64, tilt: f64) -> Sample {
-    Sample { stamp: Time::from_nanos(step as u64 * 10_000_000), acc_x, acc_y, com_height: h, distance: s, tilt }
+    Sample {
+        stamp: Time::from_nanos(step as u64 * 10_000_000),
+        acc_x,
+        acc_y,
+        com_height: h,
+        distance: s,
+        tilt,
+    }
 }
 
 #[test]
@@ -36,7 +43,11 @@ fn standing_still_scores_the_spec_value() {
     }
     let sum = ind.summary(Time::default());
     assert_eq!(sum.steps, 100);
-    assert!((sum.ar - (1.0 + 2.0 * (0.73f64).cos() + 2.0)).abs() < 1e-9, "{}", sum.ar);
+    assert!(
+        (sum.ar - (1.0 + 2.0 * (0.73f64).cos() + 2.0)).abs() < 1e-9,
+        "{}",
+        sum.ar
+    );
     assert!(!sum.fell);
 }
 
@@ -73,7 +84,10 @@ fn sustained_lean_and_geometry_trip_the_rule() {
     // after j leaning samples the filter reads 40·(1 − (10/11)^j), ≥ 25 first at j = 11
     assert_eq!(fell_at, Some(11));
     let mut ind = StabilityIndicator::new(IndicatorConfig::default());
-    assert_eq!(ind.on_sample(&sample(0, 0.0, 0.0, 0.10, 0.0, 0.0)).fall_reason, "height");
+    assert_eq!(
+        ind.on_sample(&sample(0, 0.0, 0.0, 0.10, 0.0, 0.0)).fall_reason,
+        "height"
+    );
     let mut ind = StabilityIndicator::new(IndicatorConfig::default());
     assert_eq!(ind.on_sample(&sample(0, 0.0, 0.0, 0.27, 0.0, 0.9)).fall_reason, "tilt");
 }
@@ -83,7 +97,10 @@ fn h_init_is_the_first_sample_of_each_episode_and_distance_pays() {
     let mut ind = StabilityIndicator::new(IndicatorConfig::default());
     ind.on_sample(&sample(0, 0.0, 0.0, 0.30, 0.0, 0.0));
     let r = ind.on_sample(&sample(1, 0.0, 0.0, 0.30, 0.25, 0.0));
-    assert_eq!((r.r_height, r.r_acc, r.r_distance, r.r, r.step), (1.0, 4.0, 0.5, 5.5, 1));
+    assert_eq!(
+        (r.r_height, r.r_acc, r.r_distance, r.r, r.step),
+        (1.0, 4.0, 0.5, 5.5, 1)
+    );
     ind.begin_episode(7);
     let r = ind.on_sample(&sample(0, 0.0, 0.0, 0.26, 0.0, 0.0));
     assert_eq!((r.episode, r.step, r.r_height), (7, 0, 1.0));
@@ -91,7 +108,10 @@ fn h_init_is_the_first_sample_of_each_episode_and_distance_pays() {
 
 #[test]
 fn discounted_return_uses_gamma() {
-    let cfg = IndicatorConfig { gamma: 0.5, ..IndicatorConfig::default() };
+    let cfg = IndicatorConfig {
+        gamma: 0.5,
+        ..IndicatorConfig::default()
+    };
     let mut ind = StabilityIndicator::new(cfg);
     for k in 0..3 {
         ind.on_sample(&sample(k, 0.0, 0.0, 0.27, 0.0, 0.0));

@@ -24,7 +24,12 @@ fn truth(k: u64, dist: f64) -> Part {
 }
 
 fn event(episode: u32, phase: u8, stamp_k: u64) -> EpisodeEvent {
-    EpisodeEvent { header: Header::new(Time::from_nanos(stamp_k * 10_000_000), ""), episode, phase, ..Default::default() }
+    EpisodeEvent {
+        header: Header::new(Time::from_nanos(stamp_k * 10_000_000), ""),
+        episode,
+        phase,
+        ..Default::default()
+    }
 }
 
 #[test]
@@ -50,10 +55,15 @@ fn a_resent_step_gets_the_cached_answer_and_is_not_counted_twice() {
     n.on_part(imu(1, 0.0));
     let r1 = n.on_part(truth(1, 0.5)).unwrap();
     assert_eq!((r1.step, r1.r_distance), (1, 1.0));
-    let summary = n.on_event(&event(3, EpisodeEvent::PHASE_END, 1)).expect("summary at the end");
+    let summary = n
+        .on_event(&event(3, EpisodeEvent::PHASE_END, 1))
+        .expect("summary at the end");
     assert_eq!((summary.episode, summary.steps), (3, 2));
     assert!((summary.ar - 5.5).abs() < 1e-12);
-    assert!(n.on_event(&event(3, EpisodeEvent::PHASE_END, 1)).is_none(), "a replayed END is not summarised twice");
+    assert!(
+        n.on_event(&event(3, EpisodeEvent::PHASE_END, 1)).is_none(),
+        "a replayed END is not summarised twice"
+    );
 }
 
 #[test]
@@ -67,7 +77,10 @@ fn a_fall_ends_scoring_and_an_abort_discards_the_episode() {
     n.on_part(imu(1, 0.0));
     assert!(n.on_part(truth(1, 0.0)).is_none(), "nothing after the fall");
     n.on_event(&event(0, EpisodeEvent::PHASE_ABORT, 0));
-    assert!(n.on_event(&event(0, EpisodeEvent::PHASE_END, 0)).is_none(), "aborted: no summary");
+    assert!(
+        n.on_event(&event(0, EpisodeEvent::PHASE_END, 0)).is_none(),
+        "aborted: no summary"
+    );
     n.on_event(&event(1, EpisodeEvent::PHASE_START, 0));
     n.on_part(imu(0, 0.0));
     assert_eq!(n.on_part(truth(0, 0.0)).unwrap().episode, 1);

@@ -30,18 +30,50 @@ pub struct SupervisorConfig {
 impl SupervisorConfig {
     pub fn decls() -> Vec<ParamDecl> {
         vec![
-            ParamDecl::string("run_id", "", "Name of the run directory under bags_dir (default: seed<seed>)"),
+            ParamDecl::string(
+                "run_id",
+                "",
+                "Name of the run directory under bags_dir (default: seed<seed>)",
+            ),
             ParamDecl::string("bags_dir", "bags", "Where run directories are created"),
             ParamDecl::integer("seed", 1, "Seed of the run: episode seeds derive from it").int_range(0, i64::MAX),
             ParamDecl::integer("episodes", 100, "Cap on the number of episodes of the run").int_range(1, 1_000_000),
-            ParamDecl::double("episode_secs", 30.0, "Episode length limit, simulated seconds (paper: 30)").range(0.01, 3600.0),
-            ParamDecl::double("control_period", 0.01, "Control period, s (NAOqi DCM: 10 ms); must equal nao_sim's").range(0.001, 0.1),
-            ParamDecl::string("slopes", "0", "Slope schedule, rad: a comma list or a:b:step (experiment 2: 0.01:0.08:0.01)"),
-            ParamDecl::integer("episodes_per_slope", 0, "Episodes per slope before the next; 0 = until the learner converges").int_range(0, 1_000_000),
-            ParamDecl::bool("advance_on_convergence", true, "Move to the next slope as soon as the learner converges"),
+            ParamDecl::double(
+                "episode_secs",
+                30.0,
+                "Episode length limit, simulated seconds (paper: 30)",
+            )
+            .range(0.01, 3600.0),
+            ParamDecl::double(
+                "control_period",
+                0.01,
+                "Control period, s (NAOqi DCM: 10 ms); must equal nao_sim's",
+            )
+            .range(0.001, 0.1),
+            ParamDecl::string(
+                "slopes",
+                "0",
+                "Slope schedule, rad: a comma list or a:b:step (experiment 2: 0.01:0.08:0.01)",
+            ),
+            ParamDecl::integer(
+                "episodes_per_slope",
+                0,
+                "Episodes per slope before the next; 0 = until the learner converges",
+            )
+            .int_range(0, 1_000_000),
+            ParamDecl::bool(
+                "advance_on_convergence",
+                true,
+                "Move to the next slope as soon as the learner converges",
+            ),
             ParamDecl::double("friction", 1.0, "Ground friction coefficient").range(0.0, 10.0),
             ParamDecl::bool("record", true, "Write one MCAP file per episode"),
-            ParamDecl::double("episode_timeout", 10.0, "Wall seconds without progress before an episode is aborted").range(0.1, 3600.0),
+            ParamDecl::double(
+                "episode_timeout",
+                10.0,
+                "Wall seconds without progress before an episode is aborted",
+            )
+            .range(0.1, 3600.0),
             ParamDecl::bool("progress", true, "Show a progress bar on a terminal"),
         ]
     }
@@ -51,11 +83,14 @@ impl SupervisorConfig {
         let run_id = match p.string("run_id") {
             "" => format!("seed{seed}"),
             id if id.contains('/') || id.starts_with('.') => {
-                return Err(KitError::Param(format!("parameter 'run_id': {id:?} must be a plain directory name")));
+                return Err(KitError::Param(format!(
+                    "parameter 'run_id': {id:?} must be a plain directory name"
+                )));
             }
             id => id.to_string(),
         };
-        let slopes = Schedule::parse_slopes(p.string("slopes")).map_err(|e| KitError::Param(format!("parameter 'slopes': {e}")))?;
+        let slopes = Schedule::parse_slopes(p.string("slopes"))
+            .map_err(|e| KitError::Param(format!("parameter 'slopes': {e}")))?;
         Ok(SupervisorConfig {
             run_id,
             bags_dir: PathBuf::from(p.string("bags_dir")),

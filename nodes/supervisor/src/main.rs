@@ -21,5 +21,9 @@ fn main() -> ExitCode {
         completed = run::Run::new(kit, cfg)?.execute()?;
         Ok(())
     });
-    if completed { code } else { ExitCode::from(EXIT_INTERRUPTED) }
+    if completed {
+        code
+    } else {
+        ExitCode::from(EXIT_INTERRUPTED)
+    }
 }

@@ -29,30 +29,121 @@ pub struct TopicSpec {
     pub kind: Kind,
 }
 
-const SENSOR: OfferedQos = OfferedQos { reliable: true, transient_local: false, depth: 10 };
-const CLOCK: OfferedQos = OfferedQos { reliable: true, transient_local: false, depth: 1 };
-const LATCHED: OfferedQos = OfferedQos { reliable: true, transient_local: true, depth: 1 };
-const EVENT: OfferedQos = OfferedQos { reliable: true, transient_local: true, depth: 10 };
+const SENSOR: OfferedQos = OfferedQos {
+    reliable: true,
+    transient_local: false,
+    depth: 10,
+};
+const CLOCK: OfferedQos = OfferedQos {
+    reliable: true,
+    transient_local: false,
+    depth: 1,
+};
+const LATCHED: OfferedQos = OfferedQos {
+    reliable: true,
+    transient_local: true,
+    depth: 1,
+};
+const EVENT: OfferedQos = OfferedQos {
+    reliable: true,
+    transient_local: true,
+    depth: 10,
+};
 
 /// Every topic of an episode (docs/protocol.md). `rosout` is left out: its
 /// log records carry wall-clock stamps, which would make two runs with the
 /// same seed record different bytes.
 pub const TOPICS: &[TopicSpec] = &[
-    TopicSpec { name: "clock", type_name: "rosgraph_msgs/msg/Clock", qos: CLOCK, kind: Kind::PerStep },
-    TopicSpec { name: "joint_states", type_name: "sensor_msgs/msg/JointState", qos: SENSOR, kind: Kind::PerStep },
-    TopicSpec { name: "imu", type_name: "sensor_msgs/msg/Imu", qos: SENSOR, kind: Kind::PerStep },
-    TopicSpec { name: "foot_pressure", type_name: "toddler_msgs/msg/FootPressure", qos: SENSOR, kind: Kind::PerStep },
-    TopicSpec { name: "ground_truth", type_name: "toddler_msgs/msg/GroundTruth", qos: SENSOR, kind: Kind::PerStep },
-    TopicSpec { name: "tf", type_name: "tf2_msgs/msg/TFMessage", qos: SENSOR, kind: Kind::PerStep },
-    TopicSpec { name: "joint_commands", type_name: "sensor_msgs/msg/JointState", qos: SENSOR, kind: Kind::PerStep },
-    TopicSpec { name: "cpg_state", type_name: "toddler_msgs/msg/CpgState", qos: SENSOR, kind: Kind::PerStep },
-    TopicSpec { name: "reward", type_name: "toddler_msgs/msg/StepReward", qos: SENSOR, kind: Kind::PerStep },
-    TopicSpec { name: "sim_status", type_name: "toddler_msgs/msg/SimStatus", qos: SENSOR, kind: Kind::PerStep },
-    TopicSpec { name: "episode", type_name: "toddler_msgs/msg/EpisodeEvent", qos: EVENT, kind: Kind::Event },
-    TopicSpec { name: "episode_summary", type_name: "toddler_msgs/msg/EpisodeSummary", qos: EVENT, kind: Kind::Event },
-    TopicSpec { name: "policy", type_name: "toddler_msgs/msg/PolicyUpdate", qos: EVENT, kind: Kind::Event },
-    TopicSpec { name: "robot_description", type_name: "std_msgs/msg/String", qos: LATCHED, kind: Kind::Latched },
-    TopicSpec { name: "tf_static", type_name: "tf2_msgs/msg/TFMessage", qos: LATCHED, kind: Kind::Latched },
+    TopicSpec {
+        name: "clock",
+        type_name: "rosgraph_msgs/msg/Clock",
+        qos: CLOCK,
+        kind: Kind::PerStep,
+    },
+    TopicSpec {
+        name: "joint_states",
+        type_name: "sensor_msgs/msg/JointState",
+        qos: SENSOR,
+        kind: Kind::PerStep,
+    },
+    TopicSpec {
+        name: "imu",
+        type_name: "sensor_msgs/msg/Imu",
+        qos: SENSOR,
+        kind: Kind::PerStep,
+    },
+    TopicSpec {
+        name: "foot_pressure",
+        type_name: "toddler_msgs/msg/FootPressure",
+        qos: SENSOR,
+        kind: Kind::PerStep,
+    },
+    TopicSpec {
+        name: "ground_truth",
+        type_name: "toddler_msgs/msg/GroundTruth",
+        qos: SENSOR,
+        kind: Kind::PerStep,
+    },
+    TopicSpec {
+        name: "tf",
+        type_name: "tf2_msgs/msg/TFMessage",
+        qos: SENSOR,
+        kind: Kind::PerStep,
+    },
+    TopicSpec {
+        name: "joint_commands",
+        type_name: "sensor_msgs/msg/JointState",
+        qos: SENSOR,
+        kind: Kind::PerStep,
+    },
+    TopicSpec {
+        name: "cpg_state",
+        type_name: "toddler_msgs/msg/CpgState",
+        qos: SENSOR,
+        kind: Kind::PerStep,
+    },
+    TopicSpec {
+        name: "reward",
+        type_name: "toddler_msgs/msg/StepReward",
+        qos: SENSOR,
+        kind: Kind::PerStep,
+    },
+    TopicSpec {
+        name: "sim_status",
+        type_name: "toddler_msgs/msg/SimStatus",
+        qos: SENSOR,
+        kind: Kind::PerStep,
+    },
+    TopicSpec {
+        name: "episode",
+        type_name: "toddler_msgs/msg/EpisodeEvent",
+        qos: EVENT,
+        kind: Kind::Event,
+    },
+    TopicSpec {
+        name: "episode_summary",
+        type_name: "toddler_msgs/msg/EpisodeSummary",
+        qos: EVENT,
+        kind: Kind::Event,
+    },
+    TopicSpec {
+        name: "policy",
+        type_name: "toddler_msgs/msg/PolicyUpdate",
+        qos: EVENT,
+        kind: Kind::Event,
+    },
+    TopicSpec {
+        name: "robot_description",
+        type_name: "std_msgs/msg/String",
+        qos: LATCHED,
+        kind: Kind::Latched,
+    },
+    TopicSpec {
+        name: "tf_static",
+        type_name: "tf2_msgs/msg/TFMessage",
+        qos: LATCHED,
+        kind: Kind::Latched,
+    },
 ];
 
 /// The stamp (ns) a serialised sample carries: `header.stamp` for messages

@@ -156,7 +156,9 @@ impl Run {
                         tracing::warn!("episode {episode} attempt {attempt} aborted: {why}");
                         attempt += 1;
                         if attempt >= MAX_ATTEMPTS {
-                            return Err(KitError::Other(format!("episode {episode} aborted {attempt} times; last: {why}")));
+                            return Err(KitError::Other(format!(
+                                "episode {episode} aborted {attempt} times; last: {why}"
+                            )));
                         }
                     }
                 }
@@ -165,20 +167,33 @@ impl Run {
             self.cfg.schedule.advance(&mut pos, row.converged);
             let line = format!(
                 "episode {:>4} slope {:+.3} steps {:>5} {:<16} dist {:+.3} m AR {:.4} GAR {:.4} {} updates {}",
-                row.episode, row.slope, row.steps, row.end_reason, row.distance, row.ar, row.gar,
-                if row.accepted { "accepted" } else { "kept    " }, row.updates
+                row.episode,
+                row.slope,
+                row.steps,
+                row.end_reason,
+                row.distance,
+                row.ar,
+                row.gar,
+                if row.accepted { "accepted" } else { "kept    " },
+                row.updates
             );
             if self.progress.is_hidden() {
                 tracing::info!("{line}");
             } else {
                 self.progress.println(&line);
             }
-            self.progress.set_message(format!("AR {:.3} GAR {:.3} updates {}", row.ar, row.gar, row.updates));
+            self.progress
+                .set_message(format!("AR {:.3} GAR {:.3} updates {}", row.ar, row.gar, row.updates));
             self.progress.inc(1);
             self.rows.push(*row);
         }
         self.progress.finish();
-        tracing::info!("run {} complete: {} episodes in {}", self.cfg.run_id, self.rows.len(), self.cfg.run_dir().display());
+        tracing::info!(
+            "run {} complete: {} episodes in {}",
+            self.cfg.run_id,
+            self.rows.len(),
+            self.cfg.run_dir().display()
+        );
         Ok(true)
     }
 
@@ -215,7 +230,15 @@ impl Run {
         let start = event(EpisodeEvent::PHASE_START, start_time, 0, "");
         self.publish_event(start)?;
 
-        let request = ResetRequest { slope, friction: self.cfg.friction, seed, episode, attempt, max_steps, start: start_time };
+        let request = ResetRequest {
+            slope,
+            friction: self.cfg.friction,
+            seed,
+            episode,
+            attempt,
+            max_steps,
+            start: start_time,
+        };
         let mut seen = Seen::default();
         match self.call_reset(&request, &mut seen)? {
             Some(resp) if resp.success => {}
@@ -240,7 +263,12 @@ impl Run {
                 return Ok(self.interrupted(episode));
             }
             if progress_at.elapsed().as_secs_f64() > self.cfg.episode_timeout {
-                let at = seen.last_reward.as_ref().map_or("before its first step".to_string(), |r| format!("after step {}", r.step));
+                let at = seen
+                    .last_reward
+                    .as_ref()
+                    .map_or("before its first step".to_string(), |r| {
+                        format!("after step {}", r.step)
+                    });
                 let why = format!("no progress for {:.1} s {at} (a node died?)", self.cfg.episode_timeout);
                 let stamp = seen.last_reward.as_ref().map_or(start_time, |r| r.header.stamp);
                 self.publish_event(event(EpisodeEvent::PHASE_ABORT, stamp, 0, &why))?;
@@ -251,7 +279,11 @@ impl Run {
         };
 
         let steps = last.step + 1;
-        let end_reason = if last.fell { format!("fell:{}", last.fall_reason) } else { "time_limit".to_string() };
+        let end_reason = if last.fell {
+            format!("fell:{}", last.fall_reason)
+        } else {
+            "time_limit".to_string()
+        };
         self.publish_event(event(EpisodeEvent::PHASE_END, last.header.stamp, steps, &end_reason))?;
 
         // The learner's decision and the indicator's summary for this episode.
@@ -262,7 +294,11 @@ impl Run {
                 return Ok(self.interrupted(episode));
             }
             if wait_from.elapsed().as_secs_f64() > self.cfg.episode_timeout {
-                let missing = if seen.policy.is_none() { "the learner's policy update" } else { "the episode summary" };
+                let missing = if seen.policy.is_none() {
+                    "the learner's policy update"
+                } else {
+                    "the episode summary"
+                };
                 let why = format!("no answer with {missing} within {:.1} s", self.cfg.episode_timeout);
                 self.publish_event(event(EpisodeEvent::PHASE_ABORT, last.header.stamp, steps, &why))?;
                 self.close_aborted(episode, attempt, &why)?;
@@ -289,7 +325,11 @@ impl Run {
             updates: policy.updates,
             converged: policy.converged,
             wall_secs: wall_start.elapsed().as_secs_f64(),
-            bag: if self.cfg.record { Self::bag_name(episode) } else { String::new() },
+            bag: if self.cfg.record {
+                Self::bag_name(episode)
+            } else {
+                String::new()
+            },
         };
         if let Some(bag) = self.bag.take() {
             let end = BTreeMap::from([
@@ -327,7 +367,10 @@ impl Run {
     }
 
     fn open_bag(&mut self, episode: u32, attempt: u32, slope: f64, seed: u64, max_steps: u32) -> Result<(), KitError> {
-        let theta_start = self.rows.last().map_or("theta_init of the learner".to_string(), |r| format!("{:?}", r.theta));
+        let theta_start = self
+            .rows
+            .last()
+            .map_or("theta_init of the learner".to_string(), |r| format!("{:?}", r.theta));
         let meta = BTreeMap::from([
             ("run_id".to_string(), self.cfg.run_id.clone()),
             ("episode".to_string(), episode.to_string()),
@@ -339,15 +382,23 @@ impl Run {
             ("max_steps".to_string(), max_steps.to_string()),
             ("control_period".to_string(), self.cfg.control_period.to_string()),
             ("theta_start".to_string(), theta_start),
-            ("software".to_string(), concat!("toddler ", env!("CARGO_PKG_VERSION")).to_string()),
+            (
+                "software".to_string(),
+                concat!("toddler ", env!("CARGO_PKG_VERSION")).to_string(),
+            ),
             ("ros_distro".to_string(), "jazzy".to_string()),
         ]);
         let path = self.cfg.run_dir().join(Self::bag_name(episode));
         let mut bag = EpisodeBag::create(&path, &meta).map_err(|e| KitError::Other(e.to_string()))?;
         for spec in TOPICS.iter().filter(|t| t.kind == Kind::Latched) {
-            let (_, topic, _) = self.readers.iter().find(|(s, ..)| s.name == spec.name).expect("latched topics have readers");
+            let (_, topic, _) = self
+                .readers
+                .iter()
+                .find(|(s, ..)| s.name == spec.name)
+                .expect("latched topics have readers");
             let bytes = &self.latched[spec.name];
-            bag.write(topic, spec.type_name, spec.qos, self.start_ns, bytes).map_err(|e| KitError::Other(e.to_string()))?;
+            bag.write(topic, spec.type_name, spec.qos, self.start_ns, bytes)
+                .map_err(|e| KitError::Other(e.to_string()))?;
         }
         self.bag = Some(bag);
         Ok(())
@@ -358,10 +409,18 @@ impl Run {
         if let Some(bag) = &mut self.bag {
             let spec = TOPICS.iter().find(|t| t.name == "episode").expect("episode topic");
             let topic = self.kit.names().resolve("episode")?;
-            bag.write(&topic, spec.type_name, spec.qos, ev.header.stamp.as_nanos(), &to_cdr(&ev))
-                .map_err(|e| KitError::Other(e.to_string()))?;
+            bag.write(
+                &topic,
+                spec.type_name,
+                spec.qos,
+                ev.header.stamp.as_nanos(),
+                &to_cdr(&ev),
+            )
+            .map_err(|e| KitError::Other(e.to_string()))?;
         }
-        self.events.publish(ev).map_err(|e| KitError::Dds(format!("publish episode: {e}")))
+        self.events
+            .publish(ev)
+            .map_err(|e| KitError::Dds(format!("publish episode: {e}")))
     }
 
     /// Calls `nao_sim/reset`, repeating the request while the simulator is
@@ -371,13 +430,22 @@ impl Run {
         let mut sent_at: Option<Instant> = None;
         loop {
             if sent_at.is_none_or(|t| t.elapsed() > RESET_RESEND) {
-                self.reset.send_request(req.clone()).map_err(|e| KitError::Dds(format!("reset request: {e:?}")))?;
+                self.reset
+                    .send_request(req.clone())
+                    .map_err(|e| KitError::Dds(format!("reset request: {e:?}")))?;
                 if sent_at.is_some() {
-                    tracing::info!("nao_sim/reset not answered yet ({:.0} s); asking again", since.elapsed().as_secs_f64());
+                    tracing::info!(
+                        "nao_sim/reset not answered yet ({:.0} s); asking again",
+                        since.elapsed().as_secs_f64()
+                    );
                 }
                 sent_at = Some(Instant::now());
             }
-            if let Some((_, resp)) = self.reset.receive_response().map_err(|e| KitError::Dds(format!("reset response: {e}")))? {
+            if let Some((_, resp)) = self
+                .reset
+                .receive_response()
+                .map_err(|e| KitError::Dds(format!("reset response: {e}")))?
+            {
                 return Ok(Some(resp));
             }
             if self.kit.shutdown().requested() {
@@ -411,7 +479,9 @@ impl Run {
             loop {
                 let (spec, topic, reader) = &self.readers[i];
                 reader.drain_read_notifications();
-                let Some(change) = reader.try_take_one().map_err(|e| dds(&e))? else { break };
+                let Some(change) = reader.try_take_one().map_err(|e| dds(&e))? else {
+                    break;
+                };
                 let (spec, topic) = (*spec, topic.clone());
                 self.record(&spec, &topic, change.sample)?;
             }
@@ -494,7 +564,10 @@ impl Run {
     /// An aborted attempt's bag is kept, marked incomplete, under its own name.
     fn close_aborted(&mut self, episode: u32, attempt: u32, why: &str) -> Result<(), KitError> {
         let Some(bag) = self.bag.take() else { return Ok(()) };
-        let end = BTreeMap::from([("complete".to_string(), "false".to_string()), ("aborted".to_string(), why.to_string())]);
+        let end = BTreeMap::from([
+            ("complete".to_string(), "false".to_string()),
+            ("aborted".to_string(), why.to_string()),
+        ]);
         let path = bag.finish(&end).map_err(|e| KitError::Other(e.to_string()))?;
         let aborted: PathBuf = path.with_file_name(format!("episode_{episode:04}.attempt{attempt}.aborted.mcap"));
         std::fs::rename(&path, &aborted).map_err(|e| KitError::Other(format!("{}: {e}", aborted.display())))
@@ -504,7 +577,10 @@ impl Run {
     /// marked incomplete) before the node exits.
     fn interrupted(&mut self, episode: u32) -> Outcome {
         if let Some(bag) = self.bag.take() {
-            let end = BTreeMap::from([("complete".to_string(), "false".to_string()), ("aborted".to_string(), "interrupted".to_string())]);
+            let end = BTreeMap::from([
+                ("complete".to_string(), "false".to_string()),
+                ("aborted".to_string(), "interrupted".to_string()),
+            ]);
             if let Err(e) = bag.finish(&end) {
                 tracing::error!("episode {episode}: could not finish its bag: {e}");
             }

@@ -50,7 +50,11 @@ impl Schedule {
     /// Parses `"a:b:step"` (inclusive range, e.g. `0.01:0.08:0.01`) or a
     /// comma list (`0,0.02,-0.03`) of slopes in rad.
     pub fn parse_slopes(text: &str) -> Result<Vec<f64>, String> {
-        let num = |s: &str| s.trim().parse::<f64>().map_err(|_| format!("slope schedule {text:?}: {s:?} is not a number"));
+        let num = |s: &str| {
+            s.trim()
+                .parse::<f64>()
+                .map_err(|_| format!("slope schedule {text:?}: {s:?} is not a number"))
+        };
         let parts: Vec<&str> = text.split(':').collect();
         let slopes = match parts[..] {
             [a, b, step] => {

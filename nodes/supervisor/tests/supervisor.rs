@@ -10,16 +10,28 @@ use toddler_supervisor::summary::{EpisodeRow, RunSummary};
 fn slope_schedules_parse_ranges_and_lists() {
     let s = Schedule::parse_slopes("0.01:0.08:0.01").unwrap();
     assert_eq!(s, vec![0.01, 0.02, 0.03, 0.04, 0.05, 0.06, 0.07, 0.08]);
-    assert_eq!(Schedule::parse_slopes("-0.01:-0.03:-0.01").unwrap(), vec![-0.01, -0.02, -0.03]);
+    assert_eq!(
+        Schedule::parse_slopes("-0.01:-0.03:-0.01").unwrap(),
+        vec![-0.01, -0.02, -0.03]
+    );
     assert_eq!(Schedule::parse_slopes("0, 0.02,-0.03").unwrap(), vec![0.0, 0.02, -0.03]);
-    assert!(Schedule::parse_slopes("0.01:0.08:-0.01").unwrap_err().contains("never reaches"));
+    assert!(
+        Schedule::parse_slopes("0.01:0.08:-0.01")
+            .unwrap_err()
+            .contains("never reaches")
+    );
     assert!(Schedule::parse_slopes("abc").unwrap_err().contains("not a number"));
     assert!(Schedule::parse_slopes("0.9").unwrap_err().contains("outside"));
 }
 
 #[test]
 fn schedule_advances_by_count_or_convergence_and_stops_at_the_cap() {
-    let sch = Schedule { slopes: vec![0.01, 0.02], episodes_per_slope: 2, advance_on_convergence: true, max_episodes: 10 };
+    let sch = Schedule {
+        slopes: vec![0.01, 0.02],
+        episodes_per_slope: 2,
+        advance_on_convergence: true,
+        max_episodes: 10,
+    };
     let mut pos = Position::default();
     assert_eq!(sch.next_slope(&pos), Some(0.01));
     sch.advance(&mut pos, false);
@@ -28,7 +40,12 @@ fn schedule_advances_by_count_or_convergence_and_stops_at_the_cap() {
     assert_eq!(sch.next_slope(&pos), Some(0.02));
     sch.advance(&mut pos, true);
     assert_eq!(sch.next_slope(&pos), None, "converged on the last slope: run over");
-    let capped = Schedule { slopes: vec![0.0], episodes_per_slope: 0, advance_on_convergence: false, max_episodes: 3 };
+    let capped = Schedule {
+        slopes: vec![0.0],
+        episodes_per_slope: 0,
+        advance_on_convergence: false,
+        max_episodes: 3,
+    };
     let mut pos = Position::default();
     for _ in 0..3 {
         assert_eq!(capped.next_slope(&pos), Some(0.0));
@@ -39,11 +56,25 @@ fn schedule_advances_by_count_or_convergence_and_stops_at_the_cap() {
 
 #[test]
 fn stamps_come_from_the_serialised_header() {
-    let t = Time { sec: 12, nanosec: 340_000_000 };
-    let js = JointState { header: Header::new(t, "x"), ..Default::default() };
-    assert_eq!(stamp_ns("sensor_msgs/msg/JointState", &to_cdr(&js)), Some(12_340_000_000));
+    let t = Time {
+        sec: 12,
+        nanosec: 340_000_000,
+    };
+    let js = JointState {
+        header: Header::new(t, "x"),
+        ..Default::default()
+    };
+    assert_eq!(
+        stamp_ns("sensor_msgs/msg/JointState", &to_cdr(&js)),
+        Some(12_340_000_000)
+    );
     assert_eq!(stamp_ns("rosgraph_msgs/msg/Clock", &to_cdr(&t)), Some(12_340_000_000));
-    let tf = TFMessage { transforms: vec![TransformStamped { header: Header::new(t, "torso"), ..Default::default() }] };
+    let tf = TFMessage {
+        transforms: vec![TransformStamped {
+            header: Header::new(t, "torso"),
+            ..Default::default()
+        }],
+    };
     assert_eq!(stamp_ns("tf2_msgs/msg/TFMessage", &to_cdr(&tf)), Some(12_340_000_000));
     assert_eq!(stamp_ns("tf2_msgs/msg/TFMessage", &to_cdr(&TFMessage::default())), None);
     assert_eq!(stamp_ns("std_msgs/msg/String", &to_cdr(&StringMsg::default())), None);

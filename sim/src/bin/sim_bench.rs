@@ -8,8 +8,7 @@ use toddler_sim::{NaoSim, SimConfig};
 
 fn main() {
     let cfg = SimConfig::default();
-    let mut sim =
-        NaoSim::from_urdf_str(NaoSim::default_urdf(), cfg.clone()).expect("default URDF builds");
+    let mut sim = NaoSim::from_urdf_str(NaoSim::default_urdf(), cfg.clone()).expect("default URDF builds");
     sim.record_step_times();
     let periods = (30.0 / cfg.control_period).round() as usize;
     for _ in 0..periods {

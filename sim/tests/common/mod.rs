@@ -6,8 +6,7 @@ use toddler_sim::{NaoSim, SimConfig};
 pub const G: f64 = 9.81;
 
 pub fn sim() -> NaoSim {
-    NaoSim::from_urdf_str(NaoSim::default_urdf(), SimConfig::default())
-        .expect("default URDF builds")
+    NaoSim::from_urdf_str(NaoSim::default_urdf(), SimConfig::default()).expect("default URDF builds")
 }
 
 /// Torso origin in the ground frame (x along the slope, y across), m.
@@ -34,10 +33,7 @@ pub fn upright(sim: &NaoSim) -> bool {
 
 /// Index of a joint in `joint_names` order.
 pub fn joint(sim: &NaoSim, name: &str) -> usize {
-    sim.joint_names()
-        .iter()
-        .position(|n| n == name)
-        .expect("known joint")
+    sim.joint_names().iter().position(|n| n == name).expect("known joint")
 }
 
 /// A walking-like scripted motion around StandInit (`stand` = StandInit targets), 1 Hz: lateral

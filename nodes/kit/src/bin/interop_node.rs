@@ -100,11 +100,17 @@ fn canonical<M: RosMessage>() -> M {
 
 type PublishFn = Box<dyn Fn() -> Result<(), KitError>>;
 
-fn publish_canonical<M: RosMessage + ros2_client::Message + Clone + 'static>(kit: &mut Kit) -> Result<PublishFn, KitError> {
+fn publish_canonical<M: RosMessage + ros2_client::Message + Clone + 'static>(
+    kit: &mut Kit,
+) -> Result<PublishFn, KitError> {
     let (pkg, name) = M::package_and_name();
     let publisher = kit.publisher::<M>(&format!("interop/{pkg}_{name}"), qos::sensor())?;
     let value: M = canonical();
-    Ok(Box::new(move || publisher.publish(value.clone()).map_err(|e| KitError::Dds(e.to_string()))))
+    Ok(Box::new(move || {
+        publisher
+            .publish(value.clone())
+            .map_err(|e| KitError::Dds(e.to_string()))
+    }))
 }
 
 fn main() -> ExitCode {
@@ -112,14 +118,36 @@ fn main() -> ExitCode {
         let mut kit = Kit::from_env("interop_node", vec![])?;
         macro_rules! all { ($($t:ty),* $(,)?) => { vec![$(publish_canonical::<$t>(&mut kit)?),*] } }
         let publishers = all![
-            Time, Header, StringMsg, JointState, Imu, Vector3, Quaternion, Point, Pose, Transform, TransformStamped,
-            TFMessage, Clock, FootPressure, GroundTruth, StepReward, EpisodeSummary, CpgState, EpisodeEvent,
-            PolicyUpdate, SimStatus,
+            Time,
+            Header,
+            StringMsg,
+            JointState,
+            Imu,
+            Vector3,
+            Quaternion,
+            Point,
+            Pose,
+            Transform,
+            TransformStamped,
+            TFMessage,
+            Clock,
+            FootPressure,
+            GroundTruth,
+            StepReward,
+            EpisodeSummary,
+            CpgState,
+            EpisodeEvent,
+            PolicyUpdate,
+            SimStatus,
         ];
         let py_cmd = kit.subscription::<JointState>("interop/py_cmd", qos::command())?;
         let verdict = kit.publisher::<StringMsg>("interop/py_verdict", qos::command())?;
         let reset: Server<ResetRequest, ResetResponse> = kit.server("~/reset", "toddler_msgs/srv/Reset")?;
-        let (want_cmd, want_req, answer) = (canonical::<JointState>(), canonical::<ResetRequest>(), canonical::<ResetResponse>());
+        let (want_cmd, want_req, answer) = (
+            canonical::<JointState>(),
+            canonical::<ResetRequest>(),
+            canonical::<ResetResponse>(),
+        );
         println!("interop_node ready");
         let mut last_verdict: Option<String> = None;
         while !kit.shutdown().requested() {
@@ -127,18 +155,30 @@ fn main() -> ExitCode {
                 p()?;
             }
             while let Ok(Some((cmd, _))) = py_cmd.take() {
-                last_verdict = Some(if cmd == want_cmd { "py_cmd ok".into() } else { format!("py_cmd MISMATCH: {cmd:?}") });
+                last_verdict = Some(if cmd == want_cmd {
+                    "py_cmd ok".into()
+                } else {
+                    format!("py_cmd MISMATCH: {cmd:?}")
+                });
             }
             if let Some(v) = &last_verdict {
-                verdict.publish(StringMsg { data: v.clone() }).map_err(|e| KitError::Dds(e.to_string()))?;
+                verdict
+                    .publish(StringMsg { data: v.clone() })
+                    .map_err(|e| KitError::Dds(e.to_string()))?;
             }
             while let Ok(Some((id, req))) = reset.receive_request() {
                 let resp = if req == want_req {
                     answer.clone()
                 } else {
-                    ResetResponse { success: false, message: format!("unexpected request {req:?}"), ..answer.clone() }
+                    ResetResponse {
+                        success: false,
+                        message: format!("unexpected request {req:?}"),
+                        ..answer.clone()
+                    }
                 };
-                reset.send_response(id, resp).map_err(|e| KitError::Dds(e.to_string()))?;
+                reset
+                    .send_response(id, resp)
+                    .map_err(|e| KitError::Dds(e.to_string()))?;
             }
             std::thread::sleep(Duration::from_millis(100));
         }

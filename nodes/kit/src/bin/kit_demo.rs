@@ -14,12 +14,15 @@ use toddler_msgs::ros::StringMsg;
 
 fn main() -> ExitCode {
     run(|| {
-        let mut kit = Kit::from_env("kit_demo", vec![
-            ParamDecl::integer("seed", 1, "Random seed").int_range(0, 1_000_000),
-            ParamDecl::double("rate", 0.5, "A rate in [0, 1]").range(0.0, 1.0),
-            ParamDecl::string("label", "hello", "Text published on chatter"),
-            ParamDecl::integer("linger_ms", 0, "How long to publish before exiting (ms)").int_range(0, 3_600_000),
-        ])?;
+        let mut kit = Kit::from_env(
+            "kit_demo",
+            vec![
+                ParamDecl::integer("seed", 1, "Random seed").int_range(0, 1_000_000),
+                ParamDecl::double("rate", 0.5, "A rate in [0, 1]").range(0.0, 1.0),
+                ParamDecl::string("label", "hello", "Text published on chatter"),
+                ParamDecl::integer("linger_ms", 0, "How long to publish before exiting (ms)").int_range(0, 3_600_000),
+            ],
+        )?;
         let p = kit.params();
         println!(
             "kit_demo ok: node={} seed={} rate={} label={} use_sim_time={}",
@@ -29,11 +32,16 @@ fn main() -> ExitCode {
             p.string("label"),
             p.bool("use_sim_time")
         );
-        let (label, linger) = (p.string("label").to_owned(), Duration::from_millis(p.integer("linger_ms") as u64));
+        let (label, linger) = (
+            p.string("label").to_owned(),
+            Duration::from_millis(p.integer("linger_ms") as u64),
+        );
         let chatter = kit.publisher::<StringMsg>("chatter", qos::sensor())?;
         let start = Instant::now();
         while start.elapsed() < linger && !kit.shutdown().requested() {
-            chatter.publish(StringMsg { data: label.clone() }).map_err(|e| KitError::Dds(e.to_string()))?;
+            chatter
+                .publish(StringMsg { data: label.clone() })
+                .map_err(|e| KitError::Dds(e.to_string()))?;
             kit.serve_parameters()?;
             std::thread::sleep(Duration::from_millis(100));
         }

@@ -29,19 +29,33 @@ const ANSWER: &str = "lockstep/answer";
 fn main() -> ExitCode {
     run(|| {
         let decls = vec![
-            ParamDecl::integer("count", 100_000, "Round trips (soak, bench) or samples (burst)").int_range(1, 100_000_000),
-            ParamDecl::string("msg", "small", "Payload: small (std_msgs/Header) or joints (26-joint JointState)"),
+            ParamDecl::integer("count", 100_000, "Round trips (soak, bench) or samples (burst)")
+                .int_range(1, 100_000_000),
+            ParamDecl::string(
+                "msg",
+                "small",
+                "Payload: small (std_msgs/Header) or joints (26-joint JointState)",
+            ),
             ParamDecl::integer("timeout_ms", 50, "Re-send timeout of the requester (ms)").int_range(1, 60_000),
             ParamDecl::integer("warmup", 500, "Bench: round trips discarded before measuring").int_range(0, 1_000_000),
-            ParamDecl::bool("keep_all", true, "Burst: KeepAll history on both sides (else KeepLast 100)"),
-            ParamDecl::integer("idle_ms", 3000, "Burst-recv: stop after this long without a sample").int_range(1, 600_000),
+            ParamDecl::bool(
+                "keep_all",
+                true,
+                "Burst: KeepAll history on both sides (else KeepLast 100)",
+            ),
+            ParamDecl::integer("idle_ms", 3000, "Burst-recv: stop after this long without a sample")
+                .int_range(1, 600_000),
         ];
         let mut kit = Kit::from_env("lockstep_peer", decls)?;
         let mode = kit.user_args().first().cloned().unwrap_or_default();
         let joints = match kit.params().string("msg") {
             "small" => false,
             "joints" => true,
-            other => return Err(KitError::Param(format!("parameter 'msg' = {other:?}: allowed small, joints"))),
+            other => {
+                return Err(KitError::Param(format!(
+                    "parameter 'msg' = {other:?}: allowed small, joints"
+                )));
+            }
         };
         match (mode.as_str(), joints) {
             ("serve", false) => serve::<Header>(&mut kit),
@@ -74,10 +88,16 @@ fn stamp(step: u64) -> Time {
 
 impl Payload for Header {
     fn request(step: u64) -> Self {
-        Header { stamp: stamp(step), frame_id: "step".into() }
+        Header {
+            stamp: stamp(step),
+            frame_id: "step".into(),
+        }
     }
     fn answer(&self) -> Self {
-        Header { stamp: self.stamp.clone(), frame_id: "ack".into() }
+        Header {
+            stamp: self.stamp.clone(),
+            frame_id: "ack".into(),
+        }
     }
     fn key(&self) -> u64 {
         self.stamp.as_nanos()
@@ -115,14 +135,21 @@ fn serve<M: Payload>(kit: &mut Kit) -> Result<(), KitError> {
     let shutdown = kit.shutdown().clone();
     server.serve(&shutdown, M::answer)?;
     let s = server.stats();
-    println!("served computed={} repeated={} stale={}", s.computed, s.repeated, s.stale);
+    println!(
+        "served computed={} repeated={} stale={}",
+        s.computed, s.repeated, s.stale
+    );
     Ok(())
 }
 
 /// Soak (checks every step) or bench client (also measures RTT).
 fn soak<M: Payload>(kit: &mut Kit, measure: bool) -> Result<(), KitError> {
     let count = kit.params().integer("count") as u64;
-    let warmup = if measure { kit.params().integer("warmup") as u64 } else { 0 };
+    let warmup = if measure {
+        kit.params().integer("warmup") as u64
+    } else {
+        0
+    };
     let timeout = Duration::from_millis(kit.params().integer("timeout_ms") as u64);
     let publ = kit.publisher::<M>(REQUEST, qos::command())?;
     let sub = kit.subscription::<M>(ANSWER, qos::command())?;
@@ -134,7 +161,9 @@ fn soak<M: Payload>(kit: &mut Kit, measure: bool) -> Result<(), KitError> {
         let request = M::request(step);
         let expected = request.answer();
         let t0 = Instant::now();
-        let Some(answer) = client.call(request.key(), request, &shutdown)? else { break };
+        let Some(answer) = client.call(request.key(), request, &shutdown)? else {
+            break;
+        };
         let rtt = t0.elapsed();
         if answer.key() != step * 1_000 || answer != expected {
             wrong += 1;
@@ -157,7 +186,11 @@ fn soak<M: Payload>(kit: &mut Kit, measure: bool) -> Result<(), KitError> {
         slowest.as_secs_f64() * 1e3
     );
     if measure {
-        let name = if std::any::type_name::<M>().ends_with("JointState") { "lockstep_rtt_jointstate_us" } else { "lockstep_rtt_us" };
+        let name = if std::any::type_name::<M>().ends_with("JointState") {
+            "lockstep_rtt_jointstate_us"
+        } else {
+            "lockstep_rtt_us"
+        };
         rtts.sort();
         let q = |p: f64| rtts[((rtts.len() as f64 - 1.0) * p).round() as usize].as_secs_f64() * 1e6;
         for (label, v) in [("p50", q(0.5)), ("p99", q(0.99)), ("p99.9", q(0.999)), ("max", q(1.0))] {
@@ -165,7 +198,10 @@ fn soak<M: Payload>(kit: &mut Kit, measure: bool) -> Result<(), KitError> {
         }
     }
     if completed != count || wrong != 0 {
-        return Err(KitError::Other(format!("lockstep failed: {} of {count} steps, {wrong} wrong answers", completed)));
+        return Err(KitError::Other(format!(
+            "lockstep failed: {} of {count} steps, {wrong} wrong answers",
+            completed
+        )));
     }
     Ok(())
 }
@@ -178,9 +214,20 @@ fn bench() -> Result<(), KitError> {
     for (msg, count) in [("small", 20_000), ("joints", 20_000)] {
         let spawn = |mode: &str| {
             Command::new(&exe)
-                .args([mode, "--ros-args", "-p", &format!("msg:={msg}"), "-p", &format!("count:={count}")])
+                .args([
+                    mode,
+                    "--ros-args",
+                    "-p",
+                    &format!("msg:={msg}"),
+                    "-p",
+                    &format!("count:={count}"),
+                ])
                 .env("ROS_DOMAIN_ID", &domain)
-                .stdout(if mode == "serve" { Stdio::null() } else { Stdio::inherit() })
+                .stdout(if mode == "serve" {
+                    Stdio::null()
+                } else {
+                    Stdio::inherit()
+                })
                 .spawn()
                 .map_err(|e| KitError::Other(format!("spawn {mode}: {e}")))
         };
@@ -198,8 +245,14 @@ fn bench() -> Result<(), KitError> {
 
 /// Burst QoS: reliable, blocking, KeepAll (or KeepLast 100), volatile.
 fn burst_qos(keep_all: bool) -> QosProfile {
-    let history = if keep_all { History::KeepAll } else { History::KeepLast { depth: 100 } };
-    QosProfile::publisher_default().reliability_reliable(WhenFull::Block).history(history)
+    let history = if keep_all {
+        History::KeepAll
+    } else {
+        History::KeepLast { depth: 100 }
+    };
+    QosProfile::publisher_default()
+        .reliability_reliable(WhenFull::Block)
+        .history(history)
 }
 
 /// One-way burst of `count` JointStates as fast as `publish` returns, after
@@ -219,7 +272,8 @@ fn burst_send(kit: &mut Kit) -> Result<(), KitError> {
     // The ready sample proves the reader exists; give matching a moment.
     std::thread::sleep(Duration::from_millis(500));
     for step in 1..=count {
-        publ.publish(JointState::request(step)).map_err(|e| KitError::Dds(format!("publish: {e}")))?;
+        publ.publish(JointState::request(step))
+            .map_err(|e| KitError::Dds(format!("publish: {e}")))?;
     }
     println!("burst sent={count}");
     // Stay alive so the reliable writer can repair losses.
@@ -234,7 +288,9 @@ fn burst_recv(kit: &mut Kit) -> Result<(), KitError> {
     let idle = Duration::from_millis(kit.params().integer("idle_ms") as u64);
     let sub = kit.subscription::<JointState>("lockstep/burst", burst_qos(kit.params().bool("keep_all")))?;
     let ready = kit.publisher::<Header>("lockstep/ready", qos::latched())?;
-    ready.publish(Header::request(0)).map_err(|e| KitError::Dds(format!("publish: {e}")))?;
+    ready
+        .publish(Header::request(0))
+        .map_err(|e| KitError::Dds(format!("publish: {e}")))?;
     let (mut got, mut last, mut in_order) = (0u64, Instant::now(), true);
     let mut prev = 0;
     while last.elapsed() < idle && got < count {

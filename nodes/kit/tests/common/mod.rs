@@ -40,7 +40,10 @@ impl Proc {
         }
         let _ = child.kill();
         let out = child.wait_with_output().expect("output");
-        panic!("process did not finish within {limit:?}; stdout: {}", String::from_utf8_lossy(&out.stdout));
+        panic!(
+            "process did not finish within {limit:?}; stdout: {}",
+            String::from_utf8_lossy(&out.stdout)
+        );
     }
 
     /// SIGTERM (what Ctrl-C in a launch script amounts to), then the output.

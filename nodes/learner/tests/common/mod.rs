@@ -59,5 +59,7 @@ pub fn run_episode(learner: &mut Learner, robot: &mut ToyRobot, index: u32, step
 
 /// `n` episodes starting at index `first`.
 pub fn run(learner: &mut Learner, robot: &mut ToyRobot, first: u32, n: u32, steps: usize) -> Vec<PolicyDecision> {
-    (first..first + n).map(|i| run_episode(learner, robot, i, steps)).collect()
+    (first..first + n)
+        .map(|i| run_episode(learner, robot, i, steps))
+        .collect()
 }
