@@ -86,7 +86,8 @@ impl Kit {
             let topic = node
                 .create_topic(&names.ros_name("/clock")?, message_type::<Clock>(), &qos::clock())
                 .map_err(dds_err("/clock"))?;
-            NodeClock::sim(node.create_subscription(&topic, None).map_err(dds_err("/clock"))?)
+            let sub = node.create_subscription(&topic, Some(qos::clock_subscription()));
+            NodeClock::sim(sub.map_err(dds_err("/clock"))?)
         } else {
             NodeClock::wall()
         };

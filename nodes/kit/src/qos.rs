@@ -5,13 +5,14 @@
 //! |---|---|---|---|---|
 //! | [`sensor`] | reliable | volatile | keep last 10 | `joint_states`, `imu`, `foot_pressure`, `ground_truth`, `reward`, `cpg_state`, `tf` |
 //! | [`command`] | reliable | volatile | keep last 10 | `joint_commands`, lockstep answers |
-//! | [`clock`] | reliable | volatile | keep last 1 | `clock` (only the newest time matters) |
+//! | [`clock`] | reliable | volatile | keep last 1 | `clock` publisher and the recorder (only the newest time matters) |
+//! | [`clock_subscription`] | best effort | volatile | keep last 1 | a `use_sim_time` node's `/clock` subscription (rclcpp's `ClockQoS`) |
 //! | [`latched`] | reliable | transient local | keep last 1 | `robot_description`, `tf_static` |
 //! | [`event`] | reliable | transient local | keep last 10 | `episode`, `policy` |
 //! | [`service`] | reliable | volatile | keep last 10 | request/reply topics of services (the rmw default) |
 //!
 //! Why these choices:
-//! - Everything is **reliable**: lockstep must not lose a step to a dropped
+//! - Everything but a node's own `/clock` subscription is **reliable**: lockstep must not lose a step to a dropped
 //!   datagram, and a Cyclone/rclcpp reader that asks for reliable would not
 //!   match a best-effort writer. (Beware: ros2-client's
 //!   `QosProfile::subscription_default()` is best-effort depth 1.)
@@ -50,6 +51,16 @@ pub const fn command() -> QosProfile {
 /// `/clock` (rosgraph_msgs/msg/Clock).
 pub const fn clock() -> QosProfile {
     reliable(Durability::Volatile, 1)
+}
+
+/// A `use_sim_time` node's `/clock` subscription: rclcpp's `ClockQoS`
+/// (best effort, keep last 1). A lost tick is harmless, and a best-effort
+/// reader costs the publisher no acknowledgement per step.
+pub const fn clock_subscription() -> QosProfile {
+    QosProfile::publisher_default()
+        .reliability_best_effort()
+        .durability(Durability::Volatile)
+        .history(History::KeepLast { depth: 1 })
 }
 
 /// Latched state that a late joiner needs once (URDF, static transforms).

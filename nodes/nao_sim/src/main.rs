@@ -113,20 +113,23 @@ struct Outputs {
 }
 
 impl Outputs {
+    /// The samples the learner and the indicator wait for go first (the
+    /// participant's event loop sends in write order), `tf` and `clock`,
+    /// which only the recorder and viewers need, last.
     fn send(&self, m: &StepMessages) -> Result<(), KitError> {
         let e = |what: &str, err: &dyn std::fmt::Display| KitError::Dds(format!("publish {what}: {err}"));
-        self.clock.publish(m.clock.clone()).map_err(|x| e("clock", &x))?;
         self.joint_states
             .publish(m.joint_states.clone())
             .map_err(|x| e("joint_states", &x))?;
-        self.imu.publish(m.imu.clone()).map_err(|x| e("imu", &x))?;
         self.foot_pressure
             .publish(m.foot_pressure.clone())
             .map_err(|x| e("foot_pressure", &x))?;
+        self.imu.publish(m.imu.clone()).map_err(|x| e("imu", &x))?;
         self.ground_truth
             .publish(m.ground_truth.clone())
             .map_err(|x| e("ground_truth", &x))?;
-        self.tf.publish(m.tf.clone()).map_err(|x| e("tf", &x))
+        self.tf.publish(m.tf.clone()).map_err(|x| e("tf", &x))?;
+        self.clock.publish(m.clock.clone()).map_err(|x| e("clock", &x))
     }
 }
 

@@ -6,11 +6,12 @@ use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
 use indicatif::{ProgressBar, ProgressStyle};
+use ros2_client::qos::History;
 use ros2_client::{Client, Publisher, Subscription};
 use toddler_bag::EpisodeBag;
 use toddler_kit::waiter::Waiter;
 use toddler_kit::{Kit, KitError, qos};
-use toddler_msgs::cdr::to_cdr;
+use toddler_msgs::cdr::{from_cdr, to_cdr};
 use toddler_msgs::ros::Header;
 use toddler_msgs::{EpisodeEvent, EpisodeSummary, GroundTruth, PolicyUpdate, ResetRequest, ResetResponse, StepReward};
 use toddler_supervisor::SupervisorConfig;
@@ -26,6 +27,14 @@ const RESET_RESEND: Duration = Duration::from_secs(2);
 const RECORD_GRACE: Duration = Duration::from_secs(3);
 /// Retries of one episode before the run gives up.
 const MAX_ATTEMPTS: u32 = 5;
+/// How often the per-step topics are drained while an episode runs. They
+/// wake nothing: one wake-up per sample (about ten per step) cost the
+/// lockstep more CPU than the recording itself, and only the episode's end
+/// needs noticing, which this delays by at most one poll.
+const WATCH_POLL: Duration = Duration::from_millis(5);
+/// Reader-side history of the per-step topics, deep enough for every
+/// sample that arrives between two polls, even after a stall of the process.
+const PER_STEP_DEPTH: usize = 4096;
 
 enum Outcome {
     Done(Box<EpisodeRow>),
@@ -49,10 +58,10 @@ pub struct Run {
     waiter: Waiter,
     events: Publisher<EpisodeEvent>,
     reset: Client<ResetRequest, ResetResponse>,
-    rewards: Subscription<StepReward>,
-    truth: Subscription<GroundTruth>,
     summaries: Subscription<EpisodeSummary>,
     policies: Subscription<PolicyUpdate>,
+    /// Raw readers: every recorded topic, or (without recording) the
+    /// per-step topics the lifecycle watches, `reward` and `ground_truth`.
     readers: Vec<(TopicSpec, String, RawReader)>,
     latched: HashMap<&'static str, Vec<u8>>,
     dedup: Dedup,
@@ -74,28 +83,32 @@ impl Run {
         let mut waiter = Waiter::new()?;
         let events = kit.publisher("episode", qos::event())?;
         let mut reset = kit.client("nao_sim/reset", "toddler_msgs/srv/Reset")?;
-        let mut rewards = kit.subscription("reward", qos::command())?;
-        let mut truth = kit.subscription("ground_truth", qos::sensor())?;
         let mut summaries = kit.subscription("episode_summary", qos::event())?;
         let mut policies = kit.subscription("policy", qos::event())?;
         waiter.register(&mut reset)?;
-        waiter.register(&mut rewards)?;
-        waiter.register(&mut truth)?;
         waiter.register(&mut summaries)?;
         waiter.register(&mut policies)?;
         let mut readers = Vec::new();
         // The supervisor writes its own `episode` events into the bag itself.
-        // Without recording there is no recorder: its readers would only
-        // load the DDS fan-out.
-        for spec in TOPICS.iter().filter(|t| cfg.record && t.name != "episode") {
+        // Without recording there is no recorder: more readers would only
+        // load the DDS fan-out. `reward` and `ground_truth` are read once,
+        // raw, for both the recorder and the lifecycle.
+        let wanted = |t: &&TopicSpec| t.name != "episode" && (cfg.record || WATCHED.contains(&t.name));
+        for spec in TOPICS.iter().filter(wanted) {
             let profile = match spec.kind {
                 Kind::Latched => qos::latched(),
                 Kind::Event => qos::event(),
                 Kind::PerStep if spec.name == "clock" => qos::clock(),
                 Kind::PerStep => qos::sensor(),
             };
+            let profile = match spec.kind {
+                Kind::PerStep => profile.history(History::KeepLast { depth: PER_STEP_DEPTH }),
+                Kind::Latched | Kind::Event => profile,
+            };
             let mut reader = raw_reader(&kit, spec.name, spec.type_name, &profile)?;
-            waiter.register(&mut reader)?;
+            if spec.kind != Kind::PerStep {
+                waiter.register(&mut reader)?;
+            }
             readers.push((*spec, kit.names().resolve(spec.name)?, reader));
         }
         let progress = if cfg.progress {
@@ -115,8 +128,6 @@ impl Run {
             waiter,
             events,
             reset,
-            rewards,
-            truth,
             summaries,
             policies,
             readers,
@@ -275,7 +286,7 @@ impl Run {
                 self.close_aborted(episode, attempt, &why)?;
                 return Ok(Outcome::Aborted(why));
             }
-            self.waiter.wait(Duration::from_millis(100))?;
+            self.waiter.wait(WATCH_POLL)?;
         };
 
         let steps = last.step + 1;
@@ -483,14 +494,21 @@ impl Run {
                     break;
                 };
                 let (spec, topic) = (*spec, topic.clone());
-                self.record(&spec, &topic, change.sample)?;
+                let mut bytes = change.sample;
+                // Drop the DDS transport's alignment padding after the
+                // message (the payload itself is kept as received).
+                match toddler_msgs::cdr_message_len(spec.type_name, &bytes) {
+                    Ok(n) => bytes.truncate(n),
+                    Err(e) => {
+                        tracing::warn!("{topic}: undecodable {} sample ignored: {e}", spec.type_name);
+                        continue;
+                    }
+                }
+                watch(&spec, &bytes, seen);
+                if self.cfg.record {
+                    self.record(&spec, &topic, bytes)?;
+                }
             }
-        }
-        while let Some((r, _)) = self.rewards.take().map_err(|e| dds(&e))? {
-            seen.last_reward = Some(r);
-        }
-        while let Some((t, _)) = self.truth.take().map_err(|e| dds(&e))? {
-            seen.distance = t.distance;
         }
         // Keep the newest episode's; a late copy of an older one must not
         // displace it.
@@ -507,16 +525,7 @@ impl Run {
         Ok(())
     }
 
-    fn record(&mut self, spec: &TopicSpec, topic: &str, mut bytes: Vec<u8>) -> Result<(), KitError> {
-        // Drop the DDS transport's alignment padding after the message (the
-        // payload itself is kept as received).
-        match toddler_msgs::cdr_message_len(spec.type_name, &bytes) {
-            Ok(n) => bytes.truncate(n),
-            Err(e) => {
-                tracing::warn!("{topic}: undecodable {} sample not recorded: {e}", spec.type_name);
-                return Ok(());
-            }
-        }
+    fn record(&mut self, spec: &TopicSpec, topic: &str, bytes: Vec<u8>) -> Result<(), KitError> {
         if spec.kind == Kind::Latched {
             self.latched.insert(spec.name, bytes);
             return Ok(());
@@ -586,5 +595,20 @@ impl Run {
             }
         }
         Outcome::Interrupted
+    }
+}
+
+/// The per-step topics the lifecycle follows: the newest reward (the end of
+/// the episode) and the newest ground truth (the distance walked).
+const WATCHED: [&str; 2] = ["reward", "ground_truth"];
+
+fn watch(spec: &TopicSpec, bytes: &[u8], seen: &mut Seen) {
+    let decoded = match spec.name {
+        "reward" => from_cdr::<StepReward>(bytes).map(|r| seen.last_reward = Some(r)),
+        "ground_truth" => from_cdr::<GroundTruth>(bytes).map(|t| seen.distance = t.distance),
+        _ => Ok(()),
+    };
+    if let Err(e) = decoded {
+        tracing::warn!("{}: undecodable sample: {e}", spec.name);
     }
 }
