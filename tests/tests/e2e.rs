@@ -776,7 +776,10 @@ fn killing_the_simulator_aborts_the_episode_and_the_run_resumes() {
 /// update, and seed 3 accepts it): no update lost or applied twice — the
 /// `updates` column equals the number of accepted rows, θ moved exactly on
 /// those, every bag's /policy agrees, and the checkpoint counts 14 episodes
-/// and the same updates. ROS_DOMAIN_ID 206.
+/// and the same updates. And the run learns exactly what the same run
+/// without the kill learns (the retry explores as the aborted attempt did):
+/// every summary row equals the clean run's but for wall time and bag name.
+/// ROS_DOMAIN_ID 206 (the clean run: 210).
 #[test]
 fn killing_the_simulator_after_updates_loses_no_update() {
     let _serial = serial();
@@ -794,9 +797,32 @@ fn killing_the_simulator_after_updates_loses_no_update() {
     assert_checkpoint_counts(&run_dir, &rows);
     let decisions: Vec<&str> = rows.iter().map(|r| r["decision"].as_str().unwrap()).collect();
     eprintln!("14 episodes, nao_sim killed in episode 10: {accepted} accepted, {rejected} rejected; {decisions:?}");
-    // Seed 3 accepts episode 9 (before the kill; runs without a kill: A r r A A r A from episode 9).
+    // Seed 3 accepts episode 9, before the kill.
     assert_eq!(rows[9]["decision"], "accepted", "episode 9 of seed 3");
     assert!(accepted >= 1);
+
+    let clean_dir = tmp("kill-late-clean");
+    let args = [
+        "--seed",
+        "3",
+        "--episodes",
+        "14",
+        "--episode-secs",
+        "4",
+        "--domain",
+        "210",
+    ];
+    let clean = read_summary(&run_ok(clean_dir.path(), &args, "seed3"));
+    assert_eq!(clean.len(), rows.len());
+    for (killed, clean) in rows.iter().zip(&clean) {
+        let (mut killed, mut clean) = (killed.clone(), clean.clone());
+        for row in [&mut killed, &mut clean] {
+            let row = row.as_object_mut().unwrap();
+            row.remove("wall_secs");
+            row.remove("bag");
+        }
+        assert_eq!(killed, clean, "killed run vs clean run");
+    }
 }
 
 /// (5) Learning end to end: 16 episodes of 1 s (min_episodes 10 via a params

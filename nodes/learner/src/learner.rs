@@ -162,8 +162,8 @@ pub struct Learner {
 }
 
 impl Learner {
-    /// A fresh learner at the configured initial θ. All randomness comes from a
-    /// ChaCha8 stream seeded with `seed`.
+    /// A fresh learner at the configured initial θ. All randomness comes from
+    /// ChaCha8 seeded with `seed`, one stream per episode index.
     pub fn new(cfg: LearnerConfig, seed: u64) -> Result<Self, ConfigError> {
         cfg.validate()?;
         let cpg = Cpg::new(&cfg.cpg);
@@ -192,8 +192,14 @@ impl Learner {
     /// Starts episode `episode`: resets the CPG to its start state and draws the
     /// posture terms U_p for the whole episode. An episode still open is dropped
     /// as by [`abort_episode`](Self::abort_episode).
+    ///
+    /// The exploration noise of episode k is stream k of the seed, so a retried
+    /// episode explores exactly as its aborted attempt did, and a run with an
+    /// abort learns what the same run without one learns.
     pub fn begin_episode(&mut self, episode: u32) {
         let st = &mut self.state;
+        st.rng = ChaCha8Rng::seed_from_u64(st.seed);
+        st.rng.set_stream(u64::from(episode));
         st.cpg = self.cpg.start_state();
         let u_posture = self.actor.sample_posture(&st.theta, &mut st.rng);
         let mut phi = [0.0; N_POLICY];

@@ -58,6 +58,29 @@ fn kill_and_resume_equals_running_straight() {
 }
 
 #[test]
+fn an_aborted_attempt_leaves_no_trace() {
+    let mut robot = ToyRobot::new(1.0);
+    let mut straight = Learner::new(cfg(), SEED).unwrap();
+    let all = run(&mut straight, &mut robot, 0, N, STEPS);
+
+    let mut retried = Learner::new(cfg(), SEED).unwrap();
+    let mut decisions = run(&mut retried, &mut robot, 0, N / 2, STEPS);
+    // Episode N/2 is aborted half-way (the simulator died) and run again.
+    retried.begin_episode(N / 2);
+    robot.reset();
+    for _ in 0..STEPS / 2 {
+        let (cmd, _) = retried.on_sensors(&robot.sensors());
+        retried.on_reward(robot.step(&cmd));
+    }
+    retried.abort_episode();
+    decisions.extend(run(&mut retried, &mut robot, N / 2, N / 2, STEPS));
+
+    assert_eq!(decisions, all, "the same decisions, episode by episode");
+    assert_eq!(retried.theta().map(f64::to_bits), straight.theta().map(f64::to_bits));
+    assert_eq!(retried.statistics(), straight.statistics());
+}
+
+#[test]
 fn no_checkpoint_means_a_fresh_start() {
     let dir = tempfile::tempdir().unwrap();
     assert!(Learner::resume(dir.path(), &cfg()).unwrap().is_none());
