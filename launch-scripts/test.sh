@@ -3,7 +3,8 @@
 # the whole suite: cargo tests of every crate (unit, golden, simulator,
 # learner, DDS soak and end-to-end runs of the real binaries through the
 # launch scripts), the Cyclone DDS interop harness, and the MCAP validators
-# (PyPI mcap + mcap-ros2-support, rosbags, npm @mcap/core + @foxglove/rosmsg2-serialization).
+# (PyPI mcap + mcap-ros2-support, rosbags, npm @mcap/core + @foxglove/rosmsg2-serialization),
+# plus the humble build and the rustfmt check.
 # Ends with one line "all: N passed, M failed"; exits non-zero on any failure.
 set -uo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -37,6 +38,19 @@ cargo check --quiet --no-default-features --features humble \
 rc=${PIPESTATUS[0]}
 if [ "$rc" -eq 0 ]; then echo "1 passed, 0 failed" > "$LOG/humble.sum"; else echo "0 passed, 1 failed" > "$LOG/humble.sum"; fi
 tally "humble build" "$LOG/humble.sum" "$rc"
+
+# Formatting (rustfmt.toml). The toolchain's rustfmt component is part of
+# rustup's default profile; where it is missing the check is reported, not run.
+echo "== cargo fmt --all -- --check"
+if cargo fmt --version >/dev/null 2>&1; then
+  cargo fmt --all -- --check > "$LOG/fmt.log" 2>&1
+  rc=$?
+  head -n 40 "$LOG/fmt.log"
+  if [ "$rc" -eq 0 ]; then echo "1 passed, 0 failed" > "$LOG/fmt.sum"; else echo "0 passed, 1 failed" > "$LOG/fmt.sum"; fi
+  tally "rustfmt" "$LOG/fmt.sum" "$rc"
+else
+  echo "== rustfmt: not installed with this toolchain, check not run"
+fi
 
 for suite in tests/interop/run.sh tests/bags/selftest.sh; do
   [ -f "$suite" ] || continue
