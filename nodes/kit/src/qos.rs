@@ -6,13 +6,14 @@
 //! | [`sensor`] | reliable | volatile | keep last 10 | `joint_states`, `imu`, `foot_pressure`, `ground_truth`, `reward`, `cpg_state`, `tf` |
 //! | [`command`] | reliable | volatile | keep last 10 | `joint_commands`, lockstep answers |
 //! | [`clock`] | reliable | volatile | keep last 1 | `clock` publisher and the recorder (only the newest time matters) |
+//! | [`lockstep_input`] | best effort | volatile | keep last 10 | the readers of the lockstep: learner and indicator of the samples they answer, nao_sim of the answers (ROS's `SensorDataQoS`) |
 //! | [`clock_subscription`] | best effort | volatile | keep last 1 | a `use_sim_time` node's `/clock` subscription (rclcpp's `ClockQoS`) |
 //! | [`latched`] | reliable | transient local | keep last 1 | `robot_description`, `tf_static` |
 //! | [`event`] | reliable | transient local | keep last 10 | `episode`, `policy` |
 //! | [`service`] | reliable | volatile | keep last 10 | request/reply topics of services (the rmw default) |
 //!
 //! Why these choices:
-//! - Everything but a node's own `/clock` subscription is **reliable**: lockstep must not lose a step to a dropped
+//! - Every writer, the recorder and the episode-level readers are **reliable**: lockstep must not lose a step to a dropped
 //!   datagram, and a Cyclone/rclcpp reader that asks for reliable would not
 //!   match a best-effort writer. (Beware: ros2-client's
 //!   `QosProfile::subscription_default()` is best-effort depth 1.)
@@ -51,6 +52,19 @@ pub const fn command() -> QosProfile {
 /// `/clock` (rosgraph_msgs/msg/Clock).
 pub const fn clock() -> QosProfile {
     reliable(Durability::Volatile, 1)
+}
+
+/// The lockstep's readers: the learner's and the indicator's of the samples
+/// they answer, nao_sim's of the answers. Best effort, keep last 10, as ROS's
+/// `SensorDataQoS`; they match the reliable writers. The lockstep re-sends
+/// an unanswered sample itself (docs/protocol.md), so an acknowledgement per
+/// sample would only add a datagram per reader and step on the critical path.
+/// Not for the learner's `reward` reader: every reward enters the return.
+pub const fn lockstep_input() -> QosProfile {
+    QosProfile::publisher_default()
+        .reliability_best_effort()
+        .durability(Durability::Volatile)
+        .history(History::KeepLast { depth: 10 })
 }
 
 /// A `use_sim_time` node's `/clock` subscription: rclcpp's `ClockQoS`

@@ -44,9 +44,9 @@ fn main() -> ExitCode {
         let commands: Publisher<JointState> = kit.publisher("joint_commands", qos::command())?;
         let cpg: Publisher<CpgState> = kit.publisher("cpg_state", qos::sensor())?;
         let policy: Publisher<PolicyUpdate> = kit.publisher("policy", qos::event())?;
-        let mut joints: Subscription<JointState> = kit.subscription("joint_states", qos::sensor())?;
-        let mut imu: Subscription<Imu> = kit.subscription("imu", qos::sensor())?;
-        let mut feet: Subscription<FootPressure> = kit.subscription("foot_pressure", qos::sensor())?;
+        let mut joints: Subscription<JointState> = kit.subscription("joint_states", qos::lockstep_input())?;
+        let mut imu: Subscription<Imu> = kit.subscription("imu", qos::lockstep_input())?;
+        let mut feet: Subscription<FootPressure> = kit.subscription("foot_pressure", qos::lockstep_input())?;
         let mut rewards: Subscription<StepReward> = kit.subscription("reward", qos::command())?;
         let mut events: Subscription<EpisodeEvent> = kit.subscription("episode", qos::event())?;
         let mut waiter = Waiter::new()?;

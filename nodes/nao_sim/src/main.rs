@@ -177,8 +177,8 @@ fn main() -> ExitCode {
         description.publish(stepper.robot_description()).map_err(|e| dds(&e))?;
         tf_static.publish(stepper.tf_static()).map_err(|e| dds(&e))?;
 
-        let mut commands = kit.subscription("joint_commands", qos::command())?;
-        let mut rewards = kit.subscription("reward", qos::command())?;
+        let mut commands = kit.subscription("joint_commands", qos::lockstep_input())?;
+        let mut rewards = kit.subscription("reward", qos::lockstep_input())?;
         let mut reset = kit.server::<ResetRequest, ResetResponse>("~/reset", "toddler_msgs/srv/Reset")?;
         let mut waiter = Waiter::new()?;
         waiter.register(&mut commands)?;

@@ -65,8 +65,8 @@ fn main() -> ExitCode {
         let cfg = config(kit.params());
         tracing::info!("fall rule {cfg:?}");
         let mut node = IndicatorNode::new(cfg);
-        let mut imu = kit.subscription("imu", qos::sensor())?;
-        let mut truth = kit.subscription("ground_truth", qos::sensor())?;
+        let mut imu = kit.subscription("imu", qos::lockstep_input())?;
+        let mut truth = kit.subscription("ground_truth", qos::lockstep_input())?;
         let mut events = kit.subscription("episode", qos::event())?;
         let rewards = kit.publisher("reward", qos::command())?;
         let summaries = kit.publisher("episode_summary", qos::event())?;
