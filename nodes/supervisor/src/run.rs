@@ -487,9 +487,11 @@ impl Run {
         self.kit.serve_parameters()?;
         let dds = |e: &dyn std::fmt::Display| KitError::Dds(e.to_string());
         for i in 0..self.readers.len() {
+            // Clear the reader's wake-up first, once (a syscall each time):
+            // a sample that lands after it wakes the waiter again.
+            self.readers[i].2.drain_read_notifications();
             loop {
                 let (spec, topic, reader) = &self.readers[i];
-                reader.drain_read_notifications();
                 let Some(change) = reader.try_take_one().map_err(|e| dds(&e))? else {
                     break;
                 };
