@@ -95,15 +95,12 @@ impl Run {
         // raw, for both the recorder and the lifecycle.
         let wanted = |t: &&TopicSpec| t.name != "episode" && (cfg.record || WATCHED.contains(&t.name));
         for spec in TOPICS.iter().filter(wanted) {
+            let deep = History::KeepLast { depth: PER_STEP_DEPTH };
             let profile = match spec.kind {
                 Kind::Latched => qos::latched(),
                 Kind::Event => qos::event(),
-                Kind::PerStep if spec.name == "clock" => qos::clock(),
-                Kind::PerStep => qos::sensor(),
-            };
-            let profile = match spec.kind {
-                Kind::PerStep => profile.history(History::KeepLast { depth: PER_STEP_DEPTH }),
-                Kind::Latched | Kind::Event => profile,
+                Kind::PerStep if spec.name == "clock" => qos::clock().history(deep),
+                Kind::PerStep => qos::sensor().history(deep),
             };
             let mut reader = raw_reader(&kit, spec.name, spec.type_name, &profile)?;
             if spec.kind != Kind::PerStep {
