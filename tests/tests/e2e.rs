@@ -866,6 +866,68 @@ fn theta_changes_exactly_on_accepted_episodes() {
     }
 }
 
+/// (5b) Experiment 2's schedule over DDS: a slope run that starts from a
+/// given θ and makes the slope steeper step by step (0.02, 0.04, 0.06 rad, one
+/// 1 s episode each). The run summary, every bag's metadata, its `episode`
+/// START event and every `ground_truth` sample carry the episode's slope;
+/// the summary's distance is the last ground-truth distance along that
+/// slope; the learner started from the given θ (its `policy` says so, and
+/// no update can happen this early). ROS_DOMAIN_ID 211.
+#[test]
+fn a_slope_run_starts_from_the_given_theta_and_steepens() {
+    let _serial = serial();
+    require_binaries();
+    let dir = tmp("slopes");
+    let theta = [0.1, 0.0, 0.0, 0.0, 2.5, 3.0, 0.0, 0.0, 0.0];
+    let theta_arg = theta.map(|x| x.to_string()).join(",");
+    let run = run_ok(
+        dir.path(),
+        &[
+            "--slopes",
+            "0.02:0.06:0.02",
+            "--episodes-per-slope",
+            "1",
+            "--episodes",
+            "3",
+            "--episode-secs",
+            "1",
+            "--theta",
+            &theta_arg,
+            "--domain",
+            "211",
+        ],
+        "seed1",
+    );
+    let rows = read_summary(&run);
+    let slopes: Vec<f64> = rows.iter().map(|r| r["slope"].as_f64().unwrap()).collect();
+    assert_eq!(slopes, [0.02, 0.04, 0.06], "one episode per slope, steeper each time");
+    for (row, slope) in rows.iter().zip(slopes) {
+        assert_eq!(theta_of(&row["theta"]), theta, "θ stays the given one: {row}");
+        let bag = Bag::open(&run.join(row["bag"].as_str().unwrap()));
+        assert_eq!(bag.metadata()["episode"]["slope"], slope.to_string());
+        let by_topic = bag.by_topic();
+        let start: EpisodeEvent = from_cdr(&by_topic["/episode"][0].1).unwrap();
+        assert_eq!((start.phase, start.slope), (EpisodeEvent::PHASE_START, slope));
+        let truth: Vec<toddler_msgs::GroundTruth> = by_topic["/ground_truth"]
+            .iter()
+            .map(|(_, b)| from_cdr(b).unwrap())
+            .collect();
+        assert!(truth.iter().all(|t| t.slope == slope), "ground_truth.slope = {slope}");
+        let last = truth.last().unwrap();
+        assert_eq!(
+            row["distance"].as_f64().unwrap(),
+            last.distance,
+            "summary distance = last ground truth"
+        );
+        let policy: PolicyUpdate = from_cdr(&by_topic["/policy"][0].1).unwrap();
+        assert_eq!(
+            policy.theta.to_vec(),
+            theta.to_vec(),
+            "the learner ran from the given θ"
+        );
+    }
+}
+
 /// (6) No chunk index of any bag starts before the bag's first message (the
 /// run of test 1: seed 1, 3 episodes of 2 s). ROS_DOMAIN_ID 208.
 #[test]
