@@ -7,7 +7,7 @@
 //! and npm packages on first use.
 //!
 //! Every run has its own temp directory and its own ROS_DOMAIN_ID in
-//! 201..=209 (the kit's and the learner's tests use 100..=199 and pid-derived
+//! 201..=211 (the kit's and the learner's tests use 100..=199 and pid-derived
 //! ids); the tests run one at a time (`serial()`), and every launch script
 //! runs in its own process group, killed when the test ends, pass or fail.
 
