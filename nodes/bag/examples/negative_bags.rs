@@ -27,16 +27,6 @@ use toddler_msgs::ros::{
     Clock, Header, JointState, Quaternion, StringMsg, TFMessage, Time, Transform, TransformStamped, Vector3,
 };
 
-const Q: OfferedQos = OfferedQos {
-    reliable: true,
-    transient_local: false,
-    depth: 10,
-};
-const LATCHED: OfferedQos = OfferedQos {
-    reliable: true,
-    transient_local: true,
-    depth: 1,
-};
 const T0: u64 = 1_767_225_600_000_000_000;
 const DT: u64 = 10_000_000;
 
@@ -52,7 +42,7 @@ fn empty_first_chunk(path: &Path) {
         .unwrap();
     let text = toddler_msgs::definition::schema_text(Clock::TYPE_NAME).unwrap();
     let sid = w.add_schema(Clock::TYPE_NAME, "ros2msg", text.as_bytes()).unwrap();
-    let md = BTreeMap::from([("offered_qos_profiles".to_string(), Q.to_yaml())]);
+    let md = BTreeMap::from([("offered_qos_profiles".to_string(), OfferedQos::SENSOR.to_yaml())]);
     let ch = w.add_channel(sid, "/clock", "cdr", &md).unwrap();
     // The fault: a metadata record after the channel and before any message.
     w.write_metadata(&mcap::records::Metadata {
@@ -100,7 +90,7 @@ fn trailing_bytes(path: &Path) {
         if k == 20 {
             cdr.extend_from_slice(&[0; 8]); // the fault
         }
-        bag.write("/reward", StepReward::TYPE_NAME, Q, T0 + k * DT, &cdr)
+        bag.write("/reward", StepReward::TYPE_NAME, OfferedQos::SENSOR, T0 + k * DT, &cdr)
             .unwrap();
     }
     bag.finish(&meta()).unwrap();
@@ -117,8 +107,14 @@ fn stamp_mismatch(path: &Path) {
             position: vec![0.01 * k as f64],
             ..Default::default()
         };
-        bag.write("/joint_states", JointState::TYPE_NAME, Q, t, &to_cdr(&js))
-            .unwrap();
+        bag.write(
+            "/joint_states",
+            JointState::TYPE_NAME,
+            OfferedQos::SENSOR,
+            t,
+            &to_cdr(&js),
+        )
+        .unwrap();
     }
     bag.finish(&meta()).unwrap();
 }
@@ -158,7 +154,7 @@ fn robot_bag(path: &Path, urdf: &str, skip_joint: &str) {
     bag.write(
         "/robot_description",
         StringMsg::TYPE_NAME,
-        LATCHED,
+        OfferedQos::LATCHED,
         T0,
         &to_cdr(&StringMsg { data: urdf.into() }),
     )
@@ -180,8 +176,14 @@ fn robot_bag(path: &Path, urdf: &str, skip_joint: &str) {
         };
         let mut transforms = vec![mk("world", "base_link", [0.0, 0.0, 0.33])];
         transforms.extend(joints(urdf, skip_joint).iter().map(|(p, c, xyz)| mk(p, c, *xyz)));
-        bag.write("/tf", TFMessage::TYPE_NAME, Q, t, &to_cdr(&TFMessage { transforms }))
-            .unwrap();
+        bag.write(
+            "/tf",
+            TFMessage::TYPE_NAME,
+            OfferedQos::SENSOR,
+            t,
+            &to_cdr(&TFMessage { transforms }),
+        )
+        .unwrap();
     }
     bag.finish(&meta()).unwrap();
 }

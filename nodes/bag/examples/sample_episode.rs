@@ -36,33 +36,6 @@ use toddler_msgs::{
     CpgState, EpisodeEvent, EpisodeSummary, FootPressure, GroundTruth, PolicyUpdate, RosMessage, SimStatus, StepReward,
 };
 
-// The QoS profiles of nodes/kit/src/qos.rs, as the recorder offers them.
-const SENSOR: OfferedQos = OfferedQos {
-    reliable: true,
-    transient_local: false,
-    depth: 10,
-};
-const COMMAND: OfferedQos = OfferedQos {
-    reliable: true,
-    transient_local: false,
-    depth: 10,
-};
-const CLOCK: OfferedQos = OfferedQos {
-    reliable: true,
-    transient_local: false,
-    depth: 1,
-};
-const LATCHED: OfferedQos = OfferedQos {
-    reliable: true,
-    transient_local: true,
-    depth: 1,
-};
-const EVENT: OfferedQos = OfferedQos {
-    reliable: true,
-    transient_local: true,
-    depth: 10,
-};
-
 /// 2026-01-01T00:00:00Z: real epoch time, so viewers show a sensible date.
 const T0_NS: u64 = 1_767_225_600_000_000_000;
 const DT_NS: u64 = 10_000_000;
@@ -252,17 +225,27 @@ fn main() {
 
     // Start of the episode: latched topics first, so each file opens on its own.
     let stamp0 = Time::from_nanos(T0_NS);
-    rec.put("/robot_description", LATCHED, T0_NS, &StringMsg { data: urdf.clone() });
+    rec.put(
+        "/robot_description",
+        OfferedQos::LATCHED,
+        T0_NS,
+        &StringMsg { data: urdf.clone() },
+    );
     let statics: Vec<TransformStamped> = joints
         .iter()
         .filter(|j| j.fixed)
         .map(|j| tf(stamp0, &j.parent, &j.child, j.xyz, rpy_quat(j.rpy)))
         .collect();
-    rec.put("/tf_static", LATCHED, T0_NS, &TFMessage { transforms: statics });
+    rec.put(
+        "/tf_static",
+        OfferedQos::LATCHED,
+        T0_NS,
+        &TFMessage { transforms: statics },
+    );
     let max_steps = steps as u32;
     rec.put(
         "/episode",
-        EVENT,
+        OfferedQos::EVENT,
         T0_NS,
         &EpisodeEvent {
             header: Header::new(stamp0, ""),
@@ -306,10 +289,10 @@ fn main() {
             .collect();
         let effort: Vec<f64> = qd.iter().map(|v| -0.05 * v).collect();
 
-        rec.put("/clock", CLOCK, t_ns, &Clock { clock: stamp });
+        rec.put("/clock", OfferedQos::CLOCK, t_ns, &Clock { clock: stamp });
         rec.put(
             "/joint_states",
-            SENSOR,
+            OfferedQos::SENSOR,
             t_ns,
             &JointState {
                 header: Header::new(stamp, ""),
@@ -330,7 +313,7 @@ fn main() {
         let orientation = rpy_quat([roll, pitch, 0.01 * t]);
         rec.put(
             "/imu",
-            SENSOR,
+            OfferedQos::SENSOR,
             t_ns,
             &Imu {
                 header: Header::new(stamp, "ImuTorsoAccelerometer_frame"),
@@ -359,7 +342,7 @@ fn main() {
         };
         rec.put(
             "/foot_pressure",
-            SENSOR,
+            OfferedQos::SENSOR,
             t_ns,
             &FootPressure {
                 header: Header::new(stamp, ""),
@@ -386,7 +369,7 @@ fn main() {
         let com_height = 0.26 + 0.003 * (2.0 * phase).cos();
         rec.put(
             "/ground_truth",
-            SENSOR,
+            OfferedQos::SENSOR,
             t_ns,
             &GroundTruth {
                 header: Header::new(stamp, "world"),
@@ -421,7 +404,7 @@ fn main() {
                 qmul(rpy_quat(j.rpy), axis_angle(j.axis, *qj)),
             ));
         }
-        rec.put("/tf", SENSOR, t_ns, &TFMessage { transforms });
+        rec.put("/tf", OfferedQos::SENSOR, t_ns, &TFMessage { transforms });
 
         // Commands aim a little ahead of the measured positions (legs only).
         let cmd_names: Vec<String> = ["L", "R"]
@@ -437,7 +420,7 @@ fn main() {
             .collect();
         rec.put(
             "/joint_commands",
-            COMMAND,
+            OfferedQos::COMMAND,
             t_ns,
             &JointState {
                 header: Header::new(stamp, ""),
@@ -461,7 +444,7 @@ fn main() {
         discounted += 0.99f64.powi(k as i32) * r;
         rec.put(
             "/reward",
-            SENSOR,
+            OfferedQos::SENSOR,
             t_ns,
             &StepReward {
                 header: Header::new(stamp, ""),
@@ -491,7 +474,7 @@ fn main() {
         let offsets: [f64; 10] = std::array::from_fn(|i| 0.05 * (phase + 0.6 * i as f64).sin());
         rec.put(
             "/cpg_state",
-            SENSOR,
+            OfferedQos::SENSOR,
             t_ns,
             &CpgState {
                 header: Header::new(stamp, ""),
@@ -510,7 +493,7 @@ fn main() {
 
         rec.put(
             "/sim_status",
-            SENSOR,
+            OfferedQos::SENSOR,
             t_ns,
             &SimStatus {
                 header: Header::new(stamp, ""),
@@ -531,7 +514,7 @@ fn main() {
     let ar = rewards.iter().sum::<f64>() / n;
     rec.put(
         "/episode",
-        EVENT,
+        OfferedQos::EVENT,
         t_end,
         &EpisodeEvent {
             header: Header::new(stamp_end, ""),
@@ -548,7 +531,7 @@ fn main() {
     );
     rec.put(
         "/episode_summary",
-        EVENT,
+        OfferedQos::EVENT,
         t_end,
         &EpisodeSummary {
             header: Header::new(stamp_end, ""),
@@ -569,7 +552,7 @@ fn main() {
     let theta: Vec<f64> = theta_start.iter().zip(&delta).map(|(a, b)| a + b).collect();
     rec.put(
         "/policy",
-        EVENT,
+        OfferedQos::EVENT,
         t_end,
         &PolicyUpdate {
             header: Header::new(stamp_end, ""),

@@ -10,6 +10,27 @@ pub struct OfferedQos {
 }
 
 impl OfferedQos {
+    /// The toddler nodes' writer profiles (`toddler_kit::qos`), as a recording
+    /// states them; the supervisor's tests check the two agree.
+    /// `sensor()`: reliable, volatile, keep last 10.
+    pub const SENSOR: OfferedQos = OfferedQos::new(true, false, 10);
+    /// `command()`: reliable, volatile, keep last 10.
+    pub const COMMAND: OfferedQos = OfferedQos::new(true, false, 10);
+    /// `clock()`: reliable, volatile, keep last 1.
+    pub const CLOCK: OfferedQos = OfferedQos::new(true, false, 1);
+    /// `latched()`: reliable, transient local, keep last 1.
+    pub const LATCHED: OfferedQos = OfferedQos::new(true, true, 1);
+    /// `event()`: reliable, transient local, keep last 10.
+    pub const EVENT: OfferedQos = OfferedQos::new(true, true, 10);
+
+    pub const fn new(reliable: bool, transient_local: bool, depth: u32) -> Self {
+        OfferedQos {
+            reliable,
+            transient_local,
+            depth,
+        }
+    }
+
     /// rosbag2's YAML list, integer form (QoS metadata version 8): history 1 =
     /// keep last, reliability 1/2 = reliable/best effort, durability 1/2 =
     /// transient local/volatile, liveliness 1 = automatic; the largest

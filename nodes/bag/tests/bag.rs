@@ -7,17 +7,6 @@ use toddler_bag::{EpisodeBag, OfferedQos};
 use toddler_msgs::cdr::to_cdr;
 use toddler_msgs::ros::{Header, JointState, StringMsg, Time};
 
-const SENSOR: OfferedQos = OfferedQos {
-    reliable: true,
-    transient_local: false,
-    depth: 10,
-};
-const LATCHED: OfferedQos = OfferedQos {
-    reliable: true,
-    transient_local: true,
-    depth: 1,
-};
-
 fn write_episode(dir: &std::path::Path) -> std::path::PathBuf {
     let meta = BTreeMap::from([
         ("episode".to_string(), "3".to_string()),
@@ -27,7 +16,7 @@ fn write_episode(dir: &std::path::Path) -> std::path::PathBuf {
     bag.write(
         "/robot_description",
         "std_msgs/msg/String",
-        LATCHED,
+        OfferedQos::LATCHED,
         0,
         &to_cdr(&StringMsg {
             data: "<robot/>".into(),
@@ -42,8 +31,14 @@ fn write_episode(dir: &std::path::Path) -> std::path::PathBuf {
             position: vec![k as f64 * 1e-3],
             ..Default::default()
         };
-        bag.write("/joint_states", "sensor_msgs/msg/JointState", SENSOR, t, &to_cdr(&js))
-            .unwrap();
+        bag.write(
+            "/joint_states",
+            "sensor_msgs/msg/JointState",
+            OfferedQos::SENSOR,
+            t,
+            &to_cdr(&js),
+        )
+        .unwrap();
     }
     assert!(
         !dir.join("episode_0003.mcap").exists(),
@@ -115,7 +110,7 @@ fn no_chunk_starts_before_the_first_message_even_with_late_epoch() {
         bag.write(
             "/clock",
             "rosgraph_msgs/msg/Clock",
-            SENSOR,
+            OfferedQos::SENSOR,
             base + k,
             &to_cdr(&Time::from_nanos(base + k)),
         )
@@ -132,14 +127,26 @@ fn no_chunk_starts_before_the_first_message_even_with_late_epoch() {
 fn a_topic_cannot_change_type_within_a_file() {
     let dir = tempfile::tempdir().unwrap();
     let mut bag = EpisodeBag::create(&dir.path().join("e.mcap"), &BTreeMap::new()).unwrap();
-    bag.write("/x", "std_msgs/msg/String", SENSOR, 1, &to_cdr(&StringMsg::default()))
-        .unwrap();
+    bag.write(
+        "/x",
+        "std_msgs/msg/String",
+        OfferedQos::SENSOR,
+        1,
+        &to_cdr(&StringMsg::default()),
+    )
+    .unwrap();
     let err = bag
-        .write("/x", "rosgraph_msgs/msg/Clock", SENSOR, 2, &to_cdr(&Time::default()))
+        .write(
+            "/x",
+            "rosgraph_msgs/msg/Clock",
+            OfferedQos::SENSOR,
+            2,
+            &to_cdr(&Time::default()),
+        )
         .unwrap_err();
     assert!(err.to_string().contains("was recorded as std_msgs/msg/String"), "{err}");
     assert!(
-        bag.write("/y", "no_such/msg/Type", SENSOR, 3, &[0, 1, 0, 0])
+        bag.write("/y", "no_such/msg/Type", OfferedQos::SENSOR, 3, &[0, 1, 0, 0])
             .unwrap_err()
             .to_string()
             .contains("no_such")

@@ -29,27 +29,6 @@ pub struct TopicSpec {
     pub kind: Kind,
 }
 
-const SENSOR: OfferedQos = OfferedQos {
-    reliable: true,
-    transient_local: false,
-    depth: 10,
-};
-const CLOCK: OfferedQos = OfferedQos {
-    reliable: true,
-    transient_local: false,
-    depth: 1,
-};
-const LATCHED: OfferedQos = OfferedQos {
-    reliable: true,
-    transient_local: true,
-    depth: 1,
-};
-const EVENT: OfferedQos = OfferedQos {
-    reliable: true,
-    transient_local: true,
-    depth: 10,
-};
-
 /// Every topic of an episode (docs/protocol.md). `rosout` is left out: its
 /// log records carry wall-clock stamps, which would make two runs with the
 /// same seed record different bytes.
@@ -57,91 +36,91 @@ pub const TOPICS: &[TopicSpec] = &[
     TopicSpec {
         name: "clock",
         type_name: "rosgraph_msgs/msg/Clock",
-        qos: CLOCK,
+        qos: OfferedQos::CLOCK,
         kind: Kind::PerStep,
     },
     TopicSpec {
         name: "joint_states",
         type_name: "sensor_msgs/msg/JointState",
-        qos: SENSOR,
+        qos: OfferedQos::SENSOR,
         kind: Kind::PerStep,
     },
     TopicSpec {
         name: "imu",
         type_name: "sensor_msgs/msg/Imu",
-        qos: SENSOR,
+        qos: OfferedQos::SENSOR,
         kind: Kind::PerStep,
     },
     TopicSpec {
         name: "foot_pressure",
         type_name: "toddler_msgs/msg/FootPressure",
-        qos: SENSOR,
+        qos: OfferedQos::SENSOR,
         kind: Kind::PerStep,
     },
     TopicSpec {
         name: "ground_truth",
         type_name: "toddler_msgs/msg/GroundTruth",
-        qos: SENSOR,
+        qos: OfferedQos::SENSOR,
         kind: Kind::PerStep,
     },
     TopicSpec {
         name: "tf",
         type_name: "tf2_msgs/msg/TFMessage",
-        qos: SENSOR,
+        qos: OfferedQos::SENSOR,
         kind: Kind::PerStep,
     },
     TopicSpec {
         name: "joint_commands",
         type_name: "sensor_msgs/msg/JointState",
-        qos: SENSOR,
+        qos: OfferedQos::SENSOR,
         kind: Kind::PerStep,
     },
     TopicSpec {
         name: "cpg_state",
         type_name: "toddler_msgs/msg/CpgState",
-        qos: SENSOR,
+        qos: OfferedQos::SENSOR,
         kind: Kind::PerStep,
     },
     TopicSpec {
         name: "reward",
         type_name: "toddler_msgs/msg/StepReward",
-        qos: SENSOR,
+        qos: OfferedQos::SENSOR,
         kind: Kind::PerStep,
     },
     TopicSpec {
         name: "sim_status",
         type_name: "toddler_msgs/msg/SimStatus",
-        qos: SENSOR,
+        qos: OfferedQos::SENSOR,
         kind: Kind::PerStep,
     },
     TopicSpec {
         name: "episode",
         type_name: "toddler_msgs/msg/EpisodeEvent",
-        qos: EVENT,
+        qos: OfferedQos::EVENT,
         kind: Kind::Event,
     },
     TopicSpec {
         name: "episode_summary",
         type_name: "toddler_msgs/msg/EpisodeSummary",
-        qos: EVENT,
+        qos: OfferedQos::EVENT,
         kind: Kind::Event,
     },
     TopicSpec {
         name: "policy",
         type_name: "toddler_msgs/msg/PolicyUpdate",
-        qos: EVENT,
+        qos: OfferedQos::EVENT,
         kind: Kind::Event,
     },
     TopicSpec {
         name: "robot_description",
         type_name: "std_msgs/msg/String",
-        qos: LATCHED,
+        qos: OfferedQos::LATCHED,
         kind: Kind::Latched,
     },
     TopicSpec {
         name: "tf_static",
         type_name: "tf2_msgs/msg/TFMessage",
-        qos: LATCHED,
+        qos: OfferedQos::LATCHED,
         kind: Kind::Latched,
     },
 ];
@@ -196,5 +175,35 @@ impl Dedup {
 
     pub fn clear(&mut self) {
         self.last.clear();
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use ros2_client::QosProfile;
+    use ros2_client::qos::{Durability, History, Reliability};
+    use toddler_bag::OfferedQos;
+    use toddler_kit::qos;
+
+    fn offered(p: QosProfile) -> OfferedQos {
+        let depth = match p.history {
+            History::KeepLast { depth } => depth as u32,
+            History::KeepAll => 0,
+        };
+        OfferedQos::new(
+            matches!(p.reliability, Reliability::Reliable { .. }),
+            p.durability == Durability::TransientLocal,
+            depth,
+        )
+    }
+
+    /// The bags state the QoS the nodes' writers really offer.
+    #[test]
+    fn recorded_qos_is_the_kit_profiles() {
+        assert_eq!(offered(qos::sensor()), OfferedQos::SENSOR);
+        assert_eq!(offered(qos::command()), OfferedQos::COMMAND);
+        assert_eq!(offered(qos::clock()), OfferedQos::CLOCK);
+        assert_eq!(offered(qos::latched()), OfferedQos::LATCHED);
+        assert_eq!(offered(qos::event()), OfferedQos::EVENT);
     }
 }
