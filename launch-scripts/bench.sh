@@ -5,7 +5,7 @@
 #   launch-scripts/bench.sh                  build release binaries, run everything
 #   launch-scripts/bench.sh --episodes 5     episodes per end-to-end run (default 5)
 #   launch-scripts/bench.sh --no-build       reuse target/release as it is
-#   launch-scripts/bench.sh --only sim,controller,lockstep,episodes
+#   launch-scripts/bench.sh --only sim,controller,lockstep,episodes,parallel
 #   launch-scripts/bench.sh --only learning  100 default flat-ground episodes (AR, GAR,
 #                                            distance per episode on stderr; ~40 s)
 #
@@ -28,22 +28,26 @@
 #   bag_bytes_per_episode                     mean size of the DDS run's MCAP files
 #   recording_overhead_pct                    (median wall DDS / median wall DDS --no-record − 1) · 100
 #   inprocess_dds_identical_episodes          episodes whose AR, θ, steps, distance are bit-equal in both
+#   runs_j2_episode_rtf                       runs.sh -j 2 --seeds 1,2 (each run pinned to a CPU of its own),
+#                                             the same episodes: median over both runs' episodes
+#   runs_j2_sim_s_per_wall_s                  that runs.sh: simulated s of both runs / its wall time (with start-up)
+#   runs_j2_nopin_episode_rtf                 the same runs.sh with --no-pin
 #   learning_ar_first10 / _last10, learning_distance_first10 / _last10, learning_updates, learning_falls
 #                                             (--only learning, or add it to --only)
-# ROS_DOMAIN_ID 60–63 are used (override the base with BENCH_DOMAIN_BASE).
+# ROS_DOMAIN_ID 60–67 are used (override the base with BENCH_DOMAIN_BASE).
 set -uo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 die() { echo "bench.sh: $*" >&2; exit 2; }
 log() { echo "[bench] $*" >&2; }
 
-EPISODES=5 SECS=30 BUILD=1 ONLY="sim,controller,lockstep,episodes" BASE="${BENCH_DOMAIN_BASE:-60}"
+EPISODES=5 SECS=30 BUILD=1 ONLY="sim,controller,lockstep,episodes,parallel" BASE="${BENCH_DOMAIN_BASE:-60}"
 while (($#)); do
   case "$1" in
     --episodes) [[ "${2-}" =~ ^[1-9][0-9]*$ ]] || die "--episodes needs a positive integer"; EPISODES="$2"; shift ;;
     --episode-secs) [[ "${2-}" =~ ^[0-9]+(\.[0-9]+)?$ ]] || die "--episode-secs needs a number"; SECS="$2"; shift ;;
     --no-build) BUILD=0 ;;
     --only) ONLY="${2-}"; shift ;;
-    -h|--help) sed -n '2,28p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,32p' "$0"; exit 0 ;;
     *) die "unknown option '$1' (see --help)" ;;
   esac
   shift
@@ -132,6 +136,32 @@ for name, v, unit in out:
     print(f"{name}: {v:.6g} {unit}" if isinstance(v, float) else f"{name}: {v} {unit}")
 EOF
   [ $? -eq 0 ] || die "summary statistics failed"
+fi
+if want parallel; then
+  run_j2() { # name domain-base extra-args...
+    local name="$1" base="$2"; shift 2
+    log "runs.sh -j 2 --seeds 1,2 '$name': $EPISODES × $SECS s each, ROS_DOMAIN_ID=$base,$((base + 1)) $*"
+    local t0; t0=$(date +%s.%N)
+    "$ROOT/launch-scripts/runs.sh" -j 2 --seeds 1,2 --domain-base "$base" --bags "$WORK/$name" "$@" \
+      --release --no-respawn --episodes "$EPISODES" --episode-secs "$SECS" > "$WORK/$name.log" 2>&1 \
+      || { tail -20 "$WORK/$name.log" >&2; die "runs.sh '$name' failed (log above)"; }
+    echo "$t0 $(date +%s.%N)" > "$WORK/$name/wall"
+  }
+  run_j2 j2 $((BASE + 4))
+  run_j2 j2_nopin $((BASE + 6)) --no-pin
+  python3 - "$WORK" <<'EOF'
+import json, os, statistics, sys
+w = sys.argv[1]
+P = 0.01  # control period, s
+def rows(name):
+    return [json.loads(l) for s in ("seed1", "seed2") for l in open(os.path.join(w, name, s, "summary.jsonl")) if l.strip()]
+rtf = lambda rs: statistics.median(r["steps"] * P / r["wall_secs"] for r in rs)
+t0, t1 = map(float, open(os.path.join(w, "j2", "wall")).read().split())
+print(f"runs_j2_episode_rtf: {rtf(rows('j2')):.6g} x")
+print(f"runs_j2_sim_s_per_wall_s: {sum(r['steps'] * P for r in rows('j2')) / (t1 - t0):.6g} x")
+print(f"runs_j2_nopin_episode_rtf: {rtf(rows('j2_nopin')):.6g} x")
+EOF
+  [ $? -eq 0 ] || die "parallel-run statistics failed"
 fi
 if want learning; then
   log "learning: 100 default flat-ground episodes of 30 s, seed 1, in process (per-episode AR, GAR, distance on stderr)"

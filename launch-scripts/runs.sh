@@ -6,6 +6,10 @@
 #   launch-scripts/runs.sh -j 2 --seeds 1 --slope-runs 0.02,0.05,-0.05 --episodes 30
 #
 #   -j N             runs at a time (default 1; each run uses about one core)
+#   --no-pin         with -j 2 or more, do not pin each run to a CPU of its own
+#                    (by default a run gets a free CPU while one is left; pinned
+#                    runs each go as fast as a lone run on all cores, see
+#                    docs/results/benchmarks.md)
 #   --seeds LIST     comma-separated seeds (default 1)
 #   --slope-runs L   one run per slope and seed (run ids slope<s>_seed<n>)
 #   --domain-base N  first ROS_DOMAIN_ID (default 10); run i uses base + i
@@ -15,16 +19,17 @@ set -uo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 die() { echo "runs.sh: $*" >&2; exit 2; }
 
-JOBS=1 SEEDS=1 SLOPE_RUNS="" BASE=10 BAGS=bags PASS=()
+JOBS=1 SEEDS=1 SLOPE_RUNS="" BASE=10 BAGS=bags PIN=1 PASS=()
 while (($#)); do
   case "$1" in
     -j) [[ "${2-}" =~ ^[1-9][0-9]*$ ]] || die "-j needs a positive integer"; JOBS="$2"; shift ;;
     --seeds) [[ "${2-}" =~ ^[0-9]+(,[0-9]+)*$ ]] || die "--seeds needs a comma list of integers"; SEEDS="$2"; shift ;;
     --slope-runs) [[ "${2-}" =~ ^[-+0-9.eE]+(,[-+0-9.eE]+)*$ ]] || die "--slope-runs needs a comma list of slopes"; SLOPE_RUNS="$2"; shift ;;
+    --no-pin) PIN=0 ;;
     --domain-base) [[ "${2-}" =~ ^[0-9]+$ ]] || die "--domain-base needs an integer"; BASE="$2"; shift ;;
     --bags) BAGS="${2-}"; PASS+=(--bags "$BAGS"); shift ;;
     --seed|--run-id|--domain|--slope) die "$1 is set per run by runs.sh; use --seeds / --slope-runs" ;;
-    -h|--help) sed -n '2,14p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,18p' "$0"; exit 0 ;;
     *) PASS+=("$1") ;;
   esac
   shift
@@ -47,19 +52,42 @@ declare -A PIDS
 cleanup() { echo "[runs] stopping all runs"; for p in "${!PIDS[@]}"; do kill -TERM "$p" 2>/dev/null; done; wait; exit 130; }
 trap cleanup INT TERM
 
+# The CPUs this script may use, e.g. "0-3,6" -> 0 1 2 3 6.
+CPUS=()
+if ((PIN && JOBS > 1)) && command -v taskset > /dev/null; then
+  IFS=',' read -ra ranges <<< "$(sed -n 's/^Cpus_allowed_list:[[:space:]]*//p' /proc/self/status)"
+  for r in "${ranges[@]}"; do
+    if [[ "$r" == *-* ]]; then CPUS+=($(seq "${r%-*}" "${r#*-}")); else CPUS+=("$r"); fi
+  done
+fi
+declare -A CPU_OF   # pid -> the CPU its run is pinned to
+free_cpu() {
+  local c p
+  for c in "${CPUS[@]}"; do
+    for p in "${!CPU_OF[@]}"; do [ "${CPU_OF[$p]}" = "$c" ] && continue 2; done
+    echo "$c"; return
+  done
+}
+finish_one() {
+  local done_pid
+  wait -n -p done_pid; ((failed += $? != 0))
+  [ -n "${done_pid:-}" ] && unset "CPU_OF[$done_pid]"
+}
+
 failed=0 i=0
 for run in "${RUNS[@]}"; do
   read -r seed slope <<< "$run"
-  while (( $(jobs -rp | wc -l) >= JOBS )); do
-    wait -n; ((failed += $? != 0))
-  done
+  while (( $(jobs -rp | wc -l) >= JOBS )); do finish_one; done
   if [ "$slope" = - ]; then id="seed$seed"; extra=(); else id="slope${slope}_seed$seed"; extra=(--slope "$slope"); fi
   domain=$((BASE + i)); i=$((i + 1))
-  echo "[runs] $id on ROS_DOMAIN_ID=$domain (log $BAGS/$id.log)"
-  bash "$ROOT/launch-scripts/learn.sh" --seed "$seed" --run-id "$id" --domain "$domain" "${extra[@]}" "${PASS[@]}" \
+  cpu="$(free_cpu)" pin=() where=""
+  [ -n "$cpu" ] && pin=(taskset -c "$cpu") where=", CPU $cpu"
+  echo "[runs] $id on ROS_DOMAIN_ID=$domain$where (log $BAGS/$id.log)"
+  "${pin[@]}" bash "$ROOT/launch-scripts/learn.sh" --seed "$seed" --run-id "$id" --domain "$domain" "${extra[@]}" "${PASS[@]}" \
     > "$BAGS/$id.log" 2>&1 &
   PIDS[$!]=$id
+  [ -n "$cpu" ] && CPU_OF[$!]=$cpu
 done
-while (( $(jobs -rp | wc -l) > 0 )); do wait -n; ((failed += $? != 0)); done
+while (( $(jobs -rp | wc -l) > 0 )); do finish_one; done
 echo "[runs] ${#RUNS[@]} runs, $failed failed"
 ((failed == 0))

@@ -46,11 +46,12 @@ pub fn serial() -> MutexGuard<'static, ()> {
     LOCK.lock().unwrap_or_else(|e| e.into_inner())
 }
 
-/// `launch-scripts/learn.sh` running in its own process group (so a signal
+/// A launch script (`launch-scripts/learn.sh` unless said otherwise) running in its own process group (so a signal
 /// to the group reaches the script and every node, as Ctrl-C on a terminal
 /// does). Dropping it sends SIGTERM to the group, then SIGKILL to whatever
 /// is left after 3 s, so nothing outlives a failed assertion.
 pub struct Launch {
+    script: String,
     child: Child,
     pgid: i32,
     status: Option<ExitStatus>,
@@ -60,12 +61,17 @@ pub struct Launch {
 impl Launch {
     /// Starts `learn.sh ARGS` with stdout and stderr into `log`.
     pub fn start(args: &[&str], log: &Path) -> Launch {
+        Launch::script("learn.sh", args, log)
+    }
+
+    /// Starts `launch-scripts/SCRIPT ARGS` with stdout and stderr into `log`.
+    pub fn script(script: &str, args: &[&str], log: &Path) -> Launch {
         let bin = require_binaries();
         let out = File::create(log).unwrap_or_else(|e| panic!("{}: {e}", log.display()));
         let err = out.try_clone().expect("clone log file");
         use std::os::unix::process::CommandExt;
         let child = Command::new("bash")
-            .arg(root().join("launch-scripts/learn.sh"))
+            .arg(root().join("launch-scripts").join(script))
             .args(args)
             .env("TODDLER_BIN", &bin)
             .env_remove("ROS_AUTOMATIC_DISCOVERY_RANGE")
@@ -74,9 +80,10 @@ impl Launch {
             .stderr(err)
             .process_group(0)
             .spawn()
-            .expect("start launch-scripts/learn.sh");
+            .unwrap_or_else(|e| panic!("start launch-scripts/{script}: {e}"));
         let pgid = child.id() as i32;
         Launch {
+            script: script.to_string(),
             child,
             pgid,
             status: None,
@@ -116,8 +123,8 @@ impl Launch {
         match self.wait_timeout(limit) {
             Some(s) => s
                 .code()
-                .unwrap_or_else(|| panic!("learn.sh killed by a signal: {s:?}\n{}", self.log_text())),
-            None => panic!("learn.sh still running after {limit:?}\n{}", self.log_text()),
+                .unwrap_or_else(|| panic!("{} killed by a signal: {s:?}\n{}", self.script, self.log_text())),
+            None => panic!("{} still running after {limit:?}\n{}", self.script, self.log_text()),
         }
     }
 
@@ -190,6 +197,14 @@ pub fn proc_stat(pid: i32) -> Option<(String, char, i32, u64)> {
 /// True while `pid` exists and is not a zombie.
 pub fn alive(pid: i32) -> bool {
     proc_stat(pid).is_some_and(|(_, state, ..)| state != 'Z' && state != 'X')
+}
+
+/// The CPUs `pid` may run on, as `/proc/<pid>/status` lists them ("0-1", "1").
+pub fn cpus_allowed(pid: i32) -> Option<String> {
+    let text = std::fs::read_to_string(format!("/proc/{pid}/status")).ok()?;
+    text.lines()
+        .find_map(|l| l.strip_prefix("Cpus_allowed_list:"))
+        .map(|v| v.trim().to_string())
 }
 
 /// Seconds since `pid` started (from `/proc`).

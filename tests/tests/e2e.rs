@@ -7,7 +7,7 @@
 //! and npm packages on first use.
 //!
 //! Every run has its own temp directory and its own ROS_DOMAIN_ID in
-//! 201..=211 (the kit's and the learner's tests use 100..=199 and pid-derived
+//! 201..=214 (the kit's and the learner's tests use 100..=199 and pid-derived
 //! ids); the tests run one at a time (`serial()`), and every launch script
 //! runs in its own process group, killed when the test ends, pass or fail.
 
@@ -1012,4 +1012,86 @@ fn invalid_launch_arguments_are_refused_before_anything_starts() {
     );
     assert_eq!(run.finish(Duration::from_secs(20)), 0, "{}", run.log_text());
     assert!(!bags.exists());
+}
+
+/// (8) `runs.sh -j 2`: two seeds at once, each a full learn.sh run on its
+/// own ROS domain (212, 213) and, with two or more CPUs allowed, pinned to a
+/// CPU of its own (every node of a run shares it). Each run is the same run
+/// as learn.sh alone gives for its seed (seed 1 once more on domain 214),
+/// and the two seeds' runs differ.
+#[test]
+fn runs_sh_runs_seeds_in_parallel_on_their_own_domains_and_cpus() {
+    let _serial = serial();
+    require_binaries();
+    let dir = tmp("runs");
+    let bags = dir.path().join("bags");
+    let args = ["--episodes", "2", "--episode-secs", "4"];
+    let mut all = vec![
+        "-j",
+        "2",
+        "--seeds",
+        "1,2",
+        "--domain-base",
+        "212",
+        "--bags",
+        bags.to_str().unwrap(),
+    ];
+    all.extend_from_slice(&args);
+    let mut runs = Launch::script("runs.sh", &all, &dir.path().join("runs.log"));
+    // Both runs' nodes, as seen while they run: (pid, CPUs allowed).
+    let mut seen: BTreeMap<i32, String> = BTreeMap::new();
+    let t0 = Instant::now();
+    while runs.try_wait().is_none() && t0.elapsed() < RUN_LIMIT {
+        for (_, pid) in runs.node_pids().into_iter().filter(|(n, _)| n == "nao_sim") {
+            if let Some(cpus) = toddler_tests::cpus_allowed(pid) {
+                seen.insert(pid, cpus);
+            }
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    let code = runs.finish(Duration::from_secs(1));
+    let log = runs.log_text();
+    assert_eq!(code, 0, "runs.sh exited {code}\n{log}");
+    assert!(log.contains("[runs] 2 runs, 0 failed"), "{log}");
+
+    let allowed = toddler_tests::cpus_allowed(std::process::id() as i32).unwrap();
+    let two_cpus = allowed.contains(['-', ',']);
+    for (seed, domain) in [(1, 212), (2, 213)] {
+        let line = log
+            .lines()
+            .find(|l| l.starts_with(&format!("[runs] seed{seed} on ROS_DOMAIN_ID={domain}")))
+            .unwrap_or_else(|| panic!("no start line for seed {seed} on domain {domain}:\n{log}"));
+        assert_eq!(line.contains(", CPU "), two_cpus, "{line} (CPUs allowed: {allowed})");
+        let run_log = std::fs::read_to_string(bags.join(format!("seed{seed}.log"))).unwrap();
+        assert!(
+            run_log.contains(&format!("ROS_DOMAIN_ID={domain}")),
+            "seed {seed}:\n{run_log}"
+        );
+    }
+    assert_eq!(seen.len(), 2, "want both runs' nao_sim seen running: {seen:?}");
+    if two_cpus {
+        let cpus: Vec<&String> = seen.values().collect();
+        assert!(
+            cpus.iter().all(|c| c.parse::<u32>().is_ok()) && cpus[0] != cpus[1],
+            "want each run pinned to a CPU of its own: {seen:?}"
+        );
+    }
+
+    let strip = |rows: Vec<Value>| -> Vec<Value> {
+        rows.into_iter()
+            .map(|mut r| {
+                r.as_object_mut().unwrap().remove("wall_secs");
+                r
+            })
+            .collect()
+    };
+    let seed1 = strip(read_summary(&bags.join("seed1")));
+    let seed2 = strip(read_summary(&bags.join("seed2")));
+    assert_eq!(seed1.len(), 2);
+    assert_eq!(seed2.len(), 2);
+    assert_ne!(seed1, seed2, "seeds 1 and 2 gave the same run");
+    let mut alone_args = vec!["--seed", "1", "--run-id", "seed1-alone", "--domain", "214"];
+    alone_args.extend_from_slice(&args);
+    let alone = strip(read_summary(&run_ok(dir.path(), &alone_args, "seed1-alone")));
+    assert_eq!(seed1, alone, "seed 1 under runs.sh differs from seed 1 alone");
 }
