@@ -16,35 +16,43 @@ mod toddler;
 pub use message::{RosMessage, RosType};
 pub use toddler::*;
 
-/// Calls `$m!` with every message type of this crate (one list for all
-/// per-type dispatch).
+/// Calls `$m!` with every topic message type of this crate, followed by
+/// `$extra` types if given (one list for all per-type dispatch; the interop
+/// peer publishes each of these on a topic).
+#[macro_export]
+macro_rules! with_topic_types {
+    ($m:ident $(, $extra:ty)*) => {
+        $m![
+            $crate::ros::Time,
+            $crate::ros::Header,
+            $crate::ros::StringMsg,
+            $crate::ros::JointState,
+            $crate::ros::Imu,
+            $crate::ros::Vector3,
+            $crate::ros::Quaternion,
+            $crate::ros::Point,
+            $crate::ros::Pose,
+            $crate::ros::Transform,
+            $crate::ros::TransformStamped,
+            $crate::ros::TFMessage,
+            $crate::ros::Clock,
+            $crate::FootPressure,
+            $crate::GroundTruth,
+            $crate::StepReward,
+            $crate::EpisodeSummary,
+            $crate::CpgState,
+            $crate::EpisodeEvent,
+            $crate::PolicyUpdate,
+            $crate::SimStatus
+            $(, $extra)*
+        ]
+    };
+}
+
+/// [`with_topic_types!`] plus the request and response types of the services.
 macro_rules! with_all_types {
     ($m:ident) => {
-        $m![
-            ros::Time,
-            ros::Header,
-            ros::StringMsg,
-            ros::JointState,
-            ros::Imu,
-            ros::Vector3,
-            ros::Quaternion,
-            ros::Point,
-            ros::Pose,
-            ros::Transform,
-            ros::TransformStamped,
-            ros::TFMessage,
-            ros::Clock,
-            FootPressure,
-            GroundTruth,
-            StepReward,
-            EpisodeSummary,
-            CpgState,
-            EpisodeEvent,
-            PolicyUpdate,
-            SimStatus,
-            ResetRequest,
-            ResetResponse
-        ]
+        with_topic_types!($m, $crate::ResetRequest, $crate::ResetResponse)
     };
 }
 

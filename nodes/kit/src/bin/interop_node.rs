@@ -117,29 +117,7 @@ fn main() -> ExitCode {
     run(|| {
         let mut kit = Kit::from_env("interop_node", vec![])?;
         macro_rules! all { ($($t:ty),* $(,)?) => { vec![$(publish_canonical::<$t>(&mut kit)?),*] } }
-        let publishers = all![
-            Time,
-            Header,
-            StringMsg,
-            JointState,
-            Imu,
-            Vector3,
-            Quaternion,
-            Point,
-            Pose,
-            Transform,
-            TransformStamped,
-            TFMessage,
-            Clock,
-            FootPressure,
-            GroundTruth,
-            StepReward,
-            EpisodeSummary,
-            CpgState,
-            EpisodeEvent,
-            PolicyUpdate,
-            SimStatus,
-        ];
+        let publishers = toddler_msgs::with_topic_types!(all);
         let py_cmd = kit.subscription::<JointState>("interop/py_cmd", qos::command())?;
         let verdict = kit.publisher::<StringMsg>("interop/py_verdict", qos::command())?;
         let reset: Server<ResetRequest, ResetResponse> = kit.server("~/reset", "toddler_msgs/srv/Reset")?;
