@@ -141,7 +141,6 @@ struct EpisodeRun {
 pub(crate) struct LearnerState {
     pub(crate) cfg: LearnerConfig,
     seed: u64,
-    rng: ChaCha8Rng,
     theta: Theta,
     cpg: CpgState,
     enac: Enac,
@@ -159,6 +158,10 @@ pub struct Learner {
     state: LearnerState,
     cpg: Cpg,
     actor: Actor,
+    /// Not in the checkpoint: [`begin_episode`](Self::begin_episode) sets it
+    /// from the seed and the episode index, and checkpoints are written
+    /// between episodes.
+    rng: ChaCha8Rng,
 }
 
 impl Learner {
@@ -169,7 +172,6 @@ impl Learner {
         let cpg = Cpg::new(&cfg.cpg);
         let state = LearnerState {
             seed,
-            rng: ChaCha8Rng::seed_from_u64(seed),
             theta: cfg.actor.initial_theta,
             cpg: cpg.start_state(),
             enac: Enac::new(N_POLICY, 1),
@@ -185,6 +187,7 @@ impl Learner {
         Self {
             cpg: Cpg::new(&state.cfg.cpg),
             actor: Actor::new(&state.cfg.actor),
+            rng: ChaCha8Rng::seed_from_u64(state.seed),
             state,
         }
     }
@@ -198,10 +201,10 @@ impl Learner {
     /// abort learns what the same run without one learns.
     pub fn begin_episode(&mut self, episode: u32) {
         let st = &mut self.state;
-        st.rng = ChaCha8Rng::seed_from_u64(st.seed);
-        st.rng.set_stream(u64::from(episode));
+        self.rng = ChaCha8Rng::seed_from_u64(st.seed);
+        self.rng.set_stream(u64::from(episode));
         st.cpg = self.cpg.start_state();
-        let u_posture = self.actor.sample_posture(&st.theta, &mut st.rng);
+        let u_posture = self.actor.sample_posture(&st.theta, &mut self.rng);
         let mut phi = [0.0; N_POLICY];
         self.actor.add_grad_log_pi_posture(&st.theta, &u_posture, &mut phi);
         st.episode = Some(EpisodeRun {
@@ -225,7 +228,7 @@ impl Learner {
         let x = feedback(&st.cfg.cpg.stand, s);
         let (u, u_posture, episode, step) = match &mut st.episode {
             Some(ep) => {
-                let u = self.actor.sample_feedback(&st.theta, &x, &mut st.rng);
+                let u = self.actor.sample_feedback(&st.theta, &x, &mut self.rng);
                 self.actor.add_grad_log_pi_feedback(&st.theta, &x, &u, &mut ep.phi);
                 ep.last_hip_pitch = s.hip_pitch[0];
                 ep.step += 1;
