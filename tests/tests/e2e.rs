@@ -64,6 +64,19 @@ fn run_ok(tmp: &Path, args: &[&str], run_id: &str) -> PathBuf {
     bags.join(run_id)
 }
 
+/// Summary rows without `keys` (fields that differ between equal runs, such
+/// as `wall_secs`); every row must have them.
+fn without(rows: Vec<Value>, keys: &[&str]) -> Vec<Value> {
+    rows.into_iter()
+        .map(|mut r| {
+            for k in keys {
+                assert!(r.as_object_mut().unwrap().remove(*k).is_some(), "no {k} in {r}");
+            }
+            r
+        })
+        .collect()
+}
+
 struct Bag {
     path: PathBuf,
     bytes: Vec<u8>,
@@ -429,16 +442,11 @@ fn same_seed_gives_identical_bags_and_summary() {
     let run_a = run_ok(a.path(), &args("202"), "seed3");
     let run_b = run_ok(b.path(), &args("203"), "seed3");
 
-    let strip = |rows: Vec<Value>| -> Vec<Value> {
-        rows.into_iter()
-            .map(|mut r| {
-                assert!(r["wall_secs"].as_f64().is_some_and(|w| w > 0.0), "wall_secs in {r}");
-                r.as_object_mut().unwrap().remove("wall_secs");
-                r
-            })
-            .collect()
-    };
-    let (rows_a, rows_b) = (strip(read_summary(&run_a)), strip(read_summary(&run_b)));
+    let (rows_a, rows_b) = (read_summary(&run_a), read_summary(&run_b));
+    for r in rows_a.iter().chain(&rows_b) {
+        assert!(r["wall_secs"].as_f64().is_some_and(|w| w > 0.0), "wall_secs in {r}");
+    }
+    let (rows_a, rows_b) = (without(rows_a, &["wall_secs"]), without(rows_b, &["wall_secs"]));
     assert_eq!(rows_a.len(), 3);
     assert_eq!(rows_a, rows_b, "run summaries differ (apart from wall_secs)");
 
@@ -814,13 +822,8 @@ fn killing_the_simulator_after_updates_loses_no_update() {
     ];
     let clean = read_summary(&run_ok(clean_dir.path(), &args, "seed3"));
     assert_eq!(clean.len(), rows.len());
-    for (killed, clean) in rows.iter().zip(&clean) {
-        let (mut killed, mut clean) = (killed.clone(), clean.clone());
-        for row in [&mut killed, &mut clean] {
-            let row = row.as_object_mut().unwrap();
-            row.remove("wall_secs");
-            row.remove("bag");
-        }
+    let differ = ["wall_secs", "bag"];
+    for (killed, clean) in without(rows, &differ).iter().zip(&without(clean, &differ)) {
         assert_eq!(killed, clean, "killed run vs clean run");
     }
 }
@@ -1077,14 +1080,7 @@ fn runs_sh_runs_seeds_in_parallel_on_their_own_domains_and_cpus() {
         );
     }
 
-    let strip = |rows: Vec<Value>| -> Vec<Value> {
-        rows.into_iter()
-            .map(|mut r| {
-                r.as_object_mut().unwrap().remove("wall_secs");
-                r
-            })
-            .collect()
-    };
+    let strip = |rows| without(rows, &["wall_secs"]);
     let seed1 = strip(read_summary(&bags.join("seed1")));
     let seed2 = strip(read_summary(&bags.join("seed2")));
     assert_eq!(seed1.len(), 2);
