@@ -128,6 +128,14 @@ impl Launch {
         }
     }
 
+    /// Sends `sig` to the script alone (as `kill PID` or a service manager does).
+    pub fn signal_script(&self, sig: i32) {
+        // SAFETY: kill(2) on the script's own pid.
+        unsafe {
+            libc::kill(self.pgid, sig);
+        }
+    }
+
     /// Sends `sig` to the whole process group.
     pub fn signal_group(&self, sig: i32) {
         // SAFETY: kill(2) with a negative pid signals a process group.

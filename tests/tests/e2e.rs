@@ -7,7 +7,7 @@
 //! and npm packages on first use.
 //!
 //! Every run has its own temp directory and its own ROS_DOMAIN_ID in
-//! 201..=214 (the kit's and the learner's tests use 100..=199 and pid-derived
+//! 201..=216 (the kit's and the learner's tests use 100..=199 and pid-derived
 //! ids); the tests run one at a time (`serial()`), and every launch script
 //! runs in its own process group, killed when the test ends, pass or fail.
 
@@ -1090,4 +1090,70 @@ fn runs_sh_runs_seeds_in_parallel_on_their_own_domains_and_cpus() {
     alone_args.extend_from_slice(&args);
     let alone = strip(read_summary(&run_ok(dir.path(), &alone_args, "seed1-alone")));
     assert_eq!(seed1, alone, "seed 1 under runs.sh differs from seed 1 alone");
+}
+
+/// (9) SIGTERM to `runs.sh` alone, while two runs are each mid-episode
+/// (ROS_DOMAIN_ID 215, 216): runs.sh stops both learn.sh runs, every process
+/// is gone within 5 s, runs.sh exits 130, and both open bags are finished
+/// and marked interrupted.
+#[test]
+fn sigterm_to_runs_sh_stops_every_run_and_finishes_their_bags() {
+    let _serial = serial();
+    require_binaries();
+    let dir = tmp("runs-term");
+    let bags = dir.path().join("bags");
+    let mut runs = Launch::script(
+        "runs.sh",
+        &[
+            "-j",
+            "2",
+            "--seeds",
+            "1,2",
+            "--domain-base",
+            "215",
+            "--bags",
+            bags.to_str().unwrap(),
+            "--episodes",
+            "2",
+            "--episode-secs",
+            "120",
+        ],
+        &dir.path().join("runs.log"),
+    );
+    let parts = ["seed1", "seed2"].map(|r| bags.join(r).join("episode_0000.mcap.part"));
+    let ok = wait_for(Duration::from_secs(60), || {
+        parts.iter().all(|p| file_size(p) > 600_000) || runs.try_wait().is_some()
+    });
+    assert!(
+        ok && runs.try_wait().is_none(),
+        "the runs never got going\n{}",
+        runs.log_text()
+    );
+    let nodes = runs.node_pids();
+    assert_eq!(nodes.len(), 8, "node processes of both runs: {nodes:?}");
+
+    runs.signal_script(libc::SIGTERM);
+    let gone = wait_for(Duration::from_secs(5), || {
+        runs.try_wait().is_some() && runs.group_processes().is_empty()
+    });
+    assert!(
+        gone,
+        "still running 5 s after SIGTERM: {:?}\n{}",
+        runs.group_processes(),
+        runs.log_text()
+    );
+    assert_eq!(runs.try_wait().unwrap().code(), Some(130), "{}", runs.log_text());
+    for run in ["seed1", "seed2"] {
+        let run_dir = bags.join(run);
+        let names = file_names(&run_dir);
+        assert!(
+            !names.iter().any(|n| n.ends_with(".part")),
+            "{run}: unfinished bag left: {names:?}"
+        );
+        let bag = Bag::open(&run_dir.join("episode_0000.mcap"));
+        assert!(bag.summary().stats.is_some(), "{run}: no statistics in the summary");
+        assert_chunks_start_at_first_message(&bag);
+        assert_eq!(bag.end_meta("complete").as_deref(), Some("false"), "{run}");
+        assert_eq!(bag.end_meta("aborted").as_deref(), Some("interrupted"), "{run}");
+    }
 }
