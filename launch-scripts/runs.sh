@@ -6,7 +6,7 @@
 #   launch-scripts/runs.sh -j 2 --seeds 1 --slope-runs 0.02,0.05,-0.05 --episodes 30
 #
 #   -j N             runs at a time (default 1; each run uses about one core)
-#   --no-pin         with -j 2 or more, do not pin each run to a CPU of its own
+#   --no-pin         with -j 2 or more (and two or more CPUs), do not pin each run to a CPU of its own
 #                    (by default a run gets a free CPU while one is left; pinned
 #                    runs each go as fast as a lone run on all cores, see
 #                    docs/results/benchmarks.md)
@@ -59,6 +59,7 @@ if ((PIN && JOBS > 1)) && command -v taskset > /dev/null; then
   for r in "${ranges[@]}"; do
     if [[ "$r" == *-* ]]; then CPUS+=($(seq "${r%-*}" "${r#*-}")); else CPUS+=("$r"); fi
   done
+  ((${#CPUS[@]} > 1)) || CPUS=()   # one CPU: nothing to place
 fi
 declare -A CPU_OF   # pid -> the CPU its run is pinned to
 free_cpu() {

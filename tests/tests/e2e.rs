@@ -562,26 +562,13 @@ fn ctrl_c_during_an_episode_stops_everything_and_finishes_the_bag() {
     );
     assert_eq!(code, Some(130), "learn.sh exit status after SIGINT\n{}", run.log_text());
 
-    let names = file_names(&run_dir);
-    assert!(
-        !names.iter().any(|n| n.ends_with(".part")),
-        "unfinished bag left: {names:?}"
-    );
-    let bag = Bag::open(&run_dir.join("episode_0000.mcap"));
+    let bag = assert_interrupted_bag(&run_dir);
     let summary = bag.summary();
     let stats = summary.stats.as_ref().expect("statistics in the summary");
     let steps = bag.payloads("/clock").len();
     assert!(steps >= 300, "only {steps} steps recorded before the interrupt");
     assert_eq!(stats.message_count as usize, bag.messages().len());
     assert!(!summary.chunk_indexes.is_empty());
-    assert_chunks_start_at_first_message(&bag);
-    assert_eq!(
-        bag.end_meta("complete").as_deref(),
-        Some("false"),
-        "episode_end metadata: {:?}",
-        bag.metadata()
-    );
-    assert_eq!(bag.end_meta("aborted").as_deref(), Some("interrupted"));
     assert!(
         read_summary(&run_dir).is_empty(),
         "an interrupted episode must not get a summary row"
@@ -591,6 +578,34 @@ fn ctrl_c_during_an_episode_stops_everything_and_finishes_the_bag() {
         stats.message_count,
         summary.chunk_indexes.len()
     );
+}
+
+/// The bag of a run stopped by a signal during its first episode: no `.part`
+/// file is left, and `episode_0000.mcap` is finished, its chunks start at its
+/// first message, and its end metadata says incomplete, interrupted.
+fn assert_interrupted_bag(run_dir: &Path) -> Bag {
+    let names = file_names(run_dir);
+    assert!(
+        !names.iter().any(|n| n.ends_with(".part")),
+        "{}: unfinished bag left: {names:?}",
+        run_dir.display()
+    );
+    let bag = Bag::open(&run_dir.join("episode_0000.mcap"));
+    assert_chunks_start_at_first_message(&bag);
+    assert_eq!(
+        bag.end_meta("complete").as_deref(),
+        Some("false"),
+        "{}: episode_end metadata: {:?}",
+        bag.path.display(),
+        bag.metadata()
+    );
+    assert_eq!(
+        bag.end_meta("aborted").as_deref(),
+        Some("interrupted"),
+        "{}",
+        bag.path.display()
+    );
+    bag
 }
 
 /// Shared by both simulator-kill tests: starts a run with the supervisor's
@@ -1144,16 +1159,7 @@ fn sigterm_to_runs_sh_stops_every_run_and_finishes_their_bags() {
     );
     assert_eq!(runs.try_wait().unwrap().code(), Some(130), "{}", runs.log_text());
     for run in ["seed1", "seed2"] {
-        let run_dir = bags.join(run);
-        let names = file_names(&run_dir);
-        assert!(
-            !names.iter().any(|n| n.ends_with(".part")),
-            "{run}: unfinished bag left: {names:?}"
-        );
-        let bag = Bag::open(&run_dir.join("episode_0000.mcap"));
+        let bag = assert_interrupted_bag(&bags.join(run));
         assert!(bag.summary().stats.is_some(), "{run}: no statistics in the summary");
-        assert_chunks_start_at_first_message(&bag);
-        assert_eq!(bag.end_meta("complete").as_deref(), Some("false"), "{run}");
-        assert_eq!(bag.end_meta("aborted").as_deref(), Some("interrupted"), "{run}");
     }
 }
