@@ -15,6 +15,7 @@
 //!
 //! ```text
 //! episodes_inprocess [--episodes 100] [--episode-secs 30] [--seed 1] [--slope 0]
+//!                    [--slopes a:b:step|LIST] [--episodes-per-slope 0]
 //!                    [--summary FILE] [--record DIR] [--profile]
 //! ```
 //! stdout: one row per episode (`episode AR GAR accepted distance fell steps
@@ -58,13 +59,16 @@ use toddler_supervisor::summary::EpisodeRow;
 use crate::node::{LearnerNode, Sensor};
 
 const USAGE: &str = "usage: episodes_inprocess [--episodes N] [--episode-secs S] [--seed N] [--slope RAD] \
-[--summary FILE] [--record DIR] [--run-dir DIR] [--profile] [--learner-param name:=value ...]";
+[--slopes a:b:step|LIST] [--episodes-per-slope N] [--summary FILE] [--record DIR] [--run-dir DIR] [--profile] [--learner-param name:=value ...]";
 
 struct Args {
     episodes: u32,
     episode_secs: f64,
     seed: u64,
-    slope: f64,
+    /// The supervisor's slope schedule (`--slope X` is `--slopes X`).
+    slopes: Vec<f64>,
+    /// Episodes per slope; 0 = until the learner converges.
+    episodes_per_slope: u32,
     /// Write one JSON line per episode (the DDS run summary's fields).
     summary: Option<PathBuf>,
     /// Also record one MCAP file per episode into this directory.
@@ -83,7 +87,8 @@ impl Args {
             episodes: 100,
             episode_secs: 30.0,
             seed: 1,
-            slope: 0.0,
+            slopes: vec![0.0],
+            episodes_per_slope: 0,
             summary: None,
             record: None,
             run_dir: None,
@@ -105,7 +110,8 @@ impl Args {
                 "--episodes" => a.episodes = val.parse().map_err(|e| bad(&e))?,
                 "--episode-secs" => a.episode_secs = val.parse().map_err(|e| bad(&e))?,
                 "--seed" => a.seed = val.parse().map_err(|e| bad(&e))?,
-                "--slope" => a.slope = val.parse().map_err(|e| bad(&e))?,
+                "--slope" | "--slopes" => a.slopes = Schedule::parse_slopes(&val)?,
+                "--episodes-per-slope" => a.episodes_per_slope = val.parse().map_err(|e| bad(&e))?,
                 "--summary" => a.summary = Some(val.into()),
                 "--record" => a.record = Some(val.into()),
                 "--run-dir" => a.run_dir = Some(val.into()),
@@ -113,8 +119,8 @@ impl Args {
                 _ => return Err(format!("unknown option {opt}\n{USAGE}")),
             }
         }
-        if a.episodes == 0 || !(a.episode_secs > 0.0) || a.slope.abs() > 0.5 {
-            return Err(format!("need episodes > 0, episode-secs > 0, |slope| <= 0.5\n{USAGE}"));
+        if a.episodes == 0 || !(a.episode_secs > 0.0) {
+            return Err(format!("need episodes > 0, episode-secs > 0\n{USAGE}"));
         }
         Ok(a)
     }
@@ -199,8 +205,8 @@ fn main() {
         bags_dir: PathBuf::new(),
         seed: a.seed,
         schedule: Schedule {
-            slopes: vec![a.slope],
-            episodes_per_slope: 0,
+            slopes: a.slopes.clone(),
+            episodes_per_slope: a.episodes_per_slope,
             advance_on_convergence: true,
             max_episodes: a.episodes,
         },

@@ -261,6 +261,22 @@ pub enum ArHorizon {
     Planned,
 }
 
+/// What a change of slope between episodes does to the update rule.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SlopeChange {
+    /// A new task: the failure streak, convergence, the GAR history, the episode
+    /// cap and the step decay start again; θ and the eNAC statistics carry over
+    /// (the paper: the critical slope's update direction "has been found by the
+    /// learning process of previous slope walking"). Each slope of experiment 2
+    /// then learns until it converges, which its 80 "converged walking gaits"
+    /// (10 runs × 8 slopes) need.
+    NewTask,
+    /// One task for the whole run: once converged, θ stays frozen on every later
+    /// slope.
+    Continue,
+}
+
 /// Critic (eNAC, Schema 1) and the update rule.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -302,9 +318,11 @@ pub struct LearningConfig {
     /// Converged after K consecutive evaluations that fail AR > GAR. 20: with a window
     /// of 10 and ±0.3 AR noise, 20 failures in a row means no direction helps any more.
     pub max_consecutive_failures: u32,
-    /// Hard cap on episodes; learning stops (θ frozen) when reached. 300 (the paper
-    /// converged within ~80 updating episodes; the spikes used 60).
+    /// Hard cap on episodes per task; learning stops (θ frozen) when reached. 300 (the
+    /// paper converged within ~80 updating episodes; the spikes used 60).
     pub max_episodes: u32,
+    /// What a new slope does (the paper does not say; see [`SlopeChange`]).
+    pub slope_change: SlopeChange,
 }
 
 impl Default for LearningConfig {
@@ -324,6 +342,7 @@ impl Default for LearningConfig {
             episodes_per_evaluation: 1,
             max_consecutive_failures: 20,
             max_episodes: 300,
+            slope_change: SlopeChange::NewTask,
         }
     }
 }

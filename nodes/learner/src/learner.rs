@@ -11,7 +11,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::actor::{Actor, N_POLICY, N_THETA, THETA9, Theta};
 use crate::checkpoint::{self, CheckpointError};
-use crate::config::{ArHorizon, ConfigError, LearnerConfig, ReturnKind};
+use crate::config::{ArHorizon, ConfigError, LearnerConfig, ReturnKind, SlopeChange};
 use crate::cpg::{Cpg, CpgState, N_OFFSETS};
 use crate::enac::{Enac, Ridge};
 use crate::motorneuron::N_NEURONS;
@@ -145,6 +145,10 @@ pub(crate) struct LearnerState {
     cpg: CpgState,
     enac: Enac,
     rule: UpdateRule,
+    /// The slope (rad) of the current task; `None` before the first
+    /// [`set_slope`](Learner::set_slope) (and in older checkpoints).
+    #[serde(default)]
+    slope: Option<f64>,
     episode: Option<EpisodeRun>,
     /// Opaque data of the node that drives the learner (the `learner` binary keeps
     /// its last published decision here), saved in the same atomic write as the rest
@@ -176,6 +180,7 @@ impl Learner {
             cpg: cpg.start_state(),
             enac: Enac::new(N_POLICY, 1),
             rule: UpdateRule::default(),
+            slope: None,
             episode: None,
             annex: None,
             cfg,
@@ -190,6 +195,20 @@ impl Learner {
             rng: ChaCha8Rng::seed_from_u64(state.seed),
             state,
         }
+    }
+
+    /// The slope the next episodes run on. A different slope from the last one
+    /// starts a new task of the update rule under `SlopeChange::NewTask` (see
+    /// [`UpdateRule::new_task`]); returns whether it did. The same slope again
+    /// (a retried episode, the next episode) changes nothing.
+    pub fn set_slope(&mut self, slope: f64) -> bool {
+        let st = &mut self.state;
+        let new_task = st.slope.is_some_and(|s| s != slope) && st.cfg.learning.slope_change == SlopeChange::NewTask;
+        if new_task {
+            st.rule.new_task();
+        }
+        st.slope = Some(slope);
+        new_task
     }
 
     /// Starts episode `episode`: resets the CPG to its start state and draws the

@@ -430,6 +430,12 @@ impl LearnerNode {
                         open.episode
                     );
                 }
+                if self.learner.set_slope(ev.slope) {
+                    tracing::info!(
+                        "episode {e}: slope {} rad is a new task (convergence and GAR start again)",
+                        ev.slope
+                    );
+                }
                 self.learner.begin_episode(e);
                 self.learner.plan_episode_length(ev.max_steps);
                 self.open = Some(Open {

@@ -16,7 +16,7 @@ use toddler_kit::KitError;
 use toddler_kit::params::{ParamDecl, Params};
 use toddler_learner::LearnerConfig;
 use toddler_learner::actor::N_THETA;
-use toddler_learner::config::{ArHorizon, KneeChannel, ReturnKind, StepRule};
+use toddler_learner::config::{ArHorizon, KneeChannel, ReturnKind, SlopeChange, StepRule};
 
 /// What the node runs with.
 #[derive(Clone, Debug, PartialEq)]
@@ -111,15 +111,21 @@ pub fn decls() -> Vec<ParamDecl> {
         ParamDecl::integer(
             "max_consecutive_failures",
             d.learning.max_consecutive_failures as i64,
-            "K: converged after K consecutive evaluations that fail AR > GAR (θ frozen from then on)",
+            "K: converged after K consecutive evaluations that fail AR > GAR (θ frozen until the slope changes)",
         )
         .int_range(1, 1_000_000),
         ParamDecl::integer(
             "max_episodes",
             d.learning.max_episodes as i64,
-            "Cap on learning episodes; θ is frozen once it is reached",
+            "Cap on learning episodes per task (slope); θ is frozen once it is reached",
         )
         .int_range(1, 100_000_000),
+        ParamDecl::string(
+            "slope_change",
+            "new_task",
+            "What a new slope does: new_task (convergence, GAR history, episode cap and step decay start again; \
+             θ and the eNAC statistics carry over) or continue (one task per run: once converged, θ stays frozen)",
+        ),
         ParamDecl::double(
             "forgetting",
             d.learning.forgetting,
@@ -248,6 +254,16 @@ pub fn node_config(p: &Params) -> Result<NodeConfig, KitError> {
             return Err(param_err(
                 "ar_horizon",
                 format!("{other:?} is not an AR horizon (allowed: planned, lasted)"),
+            ));
+        }
+    };
+    l.slope_change = match p.string("slope_change") {
+        "new_task" => SlopeChange::NewTask,
+        "continue" => SlopeChange::Continue,
+        other => {
+            return Err(param_err(
+                "slope_change",
+                format!("{other:?} is not a slope change rule (allowed: new_task, continue)"),
             ));
         }
     };

@@ -1,6 +1,7 @@
 //! When θ may move (paper Section 3.1.1, SPEC 4 "Update rule", from CACLA's
 //! positive-TD idea): update only when an evaluation's AR beats the GAR, count the
-//! failures, stop after K in a row or at an episode cap.
+//! failures, stop after K in a row or at an episode cap. A new task (a new slope)
+//! starts the count, the GAR history and the cap again.
 //!
 //! An *evaluation* is `episodes_per_evaluation` consecutive episodes with the same θ;
 //! its AR is their mean AR. The AR of one episode is (1/H) Σ_l γ^l r_l (the paper's
@@ -44,6 +45,10 @@ pub struct UpdateRule {
     updates: u32,
     consecutive_failures: u32,
     finish: Option<Finish>,
+    /// `updates` when the current task began: the step decay counts the task's own
+    /// updates. 0 in checkpoints from before tasks existed, i.e. one task.
+    #[serde(default)]
+    task_start_updates: u32,
 }
 
 /// What [`UpdateRule::judge`] decided, with the numbers it used.
@@ -77,6 +82,17 @@ impl UpdateRule {
         };
         let h = &self.history[start..];
         (!h.is_empty()).then(|| h.iter().sum::<f64>() / h.len() as f64)
+    }
+
+    /// Starts a new task: the failure streak, convergence, the GAR history, the
+    /// episode count of the cap and the step decay begin again. The update count
+    /// goes on.
+    pub fn new_task(&mut self) {
+        *self = UpdateRule {
+            updates: self.updates,
+            task_start_updates: self.updates,
+            ..UpdateRule::default()
+        };
     }
 
     /// Records one finished episode with average reward `ar`; `episodes_in_statistics`
@@ -117,10 +133,11 @@ impl UpdateRule {
 
     /// Step multiplier for the update [`judge`](Self::judge) just passed: 1, or
     /// 1/(1 + n/k) with `step_decay = Some(k)` and n the updates made before it
-    /// (SPEC 10.3's ε/(1 + updates/5) for k = 5).
+    /// (SPEC 10.3's ε/(1 + updates/5) for k = 5), counted within the task.
     pub fn step_scale(&self, cfg: &LearningConfig) -> f64 {
+        let task_updates = self.updates - self.task_start_updates;
         match cfg.step_decay {
-            Some(k) => 1.0 / (1.0 + self.updates.saturating_sub(1) as f64 / k),
+            Some(k) => 1.0 / (1.0 + task_updates.saturating_sub(1) as f64 / k),
             None => 1.0,
         }
     }

@@ -125,6 +125,45 @@ fn step_decay_shrinks_later_updates() {
     assert_eq!(rule.step_scale(&LearningConfig { step_decay: None, ..c }), 1.0);
 }
 
+#[test]
+fn a_new_task_starts_convergence_gar_cap_and_step_decay_again() {
+    let c = LearningConfig {
+        step_decay: Some(5.0),
+        max_episodes: 14,
+        ..cfg(None, 1, 3)
+    };
+    let mut rule = UpdateRule::default();
+    for m in 1..=9 {
+        rule.judge(&c, 4.0, m);
+    }
+    assert_eq!(rule.judge(&c, 5.0, 10).gate, Gate::Passed);
+    assert_eq!(rule.judge(&c, 6.0, 11).gate, Gate::Passed);
+    assert!(rule.step_scale(&c) < 1.0, "the second update of a task is decayed");
+    for m in 12..=14 {
+        assert_eq!(rule.judge(&c, 1.0, m).gate, Gate::Failed);
+    }
+    assert_eq!(rule.finish(), Some(Finish::Converged));
+
+    rule.new_task();
+    assert_eq!(rule.finish(), None, "a new task is not converged");
+    assert_eq!(rule.consecutive_failures(), 0);
+    assert_eq!(rule.gar(None), None, "the GAR history starts again");
+    assert_eq!(rule.updates(), 2, "the update count goes on");
+    // The statistics carry over (15 episodes): the first evaluation of the task
+    // has no GAR and fails, the next one beats it with its first update, undecayed.
+    assert_eq!(rule.judge(&c, 2.0, 15).gate, Gate::Failed);
+    let j = rule.judge(&c, 2.5, 16);
+    assert_eq!((j.gate, j.gar), (Gate::Passed, Some(2.0)));
+    assert_eq!(rule.step_scale(&c), 1.0);
+    // The cap counts the task's episodes: 14 more from the new task on.
+    for m in 17..=27 {
+        rule.judge(&c, 100.0 + m as f64, m);
+    }
+    assert_eq!(rule.finish(), None, "13 episodes into the task");
+    rule.judge(&c, 200.0, 28);
+    assert_eq!(rule.finish(), Some(Finish::EpisodeCap));
+}
+
 /// Drives the learner with a reward the test chooses.
 fn episode_with_reward(l: &mut Learner, index: u32, r: f64) -> toddler_learner::PolicyDecision {
     let s = SensorInput {
@@ -180,6 +219,42 @@ fn learner_below_gar_leaves_theta_unchanged_and_above_it_moves() {
     let d = episode_with_reward(&mut l, 13, 100.0);
     assert_eq!(d.reason, Reason::Finished, "θ frozen after convergence");
     assert_eq!(*l.theta(), theta1);
+}
+
+#[test]
+fn a_new_slope_lets_a_converged_learner_learn_again_unless_told_to_continue() {
+    use toddler_learner::config::SlopeChange;
+    let converged = |rule: SlopeChange| {
+        let mut c = LearnerConfig {
+            learning: cfg(None, 1, 2),
+            ..Default::default()
+        };
+        c.learning.slope_change = rule;
+        let mut l = Learner::new(c, 1).unwrap();
+        assert!(!l.set_slope(0.01), "the first slope is the first task, not a change");
+        for i in 0..10 {
+            episode_with_reward(&mut l, i, 4.0);
+        }
+        assert!(episode_with_reward(&mut l, 10, 1.0).converged);
+        assert!(!l.set_slope(0.01), "the same slope again");
+        assert_eq!(episode_with_reward(&mut l, 11, 9.0).reason, Reason::Finished);
+        l
+    };
+
+    let mut l = converged(SlopeChange::NewTask);
+    let theta = *l.theta();
+    assert!(l.set_slope(0.02));
+    let d = episode_with_reward(&mut l, 12, 3.0);
+    assert_eq!((d.reason, d.gar, d.converged), (Reason::ArNotAboveGar, None, false));
+    let d = episode_with_reward(&mut l, 13, 3.5);
+    assert_eq!((d.reason, d.gar), (Reason::Accepted, Some(3.0)));
+    assert_ne!(*l.theta(), theta, "θ learns on the new slope");
+
+    let mut l = converged(SlopeChange::Continue);
+    let theta = *l.theta();
+    assert!(!l.set_slope(0.02));
+    assert_eq!(episode_with_reward(&mut l, 12, 9.0).reason, Reason::Finished);
+    assert_eq!(*l.theta(), theta, "one task per run: θ stays frozen");
 }
 
 #[test]
