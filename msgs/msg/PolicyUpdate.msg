@@ -17,4 +17,8 @@ uint32 fisher_rank
 float64 fisher_condition
 uint32 updates
 uint32 consecutive_failures
+# Learning on the current task (slope) has stopped, theta is frozen until the
+# slope changes: K consecutive evaluations failed AR > GAR (converged), or the
+# learner's episode cap was reached.
 bool converged
+bool episode_cap_reached

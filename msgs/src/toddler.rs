@@ -118,6 +118,7 @@ ros_message! {
         pub updates: u32,
         pub consecutive_failures: u32,
         pub converged: bool,
+        pub episode_cap_reached: bool,
     }
 }
 

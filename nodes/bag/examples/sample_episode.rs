@@ -569,6 +569,7 @@ fn main() {
             updates: 3,
             consecutive_failures: 0,
             converged: false,
+            episode_cap_reached: false,
         },
     );
 

@@ -396,6 +396,7 @@ fn main() {
             theta: policy.theta.clone(),
             updates: policy.updates,
             converged: policy.converged,
+            episode_cap_reached: policy.episode_cap_reached,
             wall_secs: wall,
             bag: String::new(),
         };
@@ -428,7 +429,7 @@ fn main() {
         sim_total += steps as f64 * sup.control_period;
         accepted_n += row.accepted as u32;
         fell_n += row.fell as u32;
-        sup.schedule.advance(&mut pos, row.converged);
+        sup.schedule.advance(&mut pos, row.learning_done());
     }
     let n = pos.done;
     writeln!(

@@ -611,6 +611,7 @@ pub fn policy_msg(d: &PolicyDecision, stamp: Time) -> PolicyUpdate {
         updates: d.updates,
         consecutive_failures: d.consecutive_failures,
         converged: d.converged,
+        episode_cap_reached: d.episode_cap_reached,
     }
 }
 

@@ -143,7 +143,7 @@ impl Run {
     pub fn execute(mut self) -> Result<bool, KitError> {
         let mut pos = Position::default();
         for row in &self.rows {
-            self.cfg.schedule.advance(&mut pos, row.converged);
+            self.cfg.schedule.advance(&mut pos, row.learning_done());
         }
         if !self.rows.is_empty() {
             tracing::info!("resuming run {} after {} episodes", self.cfg.run_id, self.rows.len());
@@ -172,7 +172,7 @@ impl Run {
                 }
             };
             self.summary.append(&row).map_err(KitError::Other)?;
-            self.cfg.schedule.advance(&mut pos, row.converged);
+            self.cfg.schedule.advance(&mut pos, row.learning_done());
             let line = format!(
                 "episode {:>4} slope {:+.3} steps {:>5} {:<16} dist {:+.3} m AR {:.4} GAR {:.4} {} updates {}",
                 row.episode,
@@ -332,6 +332,7 @@ impl Run {
             theta: policy.theta.clone(),
             updates: policy.updates,
             converged: policy.converged,
+            episode_cap_reached: policy.episode_cap_reached,
             wall_secs: wall_start.elapsed().as_secs_f64(),
             bag: if self.cfg.record {
                 Self::bag_name(episode)

@@ -35,12 +35,13 @@ impl Schedule {
         self.slopes.get(pos.slope_index).copied()
     }
 
-    /// Advances after a completed episode; `converged` is the learner's verdict.
-    pub fn advance(&self, pos: &mut Position, converged: bool) {
+    /// Advances after a completed episode; `learning_done` is the learner's
+    /// verdict (converged, or its episode cap reached: θ is frozen on this slope).
+    pub fn advance(&self, pos: &mut Position, learning_done: bool) {
         pos.done += 1;
         pos.on_slope += 1;
         let by_count = self.episodes_per_slope > 0 && pos.on_slope >= self.episodes_per_slope;
-        let by_convergence = converged && (self.advance_on_convergence || self.episodes_per_slope == 0);
+        let by_convergence = learning_done && (self.advance_on_convergence || self.episodes_per_slope == 0);
         if by_count || by_convergence {
             pos.slope_index += 1;
             pos.on_slope = 0;

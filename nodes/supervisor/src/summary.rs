@@ -27,10 +27,21 @@ pub struct EpisodeRow {
     pub theta: Vec<f64>,
     pub updates: u32,
     pub converged: bool,
+    /// The learner's episode cap was reached (absent in older summaries).
+    #[serde(default)]
+    pub episode_cap_reached: bool,
     /// Wall-clock seconds the episode took (not part of the determinism check).
     pub wall_secs: f64,
     /// The episode's bag, relative to the run directory.
     pub bag: String,
+}
+
+impl EpisodeRow {
+    /// The learner has stopped learning on this slope: converged, or its episode
+    /// cap reached. What an until-converged schedule moves on by.
+    pub fn learning_done(&self) -> bool {
+        self.converged || self.episode_cap_reached
+    }
 }
 
 pub struct RunSummary {

@@ -118,6 +118,7 @@ fn run_summary_appends_and_reads_back() {
         theta: vec![0.0; 9],
         updates: 1,
         converged: false,
+        episode_cap_reached: false,
         wall_secs: 1.0,
         bag: format!("episode_{e:04}.mcap"),
     };
@@ -129,6 +130,31 @@ fn run_summary_appends_and_reads_back() {
     }
     let (_, rows) = RunSummary::open(dir.path()).unwrap();
     assert_eq!(rows, vec![row(0), row(1)]);
+
+    // A row from before `episode_cap_reached` existed still reads.
+    let mut old = serde_json::to_value(row(2)).unwrap();
+    old.as_object_mut().unwrap().remove("episode_cap_reached");
+    std::fs::write(dir.path().join(RunSummary::FILE), format!("{old}\n")).unwrap();
+    let (_, rows) = RunSummary::open(dir.path()).unwrap();
+    assert_eq!(rows, vec![row(2)]);
+
+    // An until-converged schedule moves on when the learner's cap stops it, too.
+    let until = Schedule {
+        slopes: vec![0.01, 0.02],
+        episodes_per_slope: 0,
+        advance_on_convergence: true,
+        max_episodes: 100,
+    };
+    let mut pos = Position::default();
+    for (converged, episode_cap_reached, next) in [(false, false, 0.01), (false, true, 0.02), (true, false, 0.0)] {
+        let r = EpisodeRow {
+            converged,
+            episode_cap_reached,
+            ..row(pos.done)
+        };
+        until.advance(&mut pos, r.learning_done());
+        assert_eq!(until.next_slope(&pos).unwrap_or(0.0), next, "after {r:?}");
+    }
     std::fs::write(dir.path().join(RunSummary::FILE), "{not json}\n").unwrap();
     let err = RunSummary::open(dir.path()).err().unwrap();
     assert!(err.contains("summary.jsonl:1"), "{err}");
