@@ -389,6 +389,7 @@ fn main() {
             end_reason,
             fell: last.fell,
             distance,
+            stability: summary.mean_stability,
             ar: policy.ar,
             gar: policy.gar,
             accepted: policy.accepted,

@@ -325,6 +325,7 @@ impl Run {
             end_reason: end_reason.clone(),
             fell: last.fell,
             distance: seen.distance,
+            stability: summary.mean_stability,
             ar: policy.ar,
             gar: policy.gar,
             accepted: policy.accepted,

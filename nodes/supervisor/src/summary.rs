@@ -19,6 +19,10 @@ pub struct EpisodeRow {
     pub fell: bool,
     /// Distance along the slope (m), from ground truth.
     pub distance: f64,
+    /// The indicator's mean stability term of Eq. 30 over the episode (paper
+    /// Fig. 7: stability against distance); absent in older summaries.
+    #[serde(default)]
+    pub stability: f64,
     pub ar: f64,
     pub gar: f64,
     pub accepted: bool,

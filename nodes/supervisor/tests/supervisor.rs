@@ -111,6 +111,7 @@ fn run_summary_appends_and_reads_back() {
         end_reason: "time_limit".into(),
         fell: false,
         distance: 0.5,
+        stability: 4.0,
         ar: 4.5,
         gar: 4.4,
         accepted: true,
@@ -131,12 +132,20 @@ fn run_summary_appends_and_reads_back() {
     let (_, rows) = RunSummary::open(dir.path()).unwrap();
     assert_eq!(rows, vec![row(0), row(1)]);
 
-    // A row from before `episode_cap_reached` existed still reads.
+    // A row from before `stability` and `episode_cap_reached` existed still reads.
     let mut old = serde_json::to_value(row(2)).unwrap();
-    old.as_object_mut().unwrap().remove("episode_cap_reached");
+    for field in ["stability", "episode_cap_reached"] {
+        old.as_object_mut().unwrap().remove(field);
+    }
     std::fs::write(dir.path().join(RunSummary::FILE), format!("{old}\n")).unwrap();
     let (_, rows) = RunSummary::open(dir.path()).unwrap();
-    assert_eq!(rows, vec![row(2)]);
+    assert_eq!(
+        rows,
+        vec![EpisodeRow {
+            stability: 0.0,
+            ..row(2)
+        }]
+    );
 
     // An until-converged schedule moves on when the learner's cap stops it, too.
     let until = Schedule {
