@@ -7,7 +7,7 @@
 //! and npm packages on first use.
 //!
 //! Every run has its own temp directory and its own ROS_DOMAIN_ID in
-//! 201..=216 (the kit's and the learner's tests use 100..=199 and pid-derived
+//! 201..=217 (the kit's and the learner's tests use 100..=199 and pid-derived
 //! ids); the tests run one at a time (`serial()`), and every launch script
 //! runs in its own process group, killed when the test ends, pass or fail.
 
@@ -944,6 +944,59 @@ fn a_slope_run_starts_from_the_given_theta_and_steepens() {
             "the learner ran from the given θ"
         );
     }
+}
+
+/// (5c) An until-converged slope schedule over DDS learns on every slope: with
+/// the learner's episode cap at 2 episodes (per task), the supervisor moves on
+/// when the cap stops learning on a slope (it used to stay there), and the new
+/// slope is a new task for the learner (it used to stay frozen, so every later
+/// slope got one episode). ROS_DOMAIN_ID 217.
+#[test]
+fn an_until_converged_slope_run_learns_on_every_slope() {
+    let _serial = serial();
+    require_binaries();
+    let dir = tmp("until");
+    let params = params_file(dir.path(), "learner:\n  ros__parameters:\n    max_episodes: 2\n");
+    let run = run_ok(
+        dir.path(),
+        &[
+            "--slopes",
+            "0.02,0.04",
+            "--episodes-per-slope",
+            "0",
+            "--episodes",
+            "10",
+            "--episode-secs",
+            "0.5",
+            "--no-record",
+            "--domain",
+            "217",
+            "--params-file",
+            params.to_str().unwrap(),
+        ],
+        "seed1",
+    );
+    let rows = read_summary(&run);
+    let got: Vec<(f64, bool, &str)> = rows
+        .iter()
+        .map(|r| {
+            (
+                r["slope"].as_f64().unwrap(),
+                r["episode_cap_reached"].as_bool().unwrap(),
+                r["decision"].as_str().unwrap(),
+            )
+        })
+        .collect();
+    assert_eq!(
+        got,
+        [
+            (0.02, false, "too_few_episodes"),
+            (0.02, true, "too_few_episodes"),
+            (0.04, false, "too_few_episodes"),
+            (0.04, true, "too_few_episodes"),
+        ],
+        "two learning episodes per slope, then the next slope; the run ends after the last"
+    );
 }
 
 /// (6) No chunk index of any bag starts before the bag's first message (the

@@ -1,0 +1,31 @@
+#!/usr/bin/env bash
+# The two experiments of SPEC section 6 at the paper's scale, in process
+# (`episodes_inprocess` gives the DDS run's AR and θ bit for bit; see
+# results/benchmarks.md), as many runs at a time as there are CPUs:
+#   experiment 1: 10 seeds on flat ground from the initial θ, until the
+#                 learner converges or reaches its cap (300 episodes);
+#   experiment 2: 5 runs uphill (0.01 .. 0.08 rad) and 5 downhill, the slope
+#                 steeper every 40 episodes, from the initial θ (our best flat
+#                 solution, see results/learning.md).
+# Then writes the figures and tables (docs/figures.sh) next to the summaries.
+#   docs/experiments.sh [OUT]        default OUT: docs/results/experiments
+# Deterministic: the same command gives the same summaries.
+set -euo pipefail
+ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+OUT="${1:-$ROOT/docs/results/experiments}"
+mkdir -p "$OUT"
+cargo build --release -q -p toddler_inprocess --manifest-path "$ROOT/Cargo.toml"
+BIN="$ROOT/target/release/episodes_inprocess"
+{
+  for s in $(seq 1 10); do echo "exp1_seed$s --seed $s --episodes 1000"; done
+  for s in $(seq 1 5); do
+    echo "exp2_up_seed$s --seed $s --slopes 0.01:0.08:0.01 --episodes-per-slope 40 --episodes 320"
+    echo "exp2_down_seed$s --seed $s --slopes -0.01:-0.08:-0.01 --episodes-per-slope 40 --episodes 320"
+  done
+} | xargs -P "$(nproc)" -L 1 sh -c '
+  name=$1; shift
+  "$0" --episode-secs 30 --summary "'"$OUT"'/$name.jsonl" "$@" > "'"$OUT"'/$name.log" 2>&1 || { echo "$name failed: see '"$OUT"'/$name.log" >&2; exit 255; }
+  gzip -f "'"$OUT"'/$name.jsonl"
+  tail -n 2 "'"$OUT"'/$name.log" | head -n 1 | sed "s/^/$name: /"
+' "$BIN"
+"$ROOT/docs/figures.sh" --out "$OUT" --no-per-run "$OUT"/exp1_*.jsonl.gz "$OUT"/exp2_*.jsonl.gz | tee "$OUT/tables.md"
