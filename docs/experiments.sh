@@ -6,7 +6,10 @@
 #                 learner converges or reaches its cap (300 episodes);
 #   experiment 2: 5 runs uphill (0.01 .. 0.08 rad) and 5 downhill, the slope
 #                 steeper every 40 episodes, from the initial θ (our best flat
-#                 solution, see results/learning.md).
+#                 solution, see results/learning.md);
+#   control:      the same θ on every slope from -0.08 to +0.08, 10 episodes
+#                 each, with the same exploration but no update (min_episodes
+#                 never reached): what the slope does without learning.
 # Then writes the figures and tables (docs/figures.sh) next to the summaries.
 #   docs/experiments.sh [OUT]        default OUT: docs/results/experiments
 # Deterministic: the same command gives the same summaries.
@@ -22,10 +25,15 @@ BIN="$ROOT/target/release/episodes_inprocess"
     echo "exp2_up_seed$s --seed $s --slopes 0.01:0.08:0.01 --episodes-per-slope 40 --episodes 320"
     echo "exp2_down_seed$s --seed $s --slopes -0.01:-0.08:-0.01 --episodes-per-slope 40 --episodes 320"
   done
+  for s in $(seq 1 5); do
+    echo "exp2_control_seed$s --seed $s --slopes -0.08:0.08:0.01 --episodes-per-slope 10 --episodes 170 --learner-param min_episodes:=1000000"
+  done
 } | xargs -P "$(nproc)" -L 1 sh -c '
   name=$1; shift
   "$0" --episode-secs 30 --summary "'"$OUT"'/$name.jsonl" "$@" > "'"$OUT"'/$name.log" 2>&1 || { echo "$name failed: see '"$OUT"'/$name.log" >&2; exit 255; }
   gzip -f "'"$OUT"'/$name.jsonl"
   tail -n 2 "'"$OUT"'/$name.log" | head -n 1 | sed "s/^/$name: /"
 ' "$BIN"
-"$ROOT/docs/figures.sh" --out "$OUT" --no-per-run "$OUT"/exp1_*.jsonl.gz "$OUT"/exp2_*.jsonl.gz | tee "$OUT/tables.md"
+"$ROOT/docs/figures.sh" --out "$OUT" --no-per-run "$OUT"/exp1_*.jsonl.gz "$OUT"/exp2_up_*.jsonl.gz \
+  "$OUT"/exp2_down_*.jsonl.gz | tee "$OUT/tables.md"
+"$ROOT/docs/figures.sh" --out "$OUT" --tables-only "$OUT"/exp2_control_*.jsonl.gz | tee "$OUT/control_tables.md"

@@ -184,6 +184,7 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--out", type=Path, required=True)
     ap.add_argument("--no-per-run", action="store_true", help="skip the figure of every run")
+    ap.add_argument("--tables-only", action="store_true", help="print the tables, write no figure")
     ap.add_argument("runs", type=Path, nargs="+", help="run directories or summary files (.jsonl, .jsonl.gz)")
     args = ap.parse_args()
     args.out.mkdir(parents=True, exist_ok=True)
@@ -191,7 +192,7 @@ def main():
     print("| run | episodes | updates | falls | AR first 10 → last 10 | distance first 10 → last 10 (m) | final θp1, θp2 | figure |")
     print("|---|---|---|---|---|---|---|---|")
     for name, rows in runs:
-        path = None if args.no_per_run else plot_run(name, rows, args.out)
+        path = None if args.no_per_run or args.tables_only else plot_run(name, rows, args.out)
         ar = [r["ar"] for r in rows]
         d = [r["distance"] for r in rows]
         th = rows[-1]["theta"]
@@ -201,13 +202,14 @@ def main():
             f"| {statistics.fmean(d[:10]):.3f} → {statistics.fmean(d[-10:]):.3f} "
             f"| {th[6]:+.3f}, {th[7]:+.3f} | {path.name if path else ''} |"
         )
-    f = plot_flat(runs, args.out)
+    f = None if args.tables_only else plot_flat(runs, args.out)
     if f:
         print(f"\nlearning curves of the single-slope runs: {f.name}")
     gs = gaits(runs)
     if gs:
         slope_tables(gs)
-        print("\nslope figures: " + ", ".join(p.name for p in plot_slopes(gs, args.out)))
+        if not args.tables_only:
+            print("\nslope figures: " + ", ".join(p.name for p in plot_slopes(gs, args.out)))
 
 
 if __name__ == "__main__":
