@@ -9,9 +9,10 @@
 //!   are modules of the node binary, not of the library), configured from
 //!   the node's parameter declarations with their defaults;
 //! - stability indicator: `toddler_stability::node::IndicatorNode`, default config;
-//! - supervisor: its schedule (`toddler_supervisor::Schedule`), episode
-//!   seeds and `max_steps` from `SupervisorConfig`, the START / reset / END
-//!   sequence of the protocol, distance from the last `ground_truth`.
+//! - supervisor: its schedule (`toddler_supervisor::Schedule`), its START /
+//!   END events, reset requests and summary rows (`SupervisorConfig::event`,
+//!   `reset_request`, `end_event`, `EpisodeRow::finished`) in the protocol's
+//!   order, distance from the last `ground_truth`.
 //!
 //! ```text
 //! episodes_inprocess [--episodes 100] [--episode-secs 30] [--seed 1] [--slope 0]
@@ -44,8 +45,7 @@ use toddler_bag::EpisodeBag;
 use toddler_kit::args::RosArgs;
 use toddler_kit::params::Params;
 use toddler_msgs::cdr::to_cdr;
-use toddler_msgs::ros::Header;
-use toddler_msgs::{EpisodeEvent, ResetRequest, StepReward};
+use toddler_msgs::{EpisodeEvent, StepReward};
 use toddler_nao_sim::stepper::Progress;
 use toddler_nao_sim::{StepMessages, Stepper};
 use toddler_sim::{NaoSim, SimConfig};
@@ -244,19 +244,7 @@ fn main() {
         let episode = pos.done;
         let wall_start = Instant::now();
         let mut split = Split::default();
-        let (max_steps, seed) = (sup.max_steps(), sup.episode_seed(episode));
-        let event = |phase, stamp, steps, reason: &str| EpisodeEvent {
-            header: Header::new(stamp, ""),
-            run_id: sup.run_id.clone(),
-            episode,
-            seed,
-            phase,
-            slope,
-            friction: sup.friction,
-            max_steps,
-            end_reason: reason.to_string(),
-            steps,
-        };
+        let seed = sup.episode_seed(episode);
         let mut rec = a.record.as_ref().map(|dir| {
             let meta = BTreeMap::from([
                 ("episode".to_string(), episode.to_string()),
@@ -274,21 +262,13 @@ fn main() {
 
         // Supervisor: announce, then reset the simulator.
         let start_time = sup.episode_start(episode);
-        let start = event(EpisodeEvent::PHASE_START, start_time, 0, "");
+        let start = sup.event(episode, slope, EpisodeEvent::PHASE_START, start_time, 0, "");
         if let Some(r) = &mut rec {
             r.write("episode", start_time.as_nanos(), &start);
         }
         assert!(indicator.on_event(&start).is_none());
         assert!(learner.on_event(&start).expect("learner").is_none());
-        let req = ResetRequest {
-            slope,
-            friction: sup.friction,
-            seed,
-            episode,
-            attempt: 0,
-            max_steps,
-            start: start_time,
-        };
+        let req = sup.reset_request(episode, 0, slope);
         let t0 = Instant::now();
         let (resp, fresh) = stepper.reset(&req);
         assert!(resp.success && fresh, "{}", resp.message);
@@ -358,13 +338,8 @@ fn main() {
                 break (reward, distance);
             }
         };
-        let steps = last.step + 1;
-        let end_reason = if last.fell {
-            format!("fell:{}", last.fall_reason)
-        } else {
-            "time_limit".to_string()
-        };
-        let end = event(EpisodeEvent::PHASE_END, last.header.stamp, steps, &end_reason);
+        let end = sup.end_event(episode, slope, &last);
+        let steps = end.steps;
         let t0 = Instant::now();
         let policy = learner
             .on_event(&end)
@@ -381,26 +356,7 @@ fn main() {
                 .finish(&BTreeMap::from([("complete".to_string(), "true".to_string())]))
                 .expect("bag finish");
         }
-        let row = EpisodeRow {
-            episode,
-            seed,
-            slope,
-            steps,
-            end_reason,
-            fell: last.fell,
-            distance,
-            stability: summary.mean_stability,
-            ar: policy.ar,
-            gar: policy.gar,
-            accepted: policy.accepted,
-            decision: policy.reason.clone(),
-            theta: policy.theta.clone(),
-            updates: policy.updates,
-            converged: policy.converged,
-            episode_cap_reached: policy.episode_cap_reached,
-            wall_secs: wall,
-            bag: String::new(),
-        };
+        let row = EpisodeRow::finished(&end, last.fell, distance, &policy, &summary, wall, String::new());
         writeln!(
             out,
             "{:>7} {:>9.4} {:>9.4} {:>8} {:>+9.4} {:>5} {:>6} {:>9.3}",

@@ -4,6 +4,8 @@ use std::path::PathBuf;
 
 use toddler_kit::KitError;
 use toddler_kit::params::{ParamDecl, Params};
+use toddler_msgs::ros::{Header, Time};
+use toddler_msgs::{EpisodeEvent, ResetRequest, StepReward};
 
 use crate::schedule::Schedule;
 
@@ -123,13 +125,68 @@ impl SupervisorConfig {
     /// timeline: episode k starts at k · (⌈episode_secs⌉ + 1) s, so `/clock`
     /// never runs backwards, a retried episode keeps its times, and several
     /// bags of a run opened together in Foxglove line up one after another.
-    pub fn episode_start(&self, episode: u32) -> toddler_msgs::ros::Time {
+    pub fn episode_start(&self, episode: u32) -> Time {
         let stride = self.episode_secs.ceil() as u64 + 1;
-        toddler_msgs::ros::Time::from_nanos(episode as u64 * stride * 1_000_000_000)
+        Time::from_nanos(episode as u64 * stride * 1_000_000_000)
     }
 
     /// The seed of episode `episode` (drives the simulator's reset).
     pub fn episode_seed(&self, episode: u32) -> u64 {
         self.seed.wrapping_mul(1_000_003).wrapping_add(episode as u64)
+    }
+
+    /// The `episode` event of `phase` for episode `episode` on `slope`.
+    pub fn event(
+        &self,
+        episode: u32,
+        slope: f64,
+        phase: u8,
+        stamp: Time,
+        steps: u32,
+        end_reason: &str,
+    ) -> EpisodeEvent {
+        EpisodeEvent {
+            header: Header::new(stamp, ""),
+            run_id: self.run_id.clone(),
+            episode,
+            seed: self.episode_seed(episode),
+            phase,
+            slope,
+            friction: self.friction,
+            max_steps: self.max_steps(),
+            end_reason: end_reason.to_string(),
+            steps,
+        }
+    }
+
+    /// The END event of an episode whose last reward is `last`: its steps, and
+    /// its end reason (`fell:<reason>` or `time_limit`).
+    pub fn end_event(&self, episode: u32, slope: f64, last: &StepReward) -> EpisodeEvent {
+        let reason = if last.fell {
+            format!("fell:{}", last.fall_reason)
+        } else {
+            "time_limit".to_string()
+        };
+        self.event(
+            episode,
+            slope,
+            EpisodeEvent::PHASE_END,
+            last.header.stamp,
+            last.step + 1,
+            &reason,
+        )
+    }
+
+    /// The simulator's reset for attempt `attempt` of episode `episode` on `slope`.
+    pub fn reset_request(&self, episode: u32, attempt: u32, slope: f64) -> ResetRequest {
+        ResetRequest {
+            slope,
+            friction: self.friction,
+            seed: self.episode_seed(episode),
+            episode,
+            attempt,
+            max_steps: self.max_steps(),
+            start: self.episode_start(episode),
+        }
     }
 }

@@ -12,7 +12,6 @@ use toddler_bag::EpisodeBag;
 use toddler_kit::waiter::Waiter;
 use toddler_kit::{Kit, KitError, qos};
 use toddler_msgs::cdr::{from_cdr, to_cdr};
-use toddler_msgs::ros::Header;
 use toddler_msgs::{EpisodeEvent, EpisodeSummary, GroundTruth, PolicyUpdate, ResetRequest, ResetResponse, StepReward};
 use toddler_supervisor::SupervisorConfig;
 use toddler_supervisor::recording::{Dedup, Kind, TOPICS, TopicSpec, stamp_ns};
@@ -222,31 +221,11 @@ impl Run {
         if self.cfg.record {
             self.open_bag(episode, attempt, slope, seed, max_steps)?;
         }
-        let (run_id, friction) = (self.cfg.run_id.clone(), self.cfg.friction);
-        let event = |phase, stamp, steps, reason: &str| EpisodeEvent {
-            header: Header::new(stamp, ""),
-            run_id: run_id.clone(),
-            episode,
-            seed,
-            phase,
-            slope,
-            friction,
-            max_steps,
-            end_reason: reason.to_string(),
-            steps,
-        };
-        let start = event(EpisodeEvent::PHASE_START, start_time, 0, "");
-        self.publish_event(start)?;
+        let cfg = self.cfg.clone();
+        let event = |phase, stamp, steps, reason: &str| cfg.event(episode, slope, phase, stamp, steps, reason);
+        self.publish_event(event(EpisodeEvent::PHASE_START, start_time, 0, ""))?;
 
-        let request = ResetRequest {
-            slope,
-            friction: self.cfg.friction,
-            seed,
-            episode,
-            attempt,
-            max_steps,
-            start: start_time,
-        };
+        let request = self.cfg.reset_request(episode, attempt, slope);
         let mut seen = Seen::default();
         match self.call_reset(&request, &mut seen)? {
             Some(resp) if resp.success => {}
@@ -286,13 +265,9 @@ impl Run {
             self.waiter.wait(WATCH_POLL)?;
         };
 
-        let steps = last.step + 1;
-        let end_reason = if last.fell {
-            format!("fell:{}", last.fall_reason)
-        } else {
-            "time_limit".to_string()
-        };
-        self.publish_event(event(EpisodeEvent::PHASE_END, last.header.stamp, steps, &end_reason))?;
+        let end = self.cfg.end_event(episode, slope, &last);
+        let steps = end.steps;
+        self.publish_event(end.clone())?;
 
         // The learner's decision and the indicator's summary for this episode.
         let wait_from = Instant::now();
@@ -317,41 +292,24 @@ impl Run {
         let complete = self.await_last_samples(last.header.stamp.as_nanos(), &mut seen)?;
         let policy = seen.policy.take().expect("waited for it");
         let summary = seen.summary.take().expect("waited for it");
-        let row = EpisodeRow {
-            episode,
-            seed,
-            slope,
-            steps,
-            end_reason: end_reason.clone(),
-            fell: last.fell,
-            distance: seen.distance,
-            stability: summary.mean_stability,
-            ar: policy.ar,
-            gar: policy.gar,
-            accepted: policy.accepted,
-            decision: policy.reason.clone(),
-            theta: policy.theta.clone(),
-            updates: policy.updates,
-            converged: policy.converged,
-            episode_cap_reached: policy.episode_cap_reached,
-            wall_secs: wall_start.elapsed().as_secs_f64(),
-            bag: if self.cfg.record {
-                Self::bag_name(episode)
-            } else {
-                String::new()
-            },
+        let bag = if self.cfg.record {
+            Self::bag_name(episode)
+        } else {
+            String::new()
         };
+        let wall = wall_start.elapsed().as_secs_f64();
+        let row = EpisodeRow::finished(&end, last.fell, seen.distance, &policy, &summary, wall, bag);
         if let Some(bag) = self.bag.take() {
-            let end = BTreeMap::from([
+            let meta = BTreeMap::from([
                 ("complete".to_string(), complete.to_string()),
                 ("steps".to_string(), steps.to_string()),
-                ("end_reason".to_string(), end_reason),
+                ("end_reason".to_string(), end.end_reason.clone()),
                 ("ar".to_string(), summary.ar.to_string()),
                 ("distance".to_string(), seen.distance.to_string()),
                 ("accepted".to_string(), policy.accepted.to_string()),
                 ("theta_end".to_string(), format!("{:?}", policy.theta)),
             ]);
-            bag.finish(&end).map_err(|e| KitError::Other(e.to_string()))?;
+            bag.finish(&meta).map_err(|e| KitError::Other(e.to_string()))?;
         }
         Ok(Outcome::Done(Box::new(row)))
     }

@@ -7,6 +7,7 @@ use std::io::{BufRead, BufReader, Write};
 use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
+use toddler_msgs::{EpisodeEvent, EpisodeSummary, PolicyUpdate};
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct EpisodeRow {
@@ -41,6 +42,40 @@ pub struct EpisodeRow {
 }
 
 impl EpisodeRow {
+    /// A finished episode's row: its END event (episode, seed, slope, steps,
+    /// end reason), the supervisor's own fall flag, distance, wall time and
+    /// bag, the learner's decision and the indicator's summary.
+    pub fn finished(
+        end: &EpisodeEvent,
+        fell: bool,
+        distance: f64,
+        policy: &PolicyUpdate,
+        summary: &EpisodeSummary,
+        wall_secs: f64,
+        bag: String,
+    ) -> EpisodeRow {
+        EpisodeRow {
+            episode: end.episode,
+            seed: end.seed,
+            slope: end.slope,
+            steps: end.steps,
+            end_reason: end.end_reason.clone(),
+            fell,
+            distance,
+            stability: summary.mean_stability,
+            ar: policy.ar,
+            gar: policy.gar,
+            accepted: policy.accepted,
+            decision: policy.reason.clone(),
+            theta: policy.theta.clone(),
+            updates: policy.updates,
+            converged: policy.converged,
+            episode_cap_reached: policy.episode_cap_reached,
+            wall_secs,
+            bag,
+        }
+    }
+
     /// The learner has stopped learning on this slope: converged, or its episode
     /// cap reached. What an until-converged schedule moves on by.
     pub fn learning_done(&self) -> bool {
