@@ -7,7 +7,7 @@
 //! and npm packages on first use.
 //!
 //! Every run has its own temp directory and its own ROS_DOMAIN_ID in
-//! 201..=217 (the kit's and the learner's tests use 100..=199 and pid-derived
+//! 201..=218 (the kit's and the learner's tests use 100..=199 and pid-derived
 //! ids); the tests run one at a time (`serial()`), and every launch script
 //! runs in its own process group, killed when the test ends, pass or fail.
 
@@ -996,6 +996,48 @@ fn an_until_converged_slope_run_learns_on_every_slope() {
             (0.04, true, "too_few_episodes"),
         ],
         "two learning episodes per slope, then the next slope; the run ends after the last"
+    );
+}
+
+/// (5d) The four DDS nodes learn what their logic learns in one process:
+/// `episodes_inprocess` (the same node code driven directly) gives the DDS
+/// run's summary, every field but wall time and bag, on a two-slope run of
+/// 12 one-second episodes that makes updates. ROS_DOMAIN_ID 218.
+#[test]
+fn the_in_process_loop_learns_what_the_dds_run_learns() {
+    let _serial = serial();
+    let bin = require_binaries();
+    let dir = tmp("inprocess");
+    let schedule = [
+        "--slopes",
+        "0.01,0.03",
+        "--episodes-per-slope",
+        "6",
+        "--episodes",
+        "12",
+        "--episode-secs",
+        "1",
+    ];
+    let mut args = schedule.to_vec();
+    args.extend(["--no-record", "--domain", "218"]);
+    let dds = read_summary(&run_ok(dir.path(), &args, "seed1"));
+    let inprocess_dir = dir.path().join("inprocess");
+    std::fs::create_dir(&inprocess_dir).unwrap();
+    let out = Command::new(bin.join("episodes_inprocess"))
+        .args(schedule)
+        .arg("--summary")
+        .arg(inprocess_dir.join("summary.jsonl"))
+        .output()
+        .expect("episodes_inprocess runs");
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let inprocess = read_summary(&inprocess_dir);
+    assert!(
+        dds.iter().any(|r| r["accepted"] == true),
+        "the run must update θ at least once to compare learning"
+    );
+    assert_eq!(
+        without(dds, &["wall_secs", "bag"]),
+        without(inprocess, &["wall_secs", "bag"])
     );
 }
 
