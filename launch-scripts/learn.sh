@@ -13,7 +13,7 @@
 #   --episode-secs S       episode length limit, simulated seconds (default 30)
 #   --slope RAD            one slope for the whole run (default 0)
 #   --slopes SCHEDULE      slope schedule: comma list or a:b:step (experiment 2)
-#   --episodes-per-slope N episodes per slope before the next (0 = until converged)
+#   --episodes-per-slope N episodes per slope before the next (0 = until the learner stops: converged or its cap)
 #   --theta LIST           starting θ, 9 comma-separated numbers
 #   --bags DIR             where the run directory is created (default bags)
 #   --run-id ID            run directory name (default seed<N>)

@@ -60,13 +60,13 @@ impl SupervisorConfig {
             ParamDecl::integer(
                 "episodes_per_slope",
                 0,
-                "Episodes per slope before the next; 0 = until the learner converges",
+                "Episodes per slope before the next; 0 = until the learner stops learning there (converged or its episode cap)",
             )
             .int_range(0, 1_000_000),
             ParamDecl::bool(
                 "advance_on_convergence",
                 true,
-                "Move to the next slope as soon as the learner converges",
+                "Move to the next slope as soon as the learner stops learning on it (converged or its episode cap)",
             ),
             ParamDecl::double("friction", 1.0, "Ground friction coefficient").range(0.0, 10.0),
             ParamDecl::bool("record", true, "Write one MCAP file per episode"),
