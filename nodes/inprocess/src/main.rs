@@ -168,6 +168,15 @@ impl Recorder {
     }
 }
 
+/// A closed stdout (`episodes_inprocess | head`) ends the run quietly, with
+/// the shell's status for a broken pipe, as command-line tools do.
+fn stdout_closed(e: std::io::Error) {
+    if e.kind() == std::io::ErrorKind::BrokenPipe {
+        std::process::exit(141);
+    }
+    panic!("stdout: {e}");
+}
+
 fn learner_node(seed: u64, run_dir: PathBuf, extra: &[String]) -> LearnerNode {
     // The node's own parameter declarations and mapping: defaults, plus any
     // --learner-param overrides.
@@ -235,7 +244,7 @@ fn main() {
         "{:>7} {:>9} {:>9} {:>8} {:>9} {:>5} {:>6} {:>9}",
         "episode", "AR", "GAR", "accepted", "distance", "fell", "steps", "wall_secs"
     )
-    .unwrap();
+    .unwrap_or_else(stdout_closed);
     let mut pos = Position::default();
     let mut total = Split::default();
     let (mut wall_total, mut sim_total, mut accepted_n, mut fell_n) = (0.0, 0.0, 0, 0);
@@ -362,7 +371,7 @@ fn main() {
             "{:>7} {:>9.4} {:>9.4} {:>8} {:>+9.4} {:>5} {:>6} {:>9.3}",
             row.episode, row.ar, row.gar, row.accepted, row.distance, row.fell, row.steps, row.wall_secs
         )
-        .unwrap();
+        .unwrap_or_else(stdout_closed);
         if let Some(f) = &mut summary_file {
             writeln!(f, "{}", serde_json::to_string(&row).unwrap()).unwrap();
         }
@@ -397,8 +406,7 @@ fn main() {
         wall_total,
         run_start.elapsed().as_secs_f64(),
         sim_total / wall_total
-    )
-    .unwrap();
+    ).unwrap_or_else(stdout_closed);
     let us = |d: Duration| d.as_secs_f64() * 1e6 / total.steps.max(1) as f64;
     writeln!(
         out,
@@ -409,5 +417,5 @@ fn main() {
         us(total.indicator),
         us(total.record)
     )
-    .unwrap();
+    .unwrap_or_else(stdout_closed);
 }
