@@ -7,7 +7,7 @@ use std::time::{Duration, Instant};
 
 use indicatif::{ProgressBar, ProgressStyle};
 use ros2_client::qos::History;
-use ros2_client::{Client, Publisher, Subscription};
+use ros2_client::{Client, Publisher};
 use toddler_bag::EpisodeBag;
 use toddler_kit::waiter::Waiter;
 use toddler_kit::{Kit, KitError, qos};
@@ -57,10 +57,8 @@ pub struct Run {
     waiter: Waiter,
     events: Publisher<EpisodeEvent>,
     reset: Client<ResetRequest, ResetResponse>,
-    summaries: Subscription<EpisodeSummary>,
-    policies: Subscription<PolicyUpdate>,
-    /// Raw readers: every recorded topic, or (without recording) the
-    /// per-step topics the lifecycle watches, `reward` and `ground_truth`.
+    /// Raw readers: every recorded topic, or (without recording) the topics
+    /// the lifecycle watches (`WATCHED`).
     readers: Vec<(TopicSpec, String, RawReader)>,
     latched: HashMap<&'static str, Vec<u8>>,
     dedup: Dedup,
@@ -82,16 +80,13 @@ impl Run {
         let mut waiter = Waiter::new()?;
         let events = kit.publisher("episode", qos::event())?;
         let mut reset = kit.client("nao_sim/reset", "toddler_msgs/srv/Reset")?;
-        let mut summaries = kit.subscription("episode_summary", qos::event())?;
-        let mut policies = kit.subscription("policy", qos::event())?;
         waiter.register(&mut reset)?;
-        waiter.register(&mut summaries)?;
-        waiter.register(&mut policies)?;
         let mut readers = Vec::new();
         // The supervisor writes its own `episode` events into the bag itself.
         // Without recording there is no recorder: more readers would only
-        // load the DDS fan-out. `reward` and `ground_truth` are read once,
-        // raw, for both the recorder and the lifecycle.
+        // load the DDS fan-out. The watched topics are read once, raw, for
+        // both the recorder and the lifecycle, so that what the supervisor
+        // acts on is in the bag.
         let wanted = |t: &&TopicSpec| t.name != "episode" && (cfg.record || WATCHED.contains(&t.name));
         for spec in TOPICS.iter().filter(wanted) {
             let deep = History::KeepLast { depth: PER_STEP_DEPTH };
@@ -124,8 +119,6 @@ impl Run {
             waiter,
             events,
             reset,
-            summaries,
-            policies,
             readers,
             latched: HashMap::new(),
             dedup: Dedup::default(),
@@ -221,9 +214,10 @@ impl Run {
         if self.cfg.record {
             self.open_bag(episode, attempt, slope, seed, max_steps)?;
         }
-        let cfg = self.cfg.clone();
-        let event = |phase, stamp, steps, reason: &str| cfg.event(episode, slope, phase, stamp, steps, reason);
-        self.publish_event(event(EpisodeEvent::PHASE_START, start_time, 0, ""))?;
+        let start = self
+            .cfg
+            .event(episode, slope, EpisodeEvent::PHASE_START, start_time, 0, "");
+        self.publish_event(start)?;
 
         let request = self.cfg.reset_request(episode, attempt, slope);
         let mut seen = Seen::default();
@@ -258,7 +252,10 @@ impl Run {
                     });
                 let why = format!("no progress for {:.1} s {at} (a node died?)", self.cfg.episode_timeout);
                 let stamp = seen.last_reward.as_ref().map_or(start_time, |r| r.header.stamp);
-                self.publish_event(event(EpisodeEvent::PHASE_ABORT, stamp, 0, &why))?;
+                let abort = self
+                    .cfg
+                    .event(episode, slope, EpisodeEvent::PHASE_ABORT, stamp, 0, &why);
+                self.publish_event(abort)?;
                 self.close_aborted(episode, attempt, &why)?;
                 return Ok(Outcome::Aborted(why));
             }
@@ -283,7 +280,15 @@ impl Run {
                     "the episode summary"
                 };
                 let why = format!("no answer with {missing} within {:.1} s", self.cfg.episode_timeout);
-                self.publish_event(event(EpisodeEvent::PHASE_ABORT, last.header.stamp, steps, &why))?;
+                let abort = self.cfg.event(
+                    episode,
+                    slope,
+                    EpisodeEvent::PHASE_ABORT,
+                    last.header.stamp,
+                    steps,
+                    &why,
+                );
+                self.publish_event(abort)?;
                 self.close_aborted(episode, attempt, &why)?;
                 return Ok(Outcome::Aborted(why));
             }
@@ -469,18 +474,6 @@ impl Run {
                 }
             }
         }
-        // Keep the newest episode's; a late copy of an older one must not
-        // displace it.
-        while let Some((s, _)) = self.summaries.take().map_err(|e| dds(&e))? {
-            if seen.summary.as_ref().is_none_or(|old| s.episode >= old.episode) {
-                seen.summary = Some(s);
-            }
-        }
-        while let Some((p, _)) = self.policies.take().map_err(|e| dds(&e))? {
-            if seen.policy.as_ref().is_none_or(|old| p.episode >= old.episode) {
-                seen.policy = Some(p);
-            }
-        }
         Ok(())
     }
 
@@ -557,14 +550,27 @@ impl Run {
     }
 }
 
-/// The per-step topics the lifecycle follows: the newest reward (the end of
-/// the episode) and the newest ground truth (the distance walked).
-const WATCHED: [&str; 2] = ["reward", "ground_truth"];
+/// The topics the lifecycle follows: the newest reward (the end of the
+/// episode), the newest ground truth (the distance walked), and the
+/// episode's summary and policy decision.
+const WATCHED: [&str; 4] = ["reward", "ground_truth", "episode_summary", "policy"];
 
 fn watch(spec: &TopicSpec, bytes: &[u8], seen: &mut Seen) {
     let decoded = match spec.name {
         "reward" => from_cdr::<StepReward>(bytes).map(|r| seen.last_reward = Some(r)),
         "ground_truth" => from_cdr::<GroundTruth>(bytes).map(|t| seen.distance = t.distance),
+        // Keep the newest episode's; a late copy of an older one must not
+        // displace it.
+        "episode_summary" => from_cdr::<EpisodeSummary>(bytes).map(|s| {
+            if seen.summary.as_ref().is_none_or(|old| s.episode >= old.episode) {
+                seen.summary = Some(s);
+            }
+        }),
+        "policy" => from_cdr::<PolicyUpdate>(bytes).map(|p| {
+            if seen.policy.as_ref().is_none_or(|old| p.episode >= old.episode) {
+                seen.policy = Some(p);
+            }
+        }),
         _ => Ok(()),
     };
     if let Err(e) = decoded {
