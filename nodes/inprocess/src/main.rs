@@ -67,7 +67,7 @@ struct Args {
     seed: u64,
     /// The supervisor's slope schedule (`--slope X` is `--slopes X`).
     slopes: Vec<f64>,
-    /// Episodes per slope; 0 = until the learner converges.
+    /// Episodes per slope; 0 = until the learner stops learning there.
     episodes_per_slope: u32,
     /// Write one JSON line per episode (the DDS run summary's fields).
     summary: Option<PathBuf>,

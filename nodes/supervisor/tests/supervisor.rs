@@ -155,14 +155,18 @@ fn run_summary_appends_and_reads_back() {
         max_episodes: 100,
     };
     let mut pos = Position::default();
-    for (converged, episode_cap_reached, next) in [(false, false, 0.01), (false, true, 0.02), (true, false, 0.0)] {
+    for (converged, episode_cap_reached, next) in [
+        (false, false, Some(0.01)),
+        (false, true, Some(0.02)),
+        (true, false, None),
+    ] {
         let r = EpisodeRow {
             converged,
             episode_cap_reached,
             ..row(pos.done)
         };
         until.advance(&mut pos, r.learning_done());
-        assert_eq!(until.next_slope(&pos).unwrap_or(0.0), next, "after {r:?}");
+        assert_eq!(until.next_slope(&pos), next, "after {r:?}");
     }
     std::fs::write(dir.path().join(RunSummary::FILE), "{not json}\n").unwrap();
     let err = RunSummary::open(dir.path()).err().unwrap();
