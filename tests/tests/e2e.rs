@@ -7,7 +7,7 @@
 //! and npm packages on first use.
 //!
 //! Every run has its own temp directory and its own ROS_DOMAIN_ID in
-//! 201..=218 (the kit's and the learner's tests use 100..=199 and pid-derived
+//! 201..=220 (the kit's and the learner's tests use 100..=199 and pid-derived
 //! ids); the tests run one at a time (`serial()`), and every launch script
 //! runs in its own process group, killed when the test ends, pass or fail.
 
@@ -328,6 +328,35 @@ fn assert_learning_consistent(run_dir: &Path, rows: &[Value]) -> (usize, usize) 
     (accepted_n, rejected_n)
 }
 
+/// Two bags hold the same topics, and on each but `skip` the same sequence
+/// of (log time, payload bytes). Returns the number of messages compared.
+fn assert_same_messages(a: &Bag, b: &Bag, skip: &[&str]) -> usize {
+    let name = a.path.file_name().unwrap().to_string_lossy();
+    let (mut ta, mut tb) = (a.by_topic(), b.by_topic());
+    ta.retain(|t, _| !skip.contains(&t.as_str()));
+    tb.retain(|t, _| !skip.contains(&t.as_str()));
+    assert_eq!(
+        ta.keys().collect::<Vec<_>>(),
+        tb.keys().collect::<Vec<_>>(),
+        "{name}: topics"
+    );
+    let mut compared = 0;
+    for (topic, seq_a) in &ta {
+        let seq_b = &tb[topic];
+        assert_eq!(seq_a.len(), seq_b.len(), "{name} {topic}: message count");
+        for (k, (x, y)) in seq_a.iter().zip(seq_b).enumerate() {
+            assert_eq!(x.0, y.0, "{name} {topic} message {k}: log time");
+            assert!(
+                x.1 == y.1,
+                "{name} {topic} message {k} (t = {} ns): payloads differ",
+                x.0
+            );
+        }
+        compared += seq_a.len();
+    }
+    compared
+}
+
 /// A temp directory per run; kept (and named on stderr) with TODDLER_E2E_KEEP=1.
 fn tmp(name: &str) -> tempfile::TempDir {
     let mut dir = tempfile::Builder::new()
@@ -465,25 +494,7 @@ fn same_seed_gives_identical_bags_and_summary() {
     let mut compared = 0usize;
     for name in &bags {
         let (ba, bb) = (Bag::open(&run_a.join(name)), Bag::open(&run_b.join(name)));
-        let (ta, tb) = (ba.by_topic(), bb.by_topic());
-        assert_eq!(
-            ta.keys().collect::<Vec<_>>(),
-            tb.keys().collect::<Vec<_>>(),
-            "{name}: topics"
-        );
-        for (topic, seq_a) in &ta {
-            let seq_b = &tb[topic];
-            assert_eq!(seq_a.len(), seq_b.len(), "{name} {topic}: message count");
-            for (k, (x, y)) in seq_a.iter().zip(seq_b).enumerate() {
-                assert_eq!(x.0, y.0, "{name} {topic} message {k}: log time");
-                assert!(
-                    x.1 == y.1,
-                    "{name} {topic} message {k} (t = {} ns): payloads differ",
-                    x.0
-                );
-            }
-            compared += seq_a.len();
-        }
+        compared += assert_same_messages(&ba, &bb, &[]);
         assert_eq!(ba.metadata(), bb.metadata(), "{name}: metadata");
         assert_chunks_start_at_first_message(&ba);
     }
@@ -882,6 +893,91 @@ fn theta_changes_exactly_on_accepted_episodes() {
     for name in file_names(&run).iter().filter(|n| n.ends_with(".mcap")) {
         assert_chunks_start_at_first_message(&Bag::open(&run.join(name)));
     }
+}
+
+/// (5a) Stopping a run and running the same command again resumes it: seed 1,
+/// 14 episodes of 1 s, the learner's first update possible after episode 9.
+/// The first command completes 11 episodes (`--episodes 11`), the second
+/// (`--episodes 14`) is stopped by SIGINT during episode 11 or 12, the third
+/// finishes the run. The run then has every episode once, its rows equal an
+/// uninterrupted 14-episode run's but for wall time, every bag holds the same
+/// messages as that run's, the checkpoint counts 14 episodes, and the
+/// recording of the stopped episode is kept as `episode_NNNN.interrupted.mcap`
+/// (complete: false). ROS_DOMAIN_ID 219 (the uninterrupted run: 220).
+#[test]
+fn a_stopped_run_resumes_and_ends_as_an_uninterrupted_run_does() {
+    let _serial = serial();
+    require_binaries();
+    let dir = tmp("resume");
+    let params = params_file(dir.path(), "learner:\n  ros__parameters:\n    min_episodes: 10\n");
+    let args = |episodes: &'static str, domain: &'static str| {
+        vec![
+            "--episodes",
+            episodes,
+            "--episode-secs",
+            "1",
+            "--domain",
+            domain,
+            "--params-file",
+            params.to_str().unwrap(),
+        ]
+    };
+    let clean_dir = tmp("resume-clean");
+    let clean = run_ok(clean_dir.path(), &args("14", "220"), "seed1");
+
+    let run = run_ok(dir.path(), &args("11", "219"), "seed1");
+    assert_eq!(read_summary(&run).len(), 11);
+    let bags = dir.path().join("bags");
+    let mut all = vec!["--bags", bags.to_str().unwrap()];
+    all.extend(args("14", "219"));
+    let mut second = Launch::start(&all, &dir.path().join("launch2.log"));
+    let in_episode = wait_for(RUN_LIMIT, || {
+        second.try_wait().is_some() || file_names(&run).iter().any(|n| n.ends_with(".mcap.part"))
+    });
+    assert!(
+        in_episode && second.try_wait().is_none(),
+        "the resumed run never started an episode\n{}",
+        second.log_text()
+    );
+    second.signal_group(libc::SIGINT);
+    assert_eq!(second.finish(Duration::from_secs(10)), 130, "{}", second.log_text());
+    let stopped_at = read_summary(&run).len();
+    assert!((11..14).contains(&stopped_at), "stopped after {stopped_at} rows");
+    let log = second.log_text();
+    assert!(log.contains("resuming run seed1 after 11 episodes"), "{log}");
+
+    let run = run_ok(dir.path(), &args("14", "219"), "seed1");
+    let rows = read_summary(&run);
+    let eps: Vec<u64> = rows.iter().map(|r| r["episode"].as_u64().unwrap()).collect();
+    assert_eq!(eps, (0..14).collect::<Vec<u64>>(), "summary episodes");
+    assert_eq!(
+        without(rows.clone(), &["wall_secs"]),
+        without(read_summary(&clean), &["wall_secs"]),
+        "the resumed run's summary differs from the uninterrupted run's"
+    );
+    let (accepted, _) = assert_learning_consistent(&run, &rows);
+    assert!(accepted >= 1, "no update in 14 episodes: nothing resumed mid-learning");
+    assert_checkpoint_counts(&run, &rows);
+    for row in &rows {
+        let name = row["bag"].as_str().unwrap();
+        // sim_status counts since nao_sim started, and the stopped run's
+        // nao_sim is a new process.
+        assert_same_messages(
+            &Bag::open(&run.join(name)),
+            &Bag::open(&clean.join(name)),
+            &["/sim_status"],
+        );
+    }
+    let kept = format!("episode_{stopped_at:04}.interrupted.mcap");
+    assert!(
+        file_names(&run).contains(&kept),
+        "the stopped episode's recording is gone: {:?}",
+        file_names(&run)
+    );
+    let bag = Bag::open(&run.join(&kept));
+    assert_eq!(bag.end_meta("complete").as_deref(), Some("false"));
+    assert_eq!(bag.end_meta("aborted").as_deref(), Some("interrupted"));
+    eprintln!("stopped after {stopped_at} episodes; resumed; {accepted} updates; {kept} kept");
 }
 
 /// (5b) Experiment 2's schedule over DDS: a slope run that starts from a

@@ -2,7 +2,7 @@
 //! docs/protocol.md, the recorder, the run summary and the progress bar.
 
 use std::collections::{BTreeMap, HashMap};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 use indicatif::{ProgressBar, ProgressStyle};
@@ -362,6 +362,7 @@ impl Run {
             ("ros_distro".to_string(), "jazzy".to_string()),
         ]);
         let path = self.cfg.run_dir().join(Self::bag_name(episode));
+        Self::keep_interrupted(&path)?;
         let mut bag = EpisodeBag::create(&path, &meta).map_err(|e| KitError::Other(e.to_string()))?;
         for spec in TOPICS.iter().filter(|t| t.kind == Kind::Latched) {
             let (_, topic, _) = self
@@ -484,11 +485,16 @@ impl Run {
         }
         let Some(bag) = &mut self.bag else { return Ok(()) };
         let stamp = stamp_ns(spec.type_name, &bytes);
-        if spec.kind == Kind::PerStep {
-            match stamp {
+        match spec.kind {
+            Kind::PerStep => match stamp {
                 Some(t) if self.dedup.is_new(spec.name, t) => {}
                 _ => return Ok(()),
-            }
+            },
+            // The event topics are durable: a reader that joins late (the
+            // supervisor of a resumed run) gets the newest sample of an earlier
+            // episode first. It is not this episode's.
+            Kind::Event if stamp.is_some_and(|t| t < self.start_ns) => return Ok(()),
+            _ => {}
         }
         bag.write(topic, spec.type_name, spec.qos, stamp.unwrap_or(self.start_ns), &bytes)
             .map_err(|e| KitError::Other(e.to_string()))
@@ -520,6 +526,30 @@ impl Run {
             self.waiter.wait(Duration::from_millis(20))?;
             self.drain(seen)?;
         }
+    }
+
+    /// A bag already at an episode's name when the episode starts is that
+    /// episode's recording from a run stopped during it (resumed now): it is
+    /// kept, under `episode_NNNN.interrupted.mcap` (`.interrupted.2.mcap`, ...
+    /// if stopped there more than once), rather than overwritten.
+    fn keep_interrupted(path: &Path) -> Result<(), KitError> {
+        if !path.exists() {
+            return Ok(());
+        }
+        let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("episode");
+        let kept = (1..)
+            .map(|k| match k {
+                1 => path.with_file_name(format!("{stem}.interrupted.mcap")),
+                k => path.with_file_name(format!("{stem}.interrupted.{k}.mcap")),
+            })
+            .find(|p| !p.exists())
+            .expect("a free name");
+        tracing::info!(
+            "keeping the interrupted recording {} as {}",
+            path.display(),
+            kept.display()
+        );
+        std::fs::rename(path, &kept).map_err(|e| KitError::Other(format!("{}: {e}", kept.display())))
     }
 
     /// An aborted attempt's bag is kept, marked incomplete, under its own name.

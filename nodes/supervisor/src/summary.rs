@@ -9,6 +9,14 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 use toddler_msgs::{EpisodeEvent, EpisodeSummary, PolicyUpdate};
 
+/// A row's floating-point fields may be NaN (no GAR before the first episode
+/// of a task; an aborted episode's AR). JSON has no NaN: serde_json writes it
+/// as `null`, and this reads `null` back as NaN, so every row the supervisor
+/// writes can be read again when the run resumes.
+fn nan_if_null<'de, D: serde::Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NAN))
+}
+
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct EpisodeRow {
     pub episode: u32,
@@ -19,12 +27,15 @@ pub struct EpisodeRow {
     pub end_reason: String,
     pub fell: bool,
     /// Distance along the slope (m), from ground truth.
+    #[serde(deserialize_with = "nan_if_null")]
     pub distance: f64,
     /// The indicator's mean stability term of Eq. 30 over the episode (paper
     /// Fig. 7: stability against distance); absent in older summaries.
-    #[serde(default)]
+    #[serde(default, deserialize_with = "nan_if_null")]
     pub stability: f64,
+    #[serde(deserialize_with = "nan_if_null")]
     pub ar: f64,
+    #[serde(deserialize_with = "nan_if_null")]
     pub gar: f64,
     pub accepted: bool,
     pub decision: String,

@@ -147,6 +147,30 @@ fn run_summary_appends_and_reads_back() {
         }]
     );
 
+    // The first episode of a task has no GAR (NaN, written as JSON null); an
+    // aborted episode may have no AR or distance either. Such rows read back.
+    std::fs::remove_file(dir.path().join(RunSummary::FILE)).unwrap();
+    {
+        let (mut s, _) = RunSummary::open(dir.path()).unwrap();
+        s.append(&EpisodeRow {
+            gar: f64::NAN,
+            ar: f64::NAN,
+            distance: f64::NAN,
+            stability: f64::NAN,
+            ..row(0)
+        })
+        .unwrap();
+        s.append(&row(1)).unwrap();
+    }
+    let text = std::fs::read_to_string(dir.path().join(RunSummary::FILE)).unwrap();
+    assert!(text.lines().next().unwrap().contains(r#""gar":null"#), "{text}");
+    let (_, rows) = RunSummary::open(dir.path()).unwrap();
+    assert_eq!(rows.len(), 2);
+    for v in [rows[0].gar, rows[0].ar, rows[0].distance, rows[0].stability] {
+        assert!(v.is_nan(), "{:?}", rows[0]);
+    }
+    assert_eq!(rows[1], row(1));
+
     // An until-converged schedule moves on when the learner's cap stops it, too.
     let until = Schedule {
         slopes: vec![0.01, 0.02],
