@@ -47,10 +47,16 @@ while (($#)); do
     --episode-secs) [[ "${2-}" =~ ^[0-9]+(\.[0-9]+)?$ ]] || die "--episode-secs needs a number"; SECS="$2"; shift ;;
     --no-build) BUILD=0 ;;
     --only) ONLY="${2-}"; shift ;;
-    -h|--help) sed -n '2,32p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,/^[^#]/{/^#/s/^# \{0,1\}//p}' "$0"; exit 0 ;;
     *) die "unknown option '$1' (see --help)" ;;
   esac
   shift
+done
+IFS=',' read -ra parts <<< "$ONLY"
+((${#parts[@]})) || die "--only needs a comma list of: sim,controller,lockstep,episodes,parallel,learning"
+for p in "${parts[@]}"; do
+  [[ "$p" =~ ^(sim|controller|lockstep|episodes|parallel|learning)$ ]] ||
+    die "--only: unknown benchmark '$p' (sim, controller, lockstep, episodes, parallel, learning)"
 done
 want() { [[ ",$ONLY," == *",$1,"* ]]; }
 BIN="$ROOT/target/release"

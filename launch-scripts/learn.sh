@@ -18,7 +18,8 @@
 #   --bags DIR             where the run directory is created (default bags)
 #   --run-id ID            run directory name (default seed<N>)
 #   --domain N             ROS_DOMAIN_ID (default: $ROS_DOMAIN_ID, else 0)
-#   --params-file FILE     a ROS 2 params YAML passed to every node
+#   --params-file FILE     a ROS 2 params YAML passed to every node: it overrides
+#                          this script's defaults, the options given here override it
 #   --no-record            do not write MCAP files
 #   --no-respawn           a node that dies ends the run instead of being restarted
 #   --release              use release binaries (target/release)
@@ -31,6 +32,14 @@ ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 
 die() { echo "learn.sh: $*" >&2; exit 2; }
 is_uint() { [[ "$1" =~ ^[0-9]+$ ]]; }
+# An integer of at most max (both without sign; max of up to 19 digits, as
+# the nodes' int64 parameters are).
+uint_le() {
+  is_uint "$1" || return 1
+  local v="${1#"${1%%[!0]*}"}"
+  v="${v:-0}"
+  ((${#v} < ${#2})) || { ((${#v} == ${#2})) && [[ ! "$v" > "$2" ]]; }
+}
 is_num() { [[ "$1" =~ ^[+-]?([0-9]+\.?[0-9]*|\.[0-9]+)([eE][+-]?[0-9]+)?$ ]]; }
 # The supervisor's slope-schedule rules (a:b:step with step != 0 heading from a
 # to b, or a comma list; every slope within [-0.5, 0.5] rad), checked here so a
@@ -53,29 +62,30 @@ is_slopes() {
 
 SEED=1 EPISODES=100 SECS=30 SLOPES=0 PER_SLOPE=0 THETA="" BAGS="bags" RUN_ID="" DOMAIN="${ROS_DOMAIN_ID:-0}"
 PARAMS_FILE="" RECORD=true RESPAWN=1 PROFILE=debug CHECK_ONLY=0
+declare -A SET   # the parameters given as options here (they override a --params-file)
 while (($#)); do
   opt="$1"; val="${2-}"
   case "$opt" in
-    --seed) is_uint "$val" || die "--seed needs a non-negative integer, got '$val'"; SEED="$val"; shift ;;
-    --episodes) is_uint "$val" && ((val > 0)) || die "--episodes needs a positive integer, got '$val'"; EPISODES="$val"; shift ;;
-    --episode-secs) is_num "$val" && awk "BEGIN{exit !($val > 0 && $val <= 3600)}" || die "--episode-secs needs a number in (0, 3600], got '$val'"; SECS="$val"; shift ;;
-    --slope) is_num "$val" && awk "BEGIN{exit !($val >= -0.5 && $val <= 0.5)}" || die "--slope needs a number of radians in [-0.5, 0.5], got '$val'"; SLOPES="$val"; shift ;;
-    --slopes) is_slopes "$val" || die "--slopes needs a comma list or a:b:step (step != 0, towards b) of radians in [-0.5, 0.5], got '$val'"; SLOPES="$val"; shift ;;
-    --episodes-per-slope) is_uint "$val" || die "--episodes-per-slope needs a non-negative integer, got '$val'"; PER_SLOPE="$val"; shift ;;
+    --seed) uint_le "$val" 9223372036854775807 || die "--seed needs an integer in [0, 2^63-1], got '$val'"; SEED=$((10#$val)); SET[seed]=1; shift ;;
+    --episodes) uint_le "$val" 1000000 && ((val > 0)) || die "--episodes needs an integer in [1, 1000000], got '$val'"; EPISODES=$((10#$val)); SET[episodes]=1; shift ;;
+    --episode-secs) is_num "$val" && awk "BEGIN{exit !($val >= 0.01 && $val <= 3600)}" || die "--episode-secs needs a number in [0.01, 3600], got '$val'"; SECS="$val"; SET[episode_secs]=1; shift ;;
+    --slope) is_num "$val" && awk "BEGIN{exit !($val >= -0.5 && $val <= 0.5)}" || die "--slope needs a number of radians in [-0.5, 0.5], got '$val'"; SLOPES="$val"; SET[slopes]=1; shift ;;
+    --slopes) is_slopes "$val" || die "--slopes needs a comma list or a:b:step (step != 0, towards b) of radians in [-0.5, 0.5], got '$val'"; SLOPES="$val"; SET[slopes]=1; shift ;;
+    --episodes-per-slope) uint_le "$val" 1000000 || die "--episodes-per-slope needs an integer in [0, 1000000], got '$val'"; PER_SLOPE=$((10#$val)); SET[episodes_per_slope]=1; shift ;;
     --theta)
       IFS=',' read -ra T <<< "$val"
       ((${#T[@]} == 9)) || die "--theta needs 9 comma-separated numbers, got ${#T[@]} in '$val'"
       for x in "${T[@]}"; do is_num "$x" || die "--theta: '$x' is not a number"; done
-      THETA="[$val]"; shift ;;
+      THETA="[$val]"; SET[theta_init]=1; shift ;;
     --bags) [ -n "$val" ] || die "--bags needs a directory"; BAGS="$val"; shift ;;
     --run-id) [[ "$val" =~ ^[A-Za-z0-9_.-]+$ && "$val" != .* ]] || die "--run-id needs a plain name ([A-Za-z0-9_.-]), got '$val'"; RUN_ID="$val"; shift ;;
     --domain) is_uint "$val" && ((val <= 232)) || die "--domain needs a ROS domain id 0..232, got '$val'"; DOMAIN="$val"; shift ;;
     --params-file) [ -f "$val" ] || die "--params-file: no such file '$val'"; PARAMS_FILE="$(cd "$(dirname "$val")" && pwd)/$(basename "$val")"; shift ;;
-    --no-record) RECORD=false ;;
+    --no-record) RECORD=false; SET[record]=1 ;;
     --no-respawn) RESPAWN=0 ;;
     --release) PROFILE=release ;;
     --check-only) CHECK_ONLY=1 ;;
-    -h|--help) sed -n '2,30p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,/^[^#]/{/^#/s/^# \{0,1\}//p}' "$0"; exit 0 ;;
     *) die "unknown option '$opt' (see --help)" ;;
   esac
   shift
@@ -103,27 +113,49 @@ RUN_DIR="$BAGS/$RUN_ID"
 mkdir -p "$RUN_DIR" || die "cannot create $RUN_DIR"
 
 export ROS_DOMAIN_ID="$DOMAIN"
-COMMON=(--ros-args -p use_sim_time:=true)
-[ -n "$PARAMS_FILE" ] && COMMON+=(--params-file "$PARAMS_FILE")
+# A node's command line: this script's defaults (a params file of their
+# own, first), then the --params-file (which overrides them), then what was
+# given as an option here (which overrides the file: rcl applies -p last),
+# then where the run lives (the learner and the supervisor must agree on it:
+# always this script's).
+DEFAULTS="$(mktemp "${TMPDIR:-/tmp}/toddler-launch.XXXXXX.yaml")" || die "cannot create a temp file"
+trap 'rm -f "$DEFAULTS"' EXIT
+declare -A VAL=([learner.seed]="$SEED" [learner.theta_init]="$THETA" [supervisor.seed]="$SEED"
+  [supervisor.episodes]="$EPISODES" [supervisor.episode_secs]="$SECS" [supervisor.slopes]="\"$SLOPES\""
+  [supervisor.episodes_per_slope]="$PER_SLOPE" [supervisor.record]="$RECORD")
+for node in learner supervisor; do
+  lines=()
+  for k in "${!VAL[@]}"; do
+    name="${k#*.}"
+    [ "${k%%.*}" = "$node" ] && [ -n "${VAL[$k]}" ] && [ -z "${SET[$name]:-}" ] && lines+=("    $name: ${VAL[$k]}")
+  done
+  echo "$node:"
+  if ((${#lines[@]})); then echo "  ros__parameters:"; printf '%s\n' "${lines[@]}"; else echo "  ros__parameters: {}"; fi
+done > "$DEFAULTS"
+ARGS=()
 args_for() {
+  local k
+  ARGS=(--ros-args -p use_sim_time:=true --params-file "$DEFAULTS")
+  [ -n "$PARAMS_FILE" ] && ARGS+=(--params-file "$PARAMS_FILE")
+  for k in "${!VAL[@]}"; do
+    [ "${k%%.*}" = "$1" ] && [ -n "${SET[${k#*.}]:-}" ] && ARGS+=(-p "${k#*.}:=${VAL[$k]}")
+  done
   case "$1" in
-    nao_sim) echo "" ;;
-    learner) echo "-p seed:=$SEED -p run_dir:=$RUN_DIR${THETA:+ -p theta_init:=$THETA}" ;;
-    stability_indicator) echo "" ;;
-    supervisor) echo "-p seed:=$SEED -p run_id:=$RUN_ID -p bags_dir:=$BAGS -p episodes:=$EPISODES -p episode_secs:=$SECS -p slopes:=\"$SLOPES\" -p episodes_per_slope:=$PER_SLOPE -p record:=$RECORD" ;;
+    learner) ARGS+=(-p "run_dir:=$RUN_DIR") ;;
+    supervisor) ARGS+=(-p "run_id:=$RUN_ID" -p "bags_dir:=$BAGS") ;;
   esac
 }
 
 declare -A PID STARTED RESPAWNS
 STOPPING=0
 start() {
-  local n="$1" extra
-  read -ra extra <<< "$(args_for "$n")"
+  local n="$1"
+  args_for "$n"
   if [ "$n" = supervisor ] && [ -t 2 ]; then
     # Its progress bar needs the terminal: stderr unprefixed.
-    "$BIN/$n" "${COMMON[@]}" "${extra[@]}" > >(sed -u "s/^/[$n] /") &
+    "$BIN/$n" "${ARGS[@]}" > >(sed -u "s/^/[$n] /") &
   else
-    "$BIN/$n" "${COMMON[@]}" "${extra[@]}" > >(sed -u "s/^/[$n] /") 2> >(sed -u "s/^/[$n] /" >&2) &
+    "$BIN/$n" "${ARGS[@]}" > >(sed -u "s/^/[$n] /") 2> >(sed -u "s/^/[$n] /" >&2) &
   fi
   PID[$n]=$!
   STARTED[$n]=$SECONDS
@@ -151,7 +183,7 @@ stop_all() {
 on_signal() { echo "[launch] stopping (signal)"; stop_all; exit 130; }
 trap on_signal INT TERM
 
-echo "[launch] run $RUN_ID: seed $SEED, $EPISODES episodes of $SECS s, slopes $SLOPES, ROS_DOMAIN_ID=$DOMAIN, bags in $RUN_DIR"
+echo "[launch] run $RUN_ID: seed $SEED, $EPISODES episodes of $SECS s, slopes $SLOPES${PARAMS_FILE:+ (where $PARAMS_FILE does not set them otherwise)}, ROS_DOMAIN_ID=$DOMAIN, bags in $RUN_DIR"
 for n in "${NODES[@]}"; do start "$n"; done
 
 while :; do

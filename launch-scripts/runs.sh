@@ -29,16 +29,26 @@ while (($#)); do
     --domain-base) [[ "${2-}" =~ ^[0-9]+$ ]] || die "--domain-base needs an integer"; BASE="$2"; shift ;;
     --bags) BAGS="${2-}"; PASS+=(--bags "$BAGS"); shift ;;
     --seed|--run-id|--domain|--slope) die "$1 is set per run by runs.sh; use --seeds / --slope-runs" ;;
-    -h|--help) sed -n '2,18p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,/^[^#]/{/^#/s/^# \{0,1\}//p}' "$0"; exit 0 ;;
     *) PASS+=("$1") ;;
   esac
   shift
 done
 
+# Two runs with the same id would share a run directory and a log.
+unique() { [ "$(tr ',' '\n' <<< "$1" | sort | uniq -d)" = "" ]; }
 IFS=',' read -ra SEED_LIST <<< "$SEEDS"
+SEEDS_N=()
+for n in "${SEED_LIST[@]}"; do SEEDS_N+=($((10#$n))); done
+SEED_LIST=("${SEEDS_N[@]}")
+unique "$(IFS=,; echo "${SEED_LIST[*]}")" || die "--seeds lists a seed twice: $SEEDS"
 RUNS=()
 if [ -n "$SLOPE_RUNS" ]; then
   IFS=',' read -ra SLOPE_LIST <<< "$SLOPE_RUNS"
+  unique "$SLOPE_RUNS" || die "--slope-runs lists a slope twice: $SLOPE_RUNS"
+  for s in "${SLOPE_LIST[@]}"; do
+    check="$(bash "$ROOT/launch-scripts/learn.sh" --check-only --slope "$s" 2>&1)" || die "--slope-runs: ${check#learn.sh: }"
+  done
   for s in "${SLOPE_LIST[@]}"; do for n in "${SEED_LIST[@]}"; do RUNS+=("$n $s"); done; done
 else
   for n in "${SEED_LIST[@]}"; do RUNS+=("$n -"); done

@@ -7,7 +7,7 @@
 //! and npm packages on first use.
 //!
 //! Every run has its own temp directory and its own ROS_DOMAIN_ID in
-//! 201..=220 (the kit's and the learner's tests use 100..=199 and pid-derived
+//! 201..=221 (the kit's and the learner's tests use 100..=199 and pid-derived
 //! ids); the tests run one at a time (`serial()`), and every launch script
 //! runs in its own process group, killed when the test ends, pass or fail.
 
@@ -1185,6 +1185,11 @@ fn invalid_launch_arguments_are_refused_before_anything_starts() {
         &["--params-file", "/nonexistent/params.yaml"],
         &["--frobnicate"],
         &["--seed"],
+        // The nodes' own limits: the supervisor's episode_secs [0.01, 3600],
+        // episodes [1, 1e6], the int64 seed.
+        &["--episode-secs", "0.001"],
+        &["--episodes", "1000001"],
+        &["--seed", "9223372036854775808"],
     ];
     for (i, case) in cases.iter().enumerate() {
         let bags = dir.path().join(format!("bags{i}"));
@@ -1221,6 +1226,51 @@ fn invalid_launch_arguments_are_refused_before_anything_starts() {
     );
     assert_eq!(run.finish(Duration::from_secs(20)), 0, "{}", run.log_text());
     assert!(!bags.exists());
+}
+
+/// (7b) What a run's parameters come from, in rcl's order: learn.sh's
+/// defaults, overridden by a `--params-file`, overridden by learn.sh's own
+/// options. A wildcard section (`/**`) sets a parameter on the nodes that
+/// declare it and no other. The bags directory may contain a space.
+/// ROS_DOMAIN_ID 221.
+#[test]
+fn a_params_file_overrides_the_defaults_and_options_override_the_file() {
+    let _serial = serial();
+    require_binaries();
+    let dir = tmp("params");
+    let params = params_file(
+        dir.path(),
+        "/**:\n  ros__parameters:\n    episodes: 2\n    theta_init: [0, 0, 0, 0, 3, 3, 0, 0, 0.25]\n\
+         supervisor:\n  ros__parameters:\n    episode_secs: 2.0\n",
+    );
+    let bags = dir.path().join("my bags");
+    let mut run = Launch::start(
+        &[
+            "--bags",
+            bags.to_str().unwrap(),
+            "--params-file",
+            params.to_str().unwrap(),
+            "--episode-secs",
+            "0.5",
+            "--domain",
+            "221",
+        ],
+        &dir.path().join("launch.log"),
+    );
+    assert_eq!(run.finish(RUN_LIMIT), 0, "{}", run.log_text());
+    let rows = read_summary(&bags.join("seed1"));
+    assert_eq!(rows.len(), 2, "episodes: the file's 2, not learn.sh's default 100");
+    for r in &rows {
+        assert_eq!(
+            r["steps"], 50,
+            "episode_secs: the option's 0.5 s, not the file's 2 s: {r}"
+        );
+    }
+    assert_eq!(
+        theta_of(&rows[0]["theta"]),
+        [0.0, 0.0, 0.0, 0.0, 3.0, 3.0, 0.0, 0.0, 0.25],
+        "theta_init from the wildcard section (no update yet)"
+    );
 }
 
 /// (8) `runs.sh -j 2`: two seeds at once, each a full learn.sh run on its

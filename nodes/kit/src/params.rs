@@ -232,7 +232,13 @@ impl Params {
         }
         let mut params = Params { decls, values };
         for file in &args.params_files {
-            for (name, value) in read_params_file(file, node_fqn)? {
+            for (name, value, wildcard) in read_params_file(file, node_fqn)? {
+                // A wildcard section (`/**:`) speaks to every node: a name this
+                // node does not declare is another node's, as in rclcpp. A
+                // section naming this node must not hold an unknown name.
+                if wildcard && !params.decls.iter().any(|d| d.name == name) {
+                    continue;
+                }
                 params.set(&name, &value, Origin::File(file.clone()))?;
             }
         }
@@ -326,7 +332,9 @@ fn show_yaml(v: &Value) -> String {
 
 /// Reads one `node: ros__parameters: {...}` file and returns the flattened
 /// `(name, value)` pairs whose node key matches `node_fqn`, in document order.
-fn read_params_file(path: &Path, node_fqn: &str) -> Result<Vec<(String, Value)>, KitError> {
+/// The entries of `path` for node `node_fqn`: (name, value, whether the
+/// section's key is a wildcard pattern rather than the node's name).
+fn read_params_file(path: &Path, node_fqn: &str) -> Result<Vec<(String, Value, bool)>, KitError> {
     let err = |msg: String| KitError::Param(format!("params file {}: {msg}", path.display()));
     let text = std::fs::read_to_string(path).map_err(|e| err(format!("cannot read: {e}")))?;
     let doc: Value = serde_yaml::from_str(&text).map_err(|e| match e.location() {
@@ -359,7 +367,9 @@ fn read_params_file(path: &Path, node_fqn: &str) -> Result<Vec<(String, Value)>,
         let Value::Mapping(params) = params else {
             return Err(err(format!("'{key}: ros__parameters' is not a mapping")));
         };
-        flatten("", params, &mut out).map_err(err)?;
+        let mut entries = Vec::new();
+        flatten("", params, &mut entries).map_err(err)?;
+        out.extend(entries.into_iter().map(|(n, v)| (n, v, key.contains('*'))));
     }
     Ok(out)
 }
@@ -444,7 +454,8 @@ mod tests {
         let f = file(
             "/**:\n  ros__parameters:\n    seed: 5\n    use_sim_time: true\n\
              /nao/learner:\n  ros__parameters:\n    rate: 1\n    cpg:\n      omega: 2.5\n    theta: [1, 2.5]\n\
-             /other/node:\n  ros__parameters:\n    bogus: 1\n",
+             /other/node:\n  ros__parameters:\n    bogus: 1\n\
+             /nao/*:\n  ros__parameters:\n    other_nodes_param: 1\n",
         );
         let path = f.path().to_str().unwrap();
         let p = resolve(&["--ros-args", "--params-file", path, "-p", "seed:=9"]).unwrap();
@@ -454,6 +465,18 @@ mod tests {
         assert_eq!(p.double("cpg.omega"), 2.5);
         assert_eq!(p.double_array("theta"), &[1.0, 2.5]);
         assert_eq!(p.string("run_id"), "");
+        // A wildcard section's value is checked where the node declares it.
+        let f = file("/**:\n  ros__parameters:\n    rate: 7\n");
+        let e = resolve(&["--ros-args", "--params-file", f.path().to_str().unwrap()])
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("'rate'") && e.contains("[0.0, 1.0]"), "{e}");
+        // The node's own section must not hold a name the node does not declare.
+        let f = file("/nao/learner:\n  ros__parameters:\n    other_nodes_param: 1\n");
+        let e = resolve(&["--ros-args", "--params-file", f.path().to_str().unwrap()])
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("unknown parameter 'other_nodes_param'"), "{e}");
     }
 
     #[test]
