@@ -1210,6 +1210,30 @@ fn invalid_launch_arguments_are_refused_before_anything_starts() {
         );
         eprintln!("{case:?} -> exit 2: {}", lines[0]);
     }
+    // runs.sh checks its own options the same way: two runs with one id would
+    // share a directory, and every slope run's slope must be valid.
+    for (i, case) in [
+        &["--seeds", "1,2,1"][..],
+        &["--slope-runs", "0.02,0.02"],
+        &["--slope-runs", "0.02,0.9"],
+    ]
+    .iter()
+    .enumerate()
+    {
+        let bags = dir.path().join(format!("runs{i}"));
+        let mut args = vec!["--bags", bags.to_str().unwrap()];
+        args.extend_from_slice(case);
+        let mut run = Launch::script("runs.sh", &args, &dir.path().join(format!("runs{i}.log")));
+        let code = run.finish(Duration::from_secs(20));
+        let log = run.log_text();
+        assert_eq!(code, 2, "runs.sh {case:?}: exit code\n{log}");
+        assert!(
+            log.starts_with("runs.sh: ") && log.lines().count() == 1,
+            "{case:?}: {log}"
+        );
+        assert!(!bags.exists(), "runs.sh {case:?}: {} was created", bags.display());
+        eprintln!("runs.sh {case:?} -> exit 2: {}", log.trim());
+    }
     // A valid command line passes the same checks (--check-only stops there).
     let bags = dir.path().join("valid");
     let mut run = Launch::start(
