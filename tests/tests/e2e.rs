@@ -226,6 +226,23 @@ fn theta_of(v: &Value) -> Vec<f64> {
         .collect()
 }
 
+/// The `theta_start` of a bag's `episode` metadata (`{:?}` of a Vec<f64>),
+/// parsed exactly.
+fn theta_start(bag: &Bag) -> Vec<f64> {
+    let start = &bag.metadata()["episode"]["theta_start"];
+    start
+        .strip_prefix('[')
+        .and_then(|s| s.strip_suffix(']'))
+        .unwrap_or_else(|| panic!("{}: theta_start {start:?}", bag.path.display()))
+        .split(',')
+        .map(|x| {
+            x.trim()
+                .parse()
+                .unwrap_or_else(|e| panic!("{}: theta_start {start:?}: {e}", bag.path.display()))
+        })
+        .collect()
+}
+
 /// θ changes exactly on accepted episodes, `updates` counts the accepted ones,
 /// and every finished bag holds the one `policy` message of its episode,
 /// identical to the summary row (θ, accepted, reason, updates), with
@@ -297,20 +314,7 @@ fn assert_learning_consistent(run_dir: &Path, rows: &[Value]) -> (usize, usize) 
             );
         }
         let meta = bag.metadata();
-        let start = &meta["episode"]["theta_start"];
-        if i > 0 {
-            // `{:?}` of the previous θ: parse exactly.
-            let parsed: Vec<f64> = start
-                .trim_matches(|c| c == '[' || c == ']')
-                .split(',')
-                .map(|x| {
-                    x.trim()
-                        .parse()
-                        .unwrap_or_else(|e| panic!("theta_start {start:?}: {e}"))
-                })
-                .collect();
-            assert_eq!(parsed, prev, "{}: theta_start metadata", bag.path.display());
-        }
+        assert_eq!(theta_start(&bag), prev, "{}: theta_start metadata", bag.path.display());
         assert_eq!(
             meta["episode_end"]["accepted"],
             accepted.to_string(),
@@ -1019,6 +1023,7 @@ fn a_slope_run_starts_from_the_given_theta_and_steepens() {
         assert_eq!(theta_of(&row["theta"]), theta, "θ stays the given one: {row}");
         let bag = Bag::open(&run.join(row["bag"].as_str().unwrap()));
         assert_eq!(bag.metadata()["episode"]["slope"], slope.to_string());
+        assert_eq!(theta_start(&bag), theta, "{}: theta_start", bag.path.display());
         let by_topic = bag.by_topic();
         let start: EpisodeEvent = from_cdr(&by_topic["/episode"][0].1).unwrap();
         assert_eq!((start.phase, start.slope), (EpisodeEvent::PHASE_START, slope));

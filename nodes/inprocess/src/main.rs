@@ -119,7 +119,7 @@ impl Args {
                 _ => return Err(format!("unknown option {opt}\n{USAGE}")),
             }
         }
-        if a.episodes == 0 || !(a.episode_secs > 0.0) {
+        if a.episodes == 0 || a.episode_secs.is_nan() || a.episode_secs <= 0.0 {
             return Err(format!("need episodes > 0, episode-secs > 0\n{USAGE}"));
         }
         Ok(a)

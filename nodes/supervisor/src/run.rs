@@ -7,6 +7,7 @@ use std::time::{Duration, Instant};
 
 use indicatif::{ProgressBar, ProgressStyle};
 use ros2_client::qos::History;
+use ros2_client::rcl_interfaces::{GetParametersRequest, GetParametersResponse};
 use ros2_client::{Client, Publisher};
 use toddler_bag::EpisodeBag;
 use toddler_kit::waiter::Waiter;
@@ -20,8 +21,8 @@ use toddler_supervisor::summary::{EpisodeRow, RunSummary};
 
 use crate::raw::{RawReader, raw_reader};
 
-/// How often a reset request is repeated while the simulator does not answer.
-const RESET_RESEND: Duration = Duration::from_secs(2);
+/// How often a service request is repeated while the server does not answer.
+const REQUEST_RESEND: Duration = Duration::from_secs(2);
 /// How long the recorder waits for the last samples of an episode.
 const RECORD_GRACE: Duration = Duration::from_secs(3);
 /// Retries of one episode before the run gives up.
@@ -57,6 +58,10 @@ pub struct Run {
     waiter: Waiter,
     events: Publisher<EpisodeEvent>,
     reset: Client<ResetRequest, ResetResponse>,
+    /// The learner's parameter service: its `theta_init` is θ at the start
+    /// of a fresh run, for the first bag's metadata.
+    learner_params: Client<GetParametersRequest, GetParametersResponse>,
+    theta_init: Option<Vec<f64>>,
     /// Raw readers: every recorded topic, or (without recording) the topics
     /// the lifecycle watches (`WATCHED`).
     readers: Vec<(TopicSpec, String, RawReader)>,
@@ -81,6 +86,8 @@ impl Run {
         let events = kit.publisher("episode", qos::event())?;
         let mut reset = kit.client("nao_sim/reset", "toddler_msgs/srv/Reset")?;
         waiter.register(&mut reset)?;
+        let mut learner_params = kit.client("learner/get_parameters", "rcl_interfaces/srv/GetParameters")?;
+        waiter.register(&mut learner_params)?;
         let mut readers = Vec::new();
         // The supervisor writes its own `episode` events into the bag itself.
         // Without recording there is no recorder: more readers would only
@@ -119,6 +126,8 @@ impl Run {
             waiter,
             events,
             reset,
+            learner_params,
+            theta_init: None,
             readers,
             latched: HashMap::new(),
             dedup: Dedup::default(),
@@ -139,6 +148,23 @@ impl Run {
         }
         if !self.rows.is_empty() {
             tracing::info!("resuming run {} after {} episodes", self.cfg.run_id, self.rows.len());
+        } else if self.cfg.schedule.next_slope(&pos).is_some() {
+            let req = GetParametersRequest {
+                names: vec!["theta_init".into()],
+            };
+            let Some(resp) = self.call(
+                |r| &mut r.learner_params,
+                &req,
+                "learner/get_parameters",
+                &mut Seen::default(),
+            )?
+            else {
+                return Ok(false);
+            };
+            match &resp.values[..] {
+                [v] if v.double_array.len() == 9 => self.theta_init = Some(v.double_array.clone()),
+                other => tracing::warn!("learner/get_parameters: no theta_init in the answer ({other:?})"),
+            }
         }
         self.progress.set_position(pos.done as u64);
         while let Some(slope) = self.cfg.schedule.next_slope(&pos) {
@@ -166,14 +192,14 @@ impl Run {
             self.summary.append(&row).map_err(KitError::Other)?;
             self.cfg.schedule.advance(&mut pos, row.learning_done());
             let line = format!(
-                "episode {:>4} slope {:+.3} steps {:>5} {:<16} dist {:+.3} m AR {:.4} GAR {:.4} {} updates {}",
+                "episode {:>4} slope {:+.3} steps {:>5} {:<16} dist {:+.3} m AR {:.4} GAR {} {} updates {}",
                 row.episode,
                 row.slope,
                 row.steps,
                 row.end_reason,
                 row.distance,
                 row.ar,
-                row.gar,
+                fmt_gar(row.gar),
                 if row.accepted { "accepted" } else { "kept    " },
                 row.updates
             );
@@ -182,8 +208,12 @@ impl Run {
             } else {
                 self.progress.println(&line);
             }
-            self.progress
-                .set_message(format!("AR {:.3} GAR {:.3} updates {}", row.ar, row.gar, row.updates));
+            self.progress.set_message(format!(
+                "AR {:.3} GAR {} updates {}",
+                row.ar,
+                fmt_gar(row.gar),
+                row.updates
+            ));
             self.progress.inc(1);
             self.rows.push(*row);
         }
@@ -221,7 +251,7 @@ impl Run {
 
         let request = self.cfg.reset_request(episode, attempt, slope);
         let mut seen = Seen::default();
-        match self.call_reset(&request, &mut seen)? {
+        match self.call(|r| &mut r.reset, &request, "nao_sim/reset", &mut seen)? {
             Some(resp) if resp.success => {}
             Some(resp) => return Err(KitError::Other(format!("nao_sim refused the reset: {}", resp.message))),
             None => return Ok(self.interrupted(episode)),
@@ -340,10 +370,11 @@ impl Run {
     }
 
     fn open_bag(&mut self, episode: u32, attempt: u32, slope: f64, seed: u64, max_steps: u32) -> Result<(), KitError> {
-        let theta_start = self
-            .rows
-            .last()
-            .map_or("theta_init of the learner".to_string(), |r| format!("{:?}", r.theta));
+        let theta_start = match (self.rows.last(), &self.theta_init) {
+            (Some(r), _) => format!("{:?}", r.theta),
+            (None, Some(theta)) => format!("{theta:?}"),
+            (None, None) => "unknown (the learner did not report theta_init)".to_string(),
+        };
         let meta = BTreeMap::from([
             ("run_id".to_string(), self.cfg.run_id.clone()),
             ("episode".to_string(), episode.to_string()),
@@ -397,28 +428,33 @@ impl Run {
             .map_err(|e| KitError::Dds(format!("publish episode: {e}")))
     }
 
-    /// Calls `nao_sim/reset`, repeating the request while the simulator is
-    /// away (it may be restarting). `None` when interrupted.
-    fn call_reset(&mut self, req: &ResetRequest, seen: &mut Seen) -> Result<Option<ResetResponse>, KitError> {
+    /// Calls a service (`which` picks the client), repeating the request while
+    /// the server is away (it may be restarting). `None` when interrupted.
+    fn call<Q: ros2_client::Message + Clone + 'static, P: ros2_client::Message + 'static>(
+        &mut self,
+        which: fn(&mut Run) -> &mut Client<Q, P>,
+        req: &Q,
+        name: &str,
+        seen: &mut Seen,
+    ) -> Result<Option<P>, KitError> {
         let since = Instant::now();
         let mut sent_at: Option<Instant> = None;
         loop {
-            if sent_at.is_none_or(|t| t.elapsed() > RESET_RESEND) {
-                self.reset
+            if sent_at.is_none_or(|t| t.elapsed() > REQUEST_RESEND) {
+                which(self)
                     .send_request(req.clone())
-                    .map_err(|e| KitError::Dds(format!("reset request: {e:?}")))?;
+                    .map_err(|e| KitError::Dds(format!("{name} request: {e:?}")))?;
                 if sent_at.is_some() {
                     tracing::info!(
-                        "nao_sim/reset not answered yet ({:.0} s); asking again",
+                        "{name} not answered yet ({:.0} s); asking again",
                         since.elapsed().as_secs_f64()
                     );
                 }
                 sent_at = Some(Instant::now());
             }
-            if let Some((_, resp)) = self
-                .reset
+            if let Some((_, resp)) = which(self)
                 .receive_response()
-                .map_err(|e| KitError::Dds(format!("reset response: {e}")))?
+                .map_err(|e| KitError::Dds(format!("{name} response: {e}")))?
             {
                 return Ok(Some(resp));
             }
@@ -578,6 +614,11 @@ impl Run {
         }
         Outcome::Interrupted
     }
+}
+
+/// GAR as the learner logs it: `-` before it exists (NaN).
+fn fmt_gar(gar: f64) -> String {
+    if gar.is_nan() { "-".into() } else { format!("{gar:.4}") }
 }
 
 /// The topics the lifecycle follows: the newest reward (the end of the

@@ -20,6 +20,9 @@ fn nan_if_null<'de, D: serde::Deserializer<'de>>(d: D) -> Result<f64, D::Error> 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct EpisodeRow {
     pub episode: u32,
+    /// The episode's own seed (it drives the simulator's reset), derived from
+    /// the run seed and the episode number; the run seed is in every bag's
+    /// metadata (`run_seed`).
     pub seed: u64,
     pub slope: f64,
     pub steps: u32,
