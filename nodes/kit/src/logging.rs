@@ -40,9 +40,13 @@ thread_local! {
 /// RtpsReaderProxy", harmless: repaired once the peer is confirmed on the
 /// same host) and errors on leaving multicast groups it never joined
 /// (loopback-only participants join none), and ros2-client warns when
-/// `ROS_DISTRO` is unset; all of that is noise for a toddler user.
-const DEFAULT_FILTER: &str =
-    "info,rustdds=error,rustdds::network::udp_listener=off,ros2_client=warn,ros2_client::distributions=error";
+/// `ROS_DISTRO` is unset; all of that is noise for a toddler user. Its
+/// `dds::pubsub` module logs an error when a reader's or writer's removal
+/// notice does not reach the event loop within 20 ms (a 4-slot queue): that
+/// happens when a node drops its endpoints at exit on a loaded machine (2 of
+/// 6 runs here), and is harmless, as the participant's own removal follows.
+const DEFAULT_FILTER: &str = "info,rustdds=error,rustdds::network::udp_listener=off,rustdds::dds::pubsub=off,\
+                              ros2_client=warn,ros2_client::distributions=error";
 
 /// Installs the process-wide subscriber (idempotent: a second call keeps the
 /// first filter, which matters only for tests that create several nodes).
