@@ -43,7 +43,9 @@ fn unknown_parameter_is_named() {
         line.contains("unknown parameter 'sede'") && line.contains("seed"),
         "{line}"
     );
-    let f = yaml("/**:\n  ros__parameters:\n    colour: red\n");
+    // In the node's own section (a wildcard section's unknown names belong to
+    // other nodes: params::tests).
+    let f = yaml("kit_demo:\n  ros__parameters:\n    colour: red\n");
     let (code, line) = fails(&["--ros-args", "--params-file", f.path().to_str().unwrap()]);
     assert_eq!(code, 2);
     assert!(

@@ -430,12 +430,6 @@ impl LearnerConfig {
                 N_THETA + 1
             ));
         }
-        if l.min_episodes > l.max_episodes {
-            return err(format!(
-                "learning.min_episodes = {} is above learning.max_episodes = {}: θ could never be updated",
-                l.min_episodes, l.max_episodes
-            ));
-        }
         if l.episodes_per_evaluation == 0 || l.max_consecutive_failures == 0 {
             return err("learning.episodes_per_evaluation and max_consecutive_failures must be ≥ 1".into());
         }

@@ -285,6 +285,15 @@ pub fn node_config(p: &Params) -> Result<NodeConfig, KitError> {
         *gain = p.double("knee_gain");
     }
     c.validate().map_err(|e| KitError::Param(e.to_string()))?;
+    if c.learning.min_episodes > c.learning.max_episodes {
+        // Legal (the eNAC statistics carry over from slope to slope), but on
+        // one slope θ never moves.
+        tracing::warn!(
+            "min_episodes {} is above max_episodes {}: no θ update before a later slope",
+            c.learning.min_episodes,
+            c.learning.max_episodes
+        );
+    }
 
     let seed = p.integer("seed") as u64;
     let run_dir = match p.string("run_dir") {

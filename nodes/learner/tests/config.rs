@@ -62,17 +62,3 @@ fn invalid_timing_is_rejected() {
     c.cpg.control_period = 0.0105;
     assert!(c.validate().unwrap_err().to_string().contains("whole multiple"));
 }
-
-#[test]
-fn a_first_update_after_the_episode_cap_is_rejected() {
-    let mut c = LearnerConfig::default();
-    c.learning.max_episodes = 300;
-    c.learning.min_episodes = 300;
-    c.validate().unwrap();
-    c.learning.min_episodes = 500;
-    let e = c.validate().unwrap_err().to_string();
-    assert!(
-        e.contains("min_episodes = 500") && e.contains("max_episodes = 300"),
-        "{e}"
-    );
-}
