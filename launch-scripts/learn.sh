@@ -18,6 +18,9 @@
 #   --bags DIR             where the run directory is created (default bags)
 #   --run-id ID            run directory name (default seed<N>)
 #   --domain N             ROS_DOMAIN_ID (default: $ROS_DOMAIN_ID, else 0)
+#   --namespace NS         ROS namespace of all four nodes and their topics, e.g. /run7
+#                          (several runs on one domain; /clock stays global, so one
+#                          run per domain when they must not share it)
 #   --params-file FILE     a ROS 2 params YAML passed to every node: it overrides
 #                          this script's defaults, the options given here override it
 #   --no-record            do not write MCAP files
@@ -61,7 +64,7 @@ is_slopes() {
 }
 
 SEED=1 EPISODES=100 SECS=30 SLOPES=0 PER_SLOPE=0 THETA="" BAGS="bags" RUN_ID="" DOMAIN="${ROS_DOMAIN_ID:-0}"
-PARAMS_FILE="" RECORD=true RESPAWN=1 PROFILE=debug CHECK_ONLY=0
+PARAMS_FILE="" RECORD=true RESPAWN=1 PROFILE=debug CHECK_ONLY=0 NAMESPACE=""
 declare -A SET   # the parameters given as options here (they override a --params-file)
 while (($#)); do
   opt="$1"; val="${2-}"
@@ -80,6 +83,7 @@ while (($#)); do
     --bags) [ -n "$val" ] || die "--bags needs a directory"; BAGS="$val"; shift ;;
     --run-id) [[ "$val" =~ ^[A-Za-z0-9_.-]+$ && "$val" != .* ]] || die "--run-id needs a plain name ([A-Za-z0-9_.-]), got '$val'"; RUN_ID="$val"; shift ;;
     --domain) is_uint "$val" && ((val <= 232)) || die "--domain needs a ROS domain id 0..232, got '$val'"; DOMAIN="$val"; shift ;;
+    --namespace) [[ "$val" =~ ^(/[A-Za-z_][A-Za-z0-9_]*)+$ ]] || die "--namespace needs a ROS namespace such as /run7, got '$val'"; NAMESPACE="$val"; shift ;;
     --params-file) [ -f "$val" ] || die "--params-file: no such file '$val'"; PARAMS_FILE="$(cd "$(dirname "$val")" && pwd)/$(basename "$val")"; shift ;;
     --no-record) RECORD=false; SET[record]=1 ;;
     --no-respawn) RESPAWN=0 ;;
@@ -129,13 +133,14 @@ for node in learner supervisor; do
     name="${k#*.}"
     [ "${k%%.*}" = "$node" ] && [ -n "${VAL[$k]}" ] && [ -z "${SET[$name]:-}" ] && lines+=("    $name: ${VAL[$k]}")
   done
-  echo "$node:"
+  echo "/**/$node:"   # whatever the namespace
   if ((${#lines[@]})); then echo "  ros__parameters:"; printf '%s\n' "${lines[@]}"; else echo "  ros__parameters: {}"; fi
 done > "$DEFAULTS"
 ARGS=()
 args_for() {
   local k
   ARGS=(--ros-args -p use_sim_time:=true --params-file "$DEFAULTS")
+  [ -n "$NAMESPACE" ] && ARGS+=(-r "__ns:=$NAMESPACE")
   [ -n "$PARAMS_FILE" ] && ARGS+=(--params-file "$PARAMS_FILE")
   for k in "${!VAL[@]}"; do
     [ "${k%%.*}" = "$1" ] && [ -n "${SET[${k#*.}]:-}" ] && ARGS+=(-p "${k#*.}:=${VAL[$k]}")
@@ -183,7 +188,7 @@ stop_all() {
 on_signal() { echo "[launch] stopping (signal)"; stop_all; exit 130; }
 trap on_signal INT TERM
 
-echo "[launch] run $RUN_ID: seed $SEED, $EPISODES episodes of $SECS s, slopes $SLOPES${PARAMS_FILE:+ (where $PARAMS_FILE does not set them otherwise)}, ROS_DOMAIN_ID=$DOMAIN, bags in $RUN_DIR"
+echo "[launch] run $RUN_ID: seed $SEED, $EPISODES episodes of $SECS s, slopes $SLOPES${PARAMS_FILE:+ (where $PARAMS_FILE does not set them otherwise)}, ROS_DOMAIN_ID=$DOMAIN${NAMESPACE:+, namespace $NAMESPACE}, bags in $RUN_DIR"
 for n in "${NODES[@]}"; do start "$n"; done
 
 while :; do

@@ -7,7 +7,7 @@
 //! and npm packages on first use.
 //!
 //! Every run has its own temp directory and its own ROS_DOMAIN_ID in
-//! 201..=221 (the kit's and the learner's tests use 100..=199 and pid-derived
+//! 201..=222 (the kit's and the learner's tests use 100..=199 and pid-derived
 //! ids); the tests run one at a time (`serial()`), and every launch script
 //! runs in its own process group, killed when the test ends, pass or fail.
 
@@ -1195,6 +1195,8 @@ fn invalid_launch_arguments_are_refused_before_anything_starts() {
         &["--episode-secs", "0.001"],
         &["--episodes", "1000001"],
         &["--seed", "9223372036854775808"],
+        &["--namespace", "run7"],
+        &["--namespace", "/run7/"],
     ];
     for (i, case) in cases.iter().enumerate() {
         let bags = dir.path().join(format!("bags{i}"));
@@ -1300,6 +1302,44 @@ fn a_params_file_overrides_the_defaults_and_options_override_the_file() {
         [0.0, 0.0, 0.0, 0.0, 3.0, 3.0, 0.0, 0.0, 0.25],
         "theta_init from the wildcard section (no update yet)"
     );
+}
+
+/// (7c) `--namespace /run7` moves every node and topic of the run (as
+/// `-r __ns:=` does) but `/clock`, which is global in ROS: the bag records
+/// every topic under the namespace at the expected count, `/clock` included,
+/// and is complete. ROS_DOMAIN_ID 222.
+#[test]
+fn a_namespaced_run_records_its_topics_and_the_global_clock() {
+    let _serial = serial();
+    require_binaries();
+    let dir = tmp("ns");
+    let run = run_ok(
+        dir.path(),
+        &[
+            "--episodes",
+            "1",
+            "--episode-secs",
+            "1",
+            "--namespace",
+            "/run7",
+            "--domain",
+            "222",
+        ],
+        "seed1",
+    );
+    let rows = read_summary(&run);
+    assert_eq!(rows.len(), 1);
+    let bag = Bag::open(&run.join("episode_0000.mcap"));
+    let mut got: BTreeMap<String, u64> = BTreeMap::new();
+    for (t, ..) in bag.messages() {
+        *got.entry(t).or_default() += 1;
+    }
+    let want: BTreeMap<String, u64> = expected_counts(rows[0]["steps"].as_u64().unwrap())
+        .into_iter()
+        .map(|(t, n)| (if t == "/clock" { t } else { format!("/run7{t}") }, n))
+        .collect();
+    assert_eq!(got, want, "per-topic counts of a namespaced run");
+    assert_eq!(bag.end_meta("complete").as_deref(), Some("true"));
 }
 
 /// (8) `runs.sh -j 2`: two seeds at once, each a full learn.sh run on its

@@ -147,8 +147,8 @@ impl Recorder {
 
     fn write<M: serde::Serialize>(&mut self, name: &str, stamp_ns: u64, m: &M) {
         let spec = Self::spec(name);
-        let topic = if name == "clock" {
-            "/clock".to_string()
+        let topic = if name.starts_with('/') {
+            name.to_string()
         } else {
             format!("/{name}")
         };
@@ -159,7 +159,7 @@ impl Recorder {
 
     fn step(&mut self, m: &StepMessages) {
         let t = m.clock.clock.as_nanos();
-        self.write("clock", t, &m.clock);
+        self.write("/clock", t, &m.clock);
         self.write("joint_states", t, &m.joint_states);
         self.write("imu", t, &m.imu);
         self.write("foot_pressure", t, &m.foot_pressure);

@@ -22,7 +22,8 @@ pub enum Kind {
 /// One recorded topic.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct TopicSpec {
-    /// Relative name (as the nodes use it).
+    /// The name as the nodes use it: relative (a namespace moves it), but
+    /// `/clock`, which is global in ROS.
     pub name: &'static str,
     pub type_name: &'static str,
     pub qos: OfferedQos,
@@ -34,7 +35,7 @@ pub struct TopicSpec {
 /// same seed record different bytes.
 pub const TOPICS: &[TopicSpec] = &[
     TopicSpec {
-        name: "clock",
+        name: "/clock",
         type_name: "rosgraph_msgs/msg/Clock",
         qos: OfferedQos::CLOCK,
         kind: Kind::PerStep,

@@ -100,7 +100,7 @@ impl Run {
             let profile = match spec.kind {
                 Kind::Latched => qos::latched(),
                 Kind::Event => qos::event(),
-                Kind::PerStep if spec.name == "clock" => qos::clock().history(deep),
+                Kind::PerStep if spec.name == "/clock" => qos::clock().history(deep),
                 Kind::PerStep => qos::sensor().history(deep),
             };
             let mut reader = raw_reader(&kit, spec.name, spec.type_name, &profile)?;
