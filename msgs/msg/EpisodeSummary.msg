@@ -3,7 +3,9 @@ std_msgs/Header header
 
 uint32 episode
 uint32 steps
-# AR: mean immediate reward per control step.
+# Mean immediate reward per control step over the steps the episode lasted
+# (the paper's AR). The learner's AR (PolicyUpdate.ar) averages over the
+# planned length instead when its ar_horizon is "planned", the default.
 float64 ar
 # Discounted return R = sum gamma^l r_l.
 float64 discounted_return

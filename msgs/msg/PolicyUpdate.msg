@@ -8,6 +8,9 @@ float64[] theta
 float64[] w
 # The change applied to theta (zero when not accepted).
 float64[] delta
+# The episode's AR as the learner computes it (parameter ar_horizon: over the
+# planned length by default, over the steps lasted in the paper's form), and
+# the GAR it was compared with (NaN before there is one).
 float64 ar
 float64 gar
 bool accepted

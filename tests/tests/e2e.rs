@@ -315,6 +315,22 @@ fn assert_learning_consistent(run_dir: &Path, rows: &[Value]) -> (usize, usize) 
         }
         let meta = bag.metadata();
         assert_eq!(theta_start(&bag), prev, "{}: theta_start metadata", bag.path.display());
+        // `ar` is the learner's (the decision's, the summary's), `mean_reward`
+        // the indicator's mean over the steps lasted.
+        assert_eq!(
+            meta["episode_end"]["ar"],
+            p.ar.to_string(),
+            "{}: ar",
+            bag.path.display()
+        );
+        let summaries = bag.payloads("/episode_summary");
+        let s: toddler_msgs::EpisodeSummary = from_cdr(&summaries[0]).expect("decode /episode_summary");
+        assert_eq!(
+            meta["episode_end"]["mean_reward"],
+            s.ar.to_string(),
+            "{}: mean_reward",
+            bag.path.display()
+        );
         assert_eq!(
             meta["episode_end"]["accepted"],
             accepted.to_string(),

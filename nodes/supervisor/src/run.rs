@@ -339,7 +339,12 @@ impl Run {
                 ("complete".to_string(), complete.to_string()),
                 ("steps".to_string(), steps.to_string()),
                 ("end_reason".to_string(), end.end_reason.clone()),
-                ("ar".to_string(), summary.ar.to_string()),
+                // The learner's AR (what its decision and the run summary use)
+                // and the indicator's mean reward over the steps lasted: they
+                // differ after a fall when the learner's AR spans the planned
+                // length (learner parameter ar_horizon).
+                ("ar".to_string(), policy.ar.to_string()),
+                ("mean_reward".to_string(), summary.ar.to_string()),
                 ("distance".to_string(), seen.distance.to_string()),
                 ("accepted".to_string(), policy.accepted.to_string()),
                 ("theta_end".to_string(), format!("{:?}", policy.theta)),
