@@ -15,6 +15,7 @@ float64 slope
 float64 friction
 # Episode length limit in control steps.
 uint32 max_steps
-# At PHASE_END/PHASE_ABORT: "time_limit", "fell", or why it was aborted.
+# At PHASE_END/PHASE_ABORT: "time_limit", "fell:<rule>" (the indicator's
+# fall_reason, e.g. "fell:acc_x"), or why it was aborted.
 string end_reason
 uint32 steps

@@ -46,6 +46,9 @@ pub enum KitError {
     Other(String),
 }
 
+/// The ROS 2 distro this build talks to (the `jazzy` or `humble` feature).
+pub const ROS_DISTRO: &str = if cfg!(feature = "humble") { "humble" } else { "jazzy" };
+
 /// Exit code for bad command line, parameters or environment.
 pub const EXIT_USAGE: u8 = 2;
 /// Exit code for a failure at run time.

@@ -31,8 +31,9 @@ pub struct TopicSpec {
 }
 
 /// Every topic of an episode (docs/protocol.md). `rosout` is left out: its
-/// log records carry wall-clock stamps, which would make two runs with the
-/// same seed record different bytes.
+/// records depend on wall-clock events (re-send notices, timings; nao_sim's
+/// carry wall-clock stamps), which would make two runs with the same seed
+/// record different bytes.
 pub const TOPICS: &[TopicSpec] = &[
     TopicSpec {
         name: "/clock",

@@ -21,7 +21,11 @@ use toddler_supervisor::summary::{EpisodeRow, RunSummary};
 
 use crate::raw::{RawReader, raw_reader};
 
-/// How often a service request is repeated while the server does not answer.
+/// A service request is repeated while the server does not answer: first
+/// after this (a request sent before the client and the server have found
+/// each other is lost), then at twice the previous interval, up to
+/// [`REQUEST_RESEND`].
+const FIRST_RESEND: Duration = Duration::from_millis(100);
 const REQUEST_RESEND: Duration = Duration::from_secs(2);
 /// How long the recorder waits for the last samples of an episode.
 const RECORD_GRACE: Duration = Duration::from_secs(3);
@@ -395,7 +399,7 @@ impl Run {
                 "software".to_string(),
                 concat!("toddler ", env!("CARGO_PKG_VERSION")).to_string(),
             ),
-            ("ros_distro".to_string(), "jazzy".to_string()),
+            ("ros_distro".to_string(), toddler_kit::ROS_DISTRO.to_string()),
         ]);
         let path = self.cfg.run_dir().join(Self::bag_name(episode));
         Self::keep_interrupted(&path)?;
@@ -444,24 +448,36 @@ impl Run {
     ) -> Result<Option<P>, KitError> {
         let since = Instant::now();
         let mut sent_at: Option<Instant> = None;
+        let mut interval = FIRST_RESEND;
+        // Only an answer to one of this call's requests is this call's: a
+        // re-sent request of an earlier call may be answered twice.
+        let mut ids = Vec::new();
         loop {
-            if sent_at.is_none_or(|t| t.elapsed() > REQUEST_RESEND) {
-                which(self)
-                    .send_request(req.clone())
-                    .map_err(|e| KitError::Dds(format!("{name} request: {e:?}")))?;
+            if sent_at.is_none_or(|t| t.elapsed() > interval) {
                 if sent_at.is_some() {
-                    tracing::info!(
-                        "{name} not answered yet ({:.0} s); asking again",
-                        since.elapsed().as_secs_f64()
-                    );
+                    interval = (interval * 2).min(REQUEST_RESEND);
+                    if since.elapsed() >= REQUEST_RESEND {
+                        tracing::info!(
+                            "{name} not answered yet ({:.0} s); asking again",
+                            since.elapsed().as_secs_f64()
+                        );
+                    }
                 }
+                ids.push(
+                    which(self)
+                        .send_request(req.clone())
+                        .map_err(|e| KitError::Dds(format!("{name} request: {e:?}")))?,
+                );
                 sent_at = Some(Instant::now());
             }
-            if let Some((_, resp)) = which(self)
+            while let Some((id, resp)) = which(self)
                 .receive_response()
                 .map_err(|e| KitError::Dds(format!("{name} response: {e}")))?
             {
-                return Ok(Some(resp));
+                if ids.contains(&id) {
+                    return Ok(Some(resp));
+                }
+                tracing::debug!("{name}: an answer to an earlier request ignored");
             }
             if self.kit.shutdown().requested() {
                 return Ok(None);
