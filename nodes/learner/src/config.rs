@@ -15,7 +15,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::actor::{N_POLICY, N_THETA};
+use crate::actor::N_THETA;
 
 /// The standing posture (NAOqi "StandInit", rad) the CPG offsets are added to, and
 /// the thresholds P_s· of the sensor neurons (Appendix A).
@@ -299,8 +299,9 @@ pub struct LearningConfig {
     /// Statistics × λ before each new evaluation is added. 1 = all history (paper).
     pub forgetting: f64,
     /// No update before this many episodes are in the statistics. The regression has
-    /// N_THETA + 1 unknowns (8 policy weights, θ9, baseline), so fewer episodes cannot
-    /// determine it; validation rejects values below N_THETA + 1 = 10.
+    /// N_THETA + 1 unknowns (8 policy weights, θ9, baseline), so fewer than 10
+    /// episodes cannot determine it: the pseudo-inverse then gives its
+    /// minimum-norm solution. 10; the paper sets no minimum (1).
     pub min_episodes: u32,
     pub step: StepRule,
     /// Step × 1/(1 + updates/k) when `Some(k)`, None = constant. Some(5): with a
@@ -420,15 +421,8 @@ impl LearnerConfig {
         if !(0.0..=1.0).contains(&l.forgetting) {
             return err(format!("learning.forgetting = {}: must be in [0, 1]", l.forgetting));
         }
-        if (l.min_episodes as usize) < N_THETA + 1 {
-            return err(format!(
-                "learning.min_episodes = {}: the eNAC regression has {} unknowns ({} policy weights, θ9, baseline), \
-                 so at least {} episodes are needed",
-                l.min_episodes,
-                N_THETA + 1,
-                N_POLICY,
-                N_THETA + 1
-            ));
+        if l.min_episodes == 0 {
+            return err("learning.min_episodes must be ≥ 1".into());
         }
         if l.episodes_per_evaluation == 0 || l.max_consecutive_failures == 0 {
             return err("learning.episodes_per_evaluation and max_consecutive_failures must be ≥ 1".into());

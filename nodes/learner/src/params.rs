@@ -2,9 +2,12 @@
 //!
 //! The preset picks every structural choice (CPG forms, step rule, GAR window);
 //! the other parameters set numbers on top of it. Parameters whose meaning differs
-//! between the presets (`step_rule`, `gar_window`) default to "the preset's"
-//! (`""`, `-1`), so `-p preset:=paper` alone gives the paper's configuration. Every
-//! other default equals the value both presets share.
+//! between the presets (`fast_half`, `output_directions`, `knee_channel`,
+//! `roll_mode`, `roll_gains`, `step_rule`, `step_decay`, `gar_window`,
+//! `ar_horizon`) default to "the preset's" (`""`, `[]`, `-1`), so
+//! `-p preset:=paper` alone gives the paper's configuration and each of the
+//! paper's forms can also be chosen alone. Every other default equals the value
+//! both presets share.
 //!
 //! A resumed run must be started with the same parameters: the checkpoint stores
 //! the configuration and the seed, and a difference stops the node naming the
@@ -16,7 +19,9 @@ use toddler_kit::KitError;
 use toddler_kit::params::{ParamDecl, Params};
 use toddler_learner::LearnerConfig;
 use toddler_learner::actor::N_THETA;
-use toddler_learner::config::{ArHorizon, KneeChannel, ReturnKind, SlopeChange, StepRule};
+use toddler_learner::config::{
+    ArHorizon, Directions, FastHalf, KneeChannel, ReturnKind, RollMode, SlopeChange, StepRule,
+};
 
 /// What the node runs with.
 #[derive(Clone, Debug, PartialEq)]
@@ -105,9 +110,10 @@ pub fn decls() -> Vec<ParamDecl> {
         ParamDecl::integer(
             "min_episodes",
             d.learning.min_episodes as i64,
-            "No θ update before this many episodes are in the eNAC statistics (≥ 10 = parameters + 1)",
+            "No θ update before this many episodes are in the eNAC statistics: 10 = the regression's unknowns \
+             (fewer give the pseudo-inverse's minimum-norm solution); the paper sets no minimum (1)",
         )
-        .int_range((N_THETA + 1) as i64, 1_000_000),
+        .int_range(1, 1_000_000),
         ParamDecl::integer(
             "max_consecutive_failures",
             d.learning.max_consecutive_failures as i64,
@@ -161,9 +167,61 @@ pub fn decls() -> Vec<ParamDecl> {
         ParamDecl::double(
             "knee_gain",
             0.5,
-            "Gain of the swing-half knee channel, rad per unit (preset stepping only; the paper's knee has none)",
+            "Gain of the swing-half knee channel, rad per unit (knee_channel swing_half only; the paper's knee \
+             has none)",
         )
         .range(0.0, 5.0),
+        ParamDecl::string(
+            "fast_half",
+            "",
+            "Which half of the Hopf cycle is 5× faster (SPEC 10 item 4): text (z rises fast, the paper's text), \
+             printed (Eq. 3 as printed: z falls fast); '' = the preset's (stepping: text, paper: printed)",
+        ),
+        ParamDecl::string(
+            "output_directions",
+            "",
+            "Signs of the hip and ankle outputs: a1 (Appendix A.1: T(τF − τE)), a2 (Appendix A.2 as printed: \
+             T(τE − τF)); '' = the preset's (stepping: a1, paper: a2)",
+        ),
+        ParamDecl::string(
+            "knee_channel",
+            "",
+            "The knee's CPG output: swing_half (knee_gain·max(0, τ_swing − τ_stance) + U_p1, flexes in swing), \
+             paper_sum (Eq. 9 / A.2 as printed: T(τE + τF) + U_p1); '' = the preset's (stepping: swing_half, \
+             paper: paper_sum)",
+        ),
+        ParamDecl::string(
+            "roll_mode",
+            "",
+            "Roll joints: sway (both hip rolls g_h·d_hip, both ankle rolls g_a·d_hip), mirror (as printed: right \
+             = −left); '' = the preset's (stepping: sway, paper: mirror)",
+        ),
+        ParamDecl::double_array(
+            "roll_gains",
+            &[],
+            "[g_h, g_a], the hip and ankle roll gains, rad per unit of the sigmoid difference (not in the \
+             paper); [] = the preset's (stepping: [-0.25, 0.25], paper: [0.25, 0.25])",
+        )
+        .range(-2.0, 2.0),
+        ParamDecl::double(
+            "motorneuron_rate",
+            d.cpg.motorneuron_rate,
+            "ς of Eq. 5–8, read as a rate in 1/s (paper: ς = 10)",
+        )
+        .range(0.01, 1000.0),
+        ParamDecl::double(
+            "terminal_basis_scale",
+            d.learning.terminal_basis_scale,
+            "Scale of the terminal-state basis ψ = scale·F_end whose weight is θ9 (Appendix A.2: 0.1)",
+        )
+        .range(0.0, 100.0),
+        ParamDecl::double(
+            "ridge_diag",
+            d.learning.ridge_diag,
+            "Fisher ridge before the SVD pseudo-inverse: F + ridge_diag·diag(F) + ridge_identity·I",
+        )
+        .range(0.0, 1.0),
+        ParamDecl::double("ridge_identity", d.learning.ridge_identity, "See ridge_diag").range(0.0, 1e6),
         ParamDecl::bool(
             "use_sim_time",
             false,
@@ -186,6 +244,23 @@ fn per_term<const N: usize>(p: &Params, name: &str) -> Result<[f64; N], KitError
             format!("{} values given, expected {N} (or 1 for all)", v.len()),
         )),
     }
+}
+
+/// A string parameter naming one of `options`; `""` keeps `preset` where the
+/// parameter has a preset's value.
+fn choice<T: Copy>(p: &Params, name: &str, preset: Option<T>, options: &[(&str, T)]) -> Result<T, KitError> {
+    let v = p.string(name);
+    if let (Some(t), "") = (preset, v) {
+        return Ok(t);
+    }
+    options.iter().find(|(n, _)| *n == v).map(|(_, t)| *t).ok_or_else(|| {
+        let names: Vec<&str> = options.iter().map(|(n, _)| *n).collect();
+        let preset = if preset.is_some() { "'' for the preset's, " } else { "" };
+        param_err(
+            name,
+            format!("{v:?} is not allowed (allowed: {preset}{})", names.join(", ")),
+        )
+    })
 }
 
 /// Builds the configuration from validated parameters; a bad combination is a
@@ -236,37 +311,24 @@ pub fn node_config(p: &Params) -> Result<NodeConfig, KitError> {
         k if k < 0.0 => {}
         k => l.step_decay = Some(k).filter(|k| *k > 0.0),
     }
-    l.return_kind = match p.string("return_mode") {
-        "sum" => ReturnKind::Sum,
-        "mean" => ReturnKind::Mean,
-        other => {
-            return Err(param_err(
-                "return_mode",
-                format!("{other:?} is not a return mode (allowed: sum, mean)"),
-            ));
-        }
-    };
-    l.ar_horizon = match p.string("ar_horizon") {
-        "" => l.ar_horizon,
-        "planned" => ArHorizon::Planned,
-        "lasted" => ArHorizon::Lasted,
-        other => {
-            return Err(param_err(
-                "ar_horizon",
-                format!("{other:?} is not an AR horizon (allowed: planned, lasted)"),
-            ));
-        }
-    };
-    l.slope_change = match p.string("slope_change") {
-        "new_task" => SlopeChange::NewTask,
-        "continue" => SlopeChange::Continue,
-        other => {
-            return Err(param_err(
-                "slope_change",
-                format!("{other:?} is not a slope change rule (allowed: new_task, continue)"),
-            ));
-        }
-    };
+    l.return_kind = choice(
+        p,
+        "return_mode",
+        None,
+        &[("sum", ReturnKind::Sum), ("mean", ReturnKind::Mean)],
+    )?;
+    l.ar_horizon = choice(
+        p,
+        "ar_horizon",
+        Some(l.ar_horizon),
+        &[("planned", ArHorizon::Planned), ("lasted", ArHorizon::Lasted)],
+    )?;
+    l.slope_change = choice(
+        p,
+        "slope_change",
+        None,
+        &[("new_task", SlopeChange::NewTask), ("continue", SlopeChange::Continue)],
+    )?;
     l.gamma = p.double("gamma");
     match p.integer("gar_window") {
         -1 => {}
@@ -279,10 +341,53 @@ pub fn node_config(p: &Params) -> Result<NodeConfig, KitError> {
     l.max_episodes = p.integer("max_episodes") as u32;
     l.forgetting = p.double("forgetting");
 
-    c.cpg.hopf.omega_down_hz = p.double("omega_down_hz");
-    c.cpg.output_strength = p.double("output_strength");
-    if let KneeChannel::SwingHalf { gain } = &mut c.cpg.knee {
-        *gain = p.double("knee_gain");
+    l.terminal_basis_scale = p.double("terminal_basis_scale");
+    l.ridge_diag = p.double("ridge_diag");
+    l.ridge_identity = p.double("ridge_identity");
+
+    let g = &mut c.cpg;
+    g.hopf.omega_down_hz = p.double("omega_down_hz");
+    g.output_strength = p.double("output_strength");
+    g.motorneuron_rate = p.double("motorneuron_rate");
+    g.hopf.fast_half = choice(
+        p,
+        "fast_half",
+        Some(g.hopf.fast_half),
+        &[("text", FastHalf::Text), ("printed", FastHalf::Printed)],
+    )?;
+    g.directions = choice(
+        p,
+        "output_directions",
+        Some(g.directions),
+        &[("a1", Directions::AppendixA1), ("a2", Directions::PaperA2)],
+    )?;
+    let swing_half = KneeChannel::SwingHalf {
+        gain: p.double("knee_gain"),
+    };
+    g.knee = match choice(
+        p,
+        "knee_channel",
+        Some(g.knee),
+        &[("swing_half", swing_half), ("paper_sum", KneeChannel::PaperSum)],
+    )? {
+        KneeChannel::SwingHalf { .. } => swing_half,
+        paper => paper,
+    };
+    g.roll.mode = choice(
+        p,
+        "roll_mode",
+        Some(g.roll.mode),
+        &[("sway", RollMode::Sway), ("mirror", RollMode::Mirror)],
+    )?;
+    match p.double_array("roll_gains") {
+        [] => {}
+        [h, a] => (g.roll.hip_gain, g.roll.ankle_gain) = (*h, *a),
+        v => {
+            return Err(param_err(
+                "roll_gains",
+                format!("{} values given, expected [g_h, g_a] or []", v.len()),
+            ));
+        }
     }
     c.validate().map_err(|e| KitError::Param(e.to_string()))?;
     if c.learning.min_episodes > c.learning.max_episodes {
@@ -311,8 +416,6 @@ pub fn node_config(p: &Params) -> Result<NodeConfig, KitError> {
 mod tests {
     use super::*;
     use toddler_kit::args::RosArgs;
-    use toddler_learner::config::{Directions, FastHalf};
-
     fn config(args: &[&str]) -> Result<NodeConfig, KitError> {
         let mut all = vec!["--ros-args"];
         for a in args {
@@ -361,6 +464,11 @@ mod tests {
             "omega_down_hz:=1.0",
             "output_strength:=0.25",
             "knee_gain:=0.6",
+            "motorneuron_rate:=20",
+            "terminal_basis_scale:=0.2",
+            "ridge_diag:=0.01",
+            "ridge_identity:=1e-6",
+            "roll_gains:=[-0.3, 0.2]",
         ])
         .unwrap();
         assert_eq!((c.seed, c.run_dir), (7, PathBuf::from("/tmp/r")));
@@ -378,6 +486,12 @@ mod tests {
         assert_eq!(l.forgetting, 0.9);
         assert_eq!((p.hopf.omega_down_hz, p.output_strength), (1.0, 0.25));
         assert_eq!(p.knee, KneeChannel::SwingHalf { gain: 0.6 });
+        assert_eq!(p.motorneuron_rate, 20.0);
+        assert_eq!((p.roll.hip_gain, p.roll.ankle_gain), (-0.3, 0.2));
+        assert_eq!(
+            (l.terminal_basis_scale, l.ridge_diag, l.ridge_identity),
+            (0.2, 0.01, 1e-6)
+        );
 
         let c = config(&[
             "preset:=paper",
@@ -397,6 +511,62 @@ mod tests {
         assert_eq!(c.learner.learning.step, StepRule::Alpha { alpha: 0.02 });
     }
 
+    /// Each of the paper's forms can be chosen alone on the stepping preset
+    /// (README, "Where we depart from the paper"), and all of them together
+    /// are the paper preset.
+    #[test]
+    fn each_paper_form_is_selectable_alone_and_together_they_are_the_paper() {
+        let stepping = LearnerConfig::default();
+        let paper = LearnerConfig::paper();
+        let forms: [(&str, fn(&LearnerConfig) -> String); 6] = [
+            ("fast_half:=printed", |c| format!("{:?}", c.cpg.hopf.fast_half)),
+            ("output_directions:=a2", |c| format!("{:?}", c.cpg.directions)),
+            ("knee_channel:=paper_sum", |c| format!("{:?}", c.cpg.knee)),
+            ("roll_mode:=mirror", |c| format!("{:?}", c.cpg.roll.mode)),
+            ("roll_gains:=[0.25, 0.25]", |c| {
+                format!("{:?}", (c.cpg.roll.hip_gain, c.cpg.roll.ankle_gain))
+            }),
+            ("ar_horizon:=lasted", |c| format!("{:?}", c.learning.ar_horizon)),
+        ];
+        for (arg, field) in forms {
+            let c = config(&[arg]).unwrap().learner;
+            assert_eq!(field(&c), field(&paper), "{arg}");
+            assert_ne!(field(&c), field(&stepping), "{arg} changes something");
+            // Nothing else moved.
+            let mut back = c.clone();
+            back.cpg.hopf.fast_half = stepping.cpg.hopf.fast_half;
+            back.cpg.directions = stepping.cpg.directions;
+            back.cpg.knee = stepping.cpg.knee;
+            back.cpg.roll = stepping.cpg.roll.clone();
+            back.learning.ar_horizon = stepping.learning.ar_horizon;
+            assert_eq!(back, stepping, "{arg} changed another field");
+        }
+        // The step of the README's row 7: constant α·w, GAR over all history.
+        let c = config(&["step_rule:=alpha", "gar_window:=0", "step_decay:=0"])
+            .unwrap()
+            .learner;
+        assert_eq!(c.learning.step, paper.learning.step);
+        assert_eq!((c.learning.gar_window, c.learning.step_decay), (None, None));
+        let all = config(&[
+            "fast_half:=printed",
+            "output_directions:=a2",
+            "knee_channel:=paper_sum",
+            "roll_mode:=mirror",
+            "roll_gains:=[0.25, 0.25]",
+            "ar_horizon:=lasted",
+            "step_rule:=alpha",
+            "gar_window:=0",
+            "step_decay:=0",
+        ])
+        .unwrap();
+        assert_eq!(all.learner, paper);
+        // And the other way round on the paper preset.
+        let c = config(&["preset:=paper", "knee_channel:=swing_half", "fast_half:=text"])
+            .unwrap()
+            .learner;
+        assert_eq!((c.cpg.knee, c.cpg.hopf.fast_half), (stepping.cpg.knee, FastHalf::Text));
+    }
+
     #[test]
     fn bad_values_are_one_line_errors_naming_the_parameter() {
         for (arg, name) in [
@@ -406,10 +576,16 @@ mod tests {
             ("step_rule:=fast", "'step_rule'"),
             ("return_mode:=median", "'return_mode'"),
             ("sigma_feedback:=[0.1, 0.2]", "'sigma_feedback'"),
-            ("min_episodes:=5", "'min_episodes'"),
+            ("min_episodes:=0", "'min_episodes'"),
             ("gar_window:=-2", "'gar_window'"),
             ("seed:=-1", "'seed'"),
             ("sede:=1", "'sede'"),
+            ("fast_half:=slow", "'fast_half'"),
+            ("output_directions:=a3", "'output_directions'"),
+            ("knee_channel:=none", "'knee_channel'"),
+            ("roll_mode:=spin", "'roll_mode'"),
+            ("roll_gains:=[0.1]", "'roll_gains'"),
+            ("slope_change:=later", "'slope_change'"),
         ] {
             let e = config(&[arg]).unwrap_err();
             let msg = e.to_string();

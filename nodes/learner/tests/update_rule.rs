@@ -285,11 +285,13 @@ fn aborted_episodes_leave_no_trace() {
 }
 
 #[test]
-fn min_episodes_below_params_plus_one_is_rejected() {
+fn min_episodes_of_zero_is_rejected_and_the_papers_one_is_allowed() {
     let mut c = LearnerConfig::default();
-    c.learning.min_episodes = 9;
-    let e = Learner::new(c, 0).err().expect("rejected");
+    c.learning.min_episodes = 0;
+    let e = Learner::new(c.clone(), 0).err().expect("rejected");
     assert!(e.to_string().contains("min_episodes"), "{e}");
+    c.learning.min_episodes = 1;
+    assert!(Learner::new(c, 0).is_ok(), "the paper sets no minimum");
 }
 
 #[test]

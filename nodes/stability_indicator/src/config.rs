@@ -24,6 +24,12 @@ pub struct IndicatorConfig {
     /// Discount γ of the return R = Σ γ^l r_l reported in the summary (the
     /// paper's α_l is not given; 1 = plain sum, as the learning spikes used).
     pub gamma: f64,
+    /// Eq. 30 defines r_acc only while |accX| < 25 and |accY| < 50; with the
+    /// raw rule every other reading ends the episode. With the low-passed rule
+    /// a raw reading beyond the thresholds may not: false scores it by the
+    /// cosine as any other (the default, what the experiments ran with), true
+    /// scores it 0, as outside Eq. 30's domain.
+    pub r_acc_zero_beyond_thresholds: bool,
 }
 
 impl Default for IndicatorConfig {
@@ -35,6 +41,7 @@ impl Default for IndicatorConfig {
             min_com_height: 0.15,
             max_tilt: 0.8,
             gamma: 1.0,
+            r_acc_zero_beyond_thresholds: false,
         }
     }
 }

@@ -95,7 +95,8 @@ impl StabilityIndicator {
         let acc_y = self.filt_y.update(raw_y, dt, self.cfg.acc_filter_tau);
         let fell = fall::check(&self.cfg, acc_x, acc_y, s.com_height, s.tilt);
         let mut r = reward::reward(s.com_height, h_init, raw_x, raw_y, s.distance);
-        if fell.is_some() {
+        let beyond = raw_x.abs() >= self.cfg.fall_acc_x || raw_y.abs() >= self.cfg.fall_acc_y;
+        if fell.is_some() || (beyond && self.cfg.r_acc_zero_beyond_thresholds) {
             r.r_acc = 0.0;
         }
         let total = r.total();

@@ -44,6 +44,12 @@ fn decls() -> Vec<ParamDecl> {
         )
         .range(0.0, 3.2),
         ParamDecl::double("gamma", d.gamma, "Discount of the summary's return R = sum gamma^l r_l").range(0.0, 1.0),
+        ParamDecl::bool(
+            "r_acc_zero_beyond_thresholds",
+            d.r_acc_zero_beyond_thresholds,
+            "Score r_acc 0 for a raw reading at or beyond fall_acc_x / fall_acc_y that the low-passed fall rule \
+             lets through (outside Eq. 30's domain); false: by the cosine as any other",
+        ),
     ]
 }
 
@@ -56,6 +62,7 @@ fn config(p: &Params) -> IndicatorConfig {
         min_com_height: p.double("min_com_height"),
         max_tilt: p.double("max_tilt"),
         gamma: p.double("gamma"),
+        r_acc_zero_beyond_thresholds: p.bool("r_acc_zero_beyond_thresholds"),
     }
 }
 

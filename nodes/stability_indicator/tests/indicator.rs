@@ -120,3 +120,27 @@ fn discounted_return_uses_gamma() {
     assert!((s.discounted_return - 5.0 * (1.0 + 0.5 + 0.25)).abs() < 1e-12);
     assert_eq!(s.ar, 5.0);
 }
+
+#[test]
+fn a_raw_reading_beyond_the_thresholds_the_filter_absorbs_is_scored_as_chosen() {
+    let spike = 63.0 * 9.8 / 70.0; // 63 NAO units for one sample: 2cos(6.3) ≈ 2
+    let run = |cfg: IndicatorConfig| {
+        let mut ind = StabilityIndicator::new(cfg);
+        ind.on_sample(&sample(0, 0.0, 0.0, 0.27, 0.0, 0.0));
+        ind.on_sample(&sample(1, spike, 0.0, 0.27, 0.0, 0.0))
+    };
+    let cosine = run(IndicatorConfig::default());
+    assert!(!cosine.fell, "the low-passed rule absorbs one spike");
+    assert!(
+        (cosine.r_acc - (2.0 * (6.3f64).cos() + 2.0)).abs() < 1e-9,
+        "{}",
+        cosine.r_acc
+    );
+    let zero = run(IndicatorConfig {
+        r_acc_zero_beyond_thresholds: true,
+        ..IndicatorConfig::default()
+    });
+    assert!(!zero.fell);
+    assert_eq!(zero.r_acc, 0.0, "outside Eq. 30's domain");
+    assert_eq!(zero.r_height, cosine.r_height);
+}
