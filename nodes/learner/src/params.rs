@@ -518,7 +518,8 @@ mod tests {
     fn each_paper_form_is_selectable_alone_and_together_they_are_the_paper() {
         let stepping = LearnerConfig::default();
         let paper = LearnerConfig::paper();
-        let forms: [(&str, fn(&LearnerConfig) -> String); 6] = [
+        type Field = fn(&LearnerConfig) -> String;
+        let forms: [(&str, Field); 6] = [
             ("fast_half:=printed", |c| format!("{:?}", c.cpg.hopf.fast_half)),
             ("output_directions:=a2", |c| format!("{:?}", c.cpg.directions)),
             ("knee_channel:=paper_sum", |c| format!("{:?}", c.cpg.knee)),
