@@ -44,7 +44,7 @@ fn constants_match_the_definition_file() {
 }
 
 #[test]
-fn the_field_check_catches_a_swapped_field() {
+fn parse_keeps_field_order_and_types() {
     // The check above is only meaningful if parse() sees order and types.
     let (fields, _) = definition::parse("sensor_msgs/msg/JointState").unwrap();
     let names: Vec<_> = fields.iter().map(|f| f.name.as_str()).collect();

@@ -7,9 +7,11 @@
 //! and npm packages on first use.
 //!
 //! Every run has its own temp directory and its own ROS_DOMAIN_ID in
-//! 201..=222 (the kit's and the learner's tests use 100..=199 and pid-derived
-//! ids); the tests run one at a time (`serial()`), and every launch script
-//! runs in its own process group, killed when the test ends, pass or fail.
+//! 201..=222; the tests run one at a time (`serial()`), and every launch
+//! script runs in its own process group, killed when the test ends, pass or
+//! fail. Other test binaries use pid-derived ids (the kit's in 10..=229), but
+//! cargo runs test binaries one after another, so they never overlap in one
+//! suite; two suites at once on one machine could.
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -640,7 +642,8 @@ fn assert_interrupted_bag(run_dir: &Path) -> Bag {
 }
 
 /// Shared by both simulator-kill tests: starts a run with the supervisor's
-/// `episode_timeout` at 2 s, waits until episode `episode` is recording
+/// `episode_timeout` at 5 s (it applies to every episode, so it stays well
+/// above a stall of a loaded machine), waits until episode `episode` is recording
 /// (first chunk flushed, so it is mid-episode) and nao_sim has been up long
 /// enough for learn.sh to respawn it, SIGKILLs nao_sim, and waits for the
 /// run to complete. Returns the run directory and the launch log.
@@ -653,7 +656,7 @@ fn run_and_kill_sim(
     episode: u32,
 ) -> (PathBuf, String) {
     let bags = dir.join("bags");
-    let params = params_file(dir, "supervisor:\n  ros__parameters:\n    episode_timeout: 2.0\n");
+    let params = params_file(dir, "supervisor:\n  ros__parameters:\n    episode_timeout: 5.0\n");
     let mut run = Launch::start(
         &[
             "--bags",

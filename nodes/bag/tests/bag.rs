@@ -85,6 +85,7 @@ fn episode_reads_back_with_summary_schemas_qos_and_metadata() {
             .collect::<Vec<_>>(),
         ["episode", "episode_end"]
     );
+    assert!(!summary.chunk_indexes.is_empty(), "no chunks");
     for chunk in &summary.chunk_indexes {
         assert_eq!(chunk.compression, "zstd");
         assert!(chunk.message_start_time >= stats.message_start_time);

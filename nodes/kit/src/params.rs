@@ -481,25 +481,25 @@ mod tests {
 
     #[test]
     fn one_line_errors_name_parameter_value_and_range() {
-        let e = resolve(&["--ros-args", "-p", "rate:=5.0"]).unwrap_err().to_string();
+        let err = |arg: &str| {
+            let e = resolve(&["--ros-args", "-p", arg]).unwrap_err().to_string();
+            assert!(!e.contains('\n'), "{arg}: not one line: {e}");
+            e
+        };
+        let e = err("rate:=5.0");
         assert!(
             e.contains("'rate'") && e.contains("5.0") && e.contains("[0.0, 1.0]"),
             "{e}"
         );
-        let e = resolve(&["--ros-args", "-p", "seed:=abc"]).unwrap_err().to_string();
+        let e = err("seed:=abc");
         assert!(
             e.contains("'seed'") && e.contains("\"abc\"") && e.contains("expected integer"),
             "{e}"
         );
-        let e = resolve(&["--ros-args", "-p", "sede:=3"]).unwrap_err().to_string();
+        let e = err("sede:=3");
         assert!(e.contains("unknown parameter 'sede'") && e.contains("seed"), "{e}");
-        let e = resolve(&["--ros-args", "-p", "theta:=[1, 20]"])
-            .unwrap_err()
-            .to_string();
+        let e = err("theta:=[1, 20]");
         assert!(e.contains("'theta'") && e.contains("[-10.0, 10.0]"), "{e}");
-        for e in [&e] {
-            assert!(!e.contains('\n'), "{e}");
-        }
     }
 
     #[test]

@@ -111,8 +111,9 @@ fn good_input_starts_and_sigterm_stops_cleanly() {
         "-p",
         "linger_ms:=600000",
     ];
-    let p = Proc::spawn(DEMO, &args, &domain(91));
-    std::thread::sleep(Duration::from_millis(800));
+    let mut p = Proc::spawn(DEMO, &args, &domain(91));
+    // The line comes after the kit has installed its signal handlers.
+    let line = p.wait_for_line("kit_demo ok", Duration::from_secs(60));
     let out = p.terminate();
     assert!(
         out.status.success(),
@@ -120,9 +121,8 @@ fn good_input_starts_and_sigterm_stops_cleanly() {
         out.status,
         stderr(&out)
     );
-    assert!(
-        stdout(&out).contains("kit_demo ok: node=/run7/demo seed=5 rate=1 label=from_file use_sim_time=false"),
-        "{}",
-        stdout(&out)
+    assert_eq!(
+        line,
+        "kit_demo ok: node=/run7/demo seed=5 rate=1 label=from_file use_sim_time=false"
     );
 }

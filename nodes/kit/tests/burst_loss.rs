@@ -1,6 +1,7 @@
 //! notes/dds.md: a one-way burst of 10,000 JointStates over a reliable
 //! KeepAll + Block writer and reader loses samples. This test measures that
-//! loss (it is printed, and documented in the README) and proves the kit's
+//! loss (it is printed, and documented in the README; how much is lost
+//! depends on the machine, so none is asserted) and proves the kit's
 //! workaround: the same 10,000 JointStates sent in lockstep, with re-send on
 //! timeout, all arrive, once each, in order.
 
@@ -13,7 +14,7 @@ use common::{Proc, domain, stdout};
 const PEER: &str = env!("CARGO_BIN_EXE_lockstep_peer");
 
 #[test]
-fn burst_loses_samples_but_lockstep_delivers_all() {
+fn a_burst_may_lose_samples_but_lockstep_delivers_all() {
     let dom = domain(3);
     let recv = Proc::spawn(
         PEER,

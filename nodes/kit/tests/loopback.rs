@@ -25,13 +25,14 @@ wait
 echo "v0_tx_packets=$(( $(tx) - before ))"
 "#;
 
-fn tx_packets(range: &str) -> u64 {
-    let out = Command::new("unshare")
-        .args(["-n", "sh", "-c", PROBE])
-        .env("DEMO", DEMO)
-        .env("ROS_AUTOMATIC_DISCOVERY_RANGE", range)
-        .output()
-        .expect("unshare");
+fn tx_packets(range: Option<&str>) -> u64 {
+    let mut probe = Command::new("unshare");
+    probe.args(["-n", "sh", "-c", PROBE]).env("DEMO", DEMO);
+    match range {
+        Some(r) => probe.env("ROS_AUTOMATIC_DISCOVERY_RANGE", r),
+        None => probe.env_remove("ROS_AUTOMATIC_DISCOVERY_RANGE"),
+    };
+    let out = probe.output().expect("unshare");
     let s = String::from_utf8_lossy(&out.stdout);
     assert!(
         out.status.success(),
@@ -55,18 +56,15 @@ fn default_range_sends_nothing_off_loopback() {
         eprintln!("SKIPPED: cannot create a network namespace (needs root / CAP_SYS_ADMIN and iproute2)");
         return;
     }
-    assert_eq!(
-        tx_packets("LOCALHOST"),
-        0,
-        "LOCALHOST sent packets on a non-loopback interface"
-    );
-    assert_eq!(
-        tx_packets(""),
-        0,
-        "the default (unset) range sent packets on a non-loopback interface"
-    );
+    for (range, what) in [
+        (Some("LOCALHOST"), "LOCALHOST"),
+        (None, "the default (unset) range"),
+        (Some(""), "an empty range"),
+    ] {
+        assert_eq!(tx_packets(range), 0, "{what} sent packets on a non-loopback interface");
+    }
     assert!(
-        tx_packets("SUBNET") > 0,
+        tx_packets(Some("SUBNET")) > 0,
         "control: SUBNET must use v0, else the probe is blind"
     );
 }

@@ -293,7 +293,10 @@ fn burst_recv(kit: &mut Kit) -> Result<(), KitError> {
         .map_err(|e| KitError::Dds(format!("publish: {e}")))?;
     let (mut got, mut last, mut in_order) = (0u64, Instant::now(), true);
     let mut prev = 0;
-    while last.elapsed() < idle && got < count {
+    // Until the first sample, the sender may still be starting and
+    // discovering us: the idle limit counts from the first sample on.
+    const START_LIMIT: Duration = Duration::from_secs(60);
+    while last.elapsed() < if got == 0 { START_LIMIT } else { idle } && got < count {
         match sub.take() {
             Ok(Some((m, _))) => {
                 got += 1;

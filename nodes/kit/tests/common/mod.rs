@@ -46,6 +46,27 @@ impl Proc {
         );
     }
 
+    /// Reads the child's stdout until a line containing `needle` (returned),
+    /// for up to `limit`. The rest of stdout is drained and dropped, so the
+    /// child never blocks on a full pipe; `finish` then reports no stdout.
+    pub fn wait_for_line(&mut self, needle: &str, limit: Duration) -> String {
+        let out = self.0.as_mut().and_then(|c| c.stdout.take()).expect("stdout piped");
+        let (tx, rx) = std::sync::mpsc::channel();
+        std::thread::spawn(move || {
+            for line in std::io::BufRead::lines(std::io::BufReader::new(out)).map_while(Result::ok) {
+                let _ = tx.send(line);
+            }
+        });
+        let deadline = Instant::now() + limit;
+        loop {
+            match rx.recv_timeout(deadline.saturating_duration_since(Instant::now())) {
+                Ok(line) if line.contains(needle) => return line,
+                Ok(_) => {}
+                Err(_) => panic!("no stdout line containing {needle:?} within {limit:?}"),
+            }
+        }
+    }
+
     /// SIGTERM (what Ctrl-C in a launch script amounts to), then the output.
     pub fn terminate(self) -> Output {
         if let Some(c) = &self.0 {
