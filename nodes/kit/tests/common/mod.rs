@@ -21,6 +21,9 @@ impl Proc {
             .args(args)
             .env("ROS_DOMAIN_ID", domain)
             .env_remove("ROS_AUTOMATIC_DISCOVERY_RANGE")
+            // A developer's RUST_LOG=debug could fill the pipes, which are
+            // read only once the child has exited.
+            .env_remove("RUST_LOG")
             .stdout(Stdio::piped())
             .stderr(Stdio::piped())
             .spawn()
