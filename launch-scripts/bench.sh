@@ -27,7 +27,8 @@
 #   dds_cost_per_step_us_both_record          DDS vs in-process --record: recorder's DDS side
 #   bag_bytes_per_episode                     mean size of the DDS run's MCAP files
 #   recording_overhead_pct                    (median wall DDS / median wall DDS --no-record − 1) · 100
-#   inprocess_dds_identical_episodes          episodes whose AR, θ, steps, distance are bit-equal in both
+#   inprocess_dds_identical_episodes          episodes whose episode, AR, GAR, accepted, θ, distance, steps
+#                                             and fell are bit-equal in DDS, DDS --no-record and in-process
 #   runs_j2_episode_rtf                       runs.sh -j 2 --seeds 1,2 (each run pinned to a CPU of its own),
 #                                             the same episodes: median over both runs' episodes
 #   runs_j2_sim_s_per_wall_s                  that runs.sh: simulated s of both runs / its wall time (with start-up)

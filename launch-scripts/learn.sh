@@ -22,7 +22,9 @@
 #                          (several runs on one domain; /clock stays global, so one
 #                          run per domain when they must not share it)
 #   --params-file FILE     a ROS 2 params YAML passed to every node: it overrides
-#                          this script's defaults, the options given here override it
+#                          this script's defaults, the options given here override it;
+#                          use_sim_time, run_dir, run_id and bags_dir are always this
+#                          script's (use --bags / --run-id)
 #   --no-record            do not write MCAP files
 #   --no-respawn           a node that dies ends the run instead of being restarted
 #   --release              use release binaries (target/release)
