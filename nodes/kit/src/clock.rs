@@ -13,36 +13,16 @@
 //! receive; `now()` is for logs and for stamping messages that are not
 //! answers.
 
-use std::sync::Arc;
 use std::sync::atomic::{AtomicU64, Ordering};
 
 use ros2_client::Subscription;
 use toddler_msgs::ros::{Clock, Time};
 
-/// The node's time, readable from any thread (the rosout logger stamps log
-/// records with it): the system time for a wall clock, else the newest
-/// `/clock` value received.
-#[derive(Clone, Debug, Default)]
-pub struct SharedTime(Option<Arc<AtomicU64>>);
-
-impl SharedTime {
-    pub fn get(&self) -> Time {
-        match &self.0 {
-            None => wall_now(),
-            Some(ns) => Time::from_nanos(ns.load(Ordering::Relaxed)),
-        }
-    }
-    fn set(&self, t: Time) {
-        if let Some(ns) = &self.0 {
-            ns.store(t.as_nanos(), Ordering::Relaxed);
-        }
-    }
-}
-
 /// A node's clock.
 pub struct NodeClock {
     sim: Option<Subscription<Clock>>,
-    latest: SharedTime,
+    /// The newest `/clock` value received, ns (sim mode).
+    latest: AtomicU64,
 }
 
 impl NodeClock {
@@ -50,7 +30,7 @@ impl NodeClock {
     pub fn wall() -> Self {
         NodeClock {
             sim: None,
-            latest: SharedTime(None),
+            latest: AtomicU64::new(0),
         }
     }
 
@@ -58,7 +38,7 @@ impl NodeClock {
     pub fn sim(clock: Subscription<Clock>) -> Self {
         NodeClock {
             sim: Some(clock),
-            latest: SharedTime(Some(Arc::default())),
+            latest: AtomicU64::new(0),
         }
     }
 
@@ -73,21 +53,17 @@ impl NodeClock {
             None => wall_now(),
             Some(sub) => {
                 while let Ok(Some((msg, _))) = sub.take() {
-                    self.latest.set(msg.clock);
+                    self.latest.store(msg.clock.as_nanos(), Ordering::Relaxed);
                 }
-                self.latest.get()
+                Time::from_nanos(self.latest.load(Ordering::Relaxed))
             }
         }
     }
-
-    /// A handle that follows this clock (in sim mode it advances whenever
-    /// `now()` drains `/clock`).
-    pub fn shared(&self) -> SharedTime {
-        self.latest.clone()
-    }
 }
 
-fn wall_now() -> Time {
+/// The system time (what `/rosout` records are stamped with, as rcutils does
+/// whatever the node's clock).
+pub fn wall_now() -> Time {
     let d = std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)
         .unwrap_or_default();

@@ -21,12 +21,11 @@ use tracing_subscriber::layer::{Context, SubscriberExt};
 use tracing_subscriber::util::SubscriberInitExt;
 use tracing_subscriber::{EnvFilter, Layer};
 
-use crate::clock::SharedTime;
-
 struct Target {
     writer: Arc<Option<Publisher<Log>>>,
-    node_name: String,
-    time: SharedTime,
+    /// The logger name, as rclcpp forms it from the node's fully qualified
+    /// name: `/a/b/demo` logs as `a.b.demo`.
+    logger: String,
 }
 
 static ROSOUT: Mutex<Option<Target>> = Mutex::new(None);
@@ -69,11 +68,10 @@ pub fn init(level: Option<&str>) {
 }
 
 /// Starts forwarding to this node's `/rosout` writer.
-pub(crate) fn attach(writer: Arc<Option<Publisher<Log>>>, node_name: &str, time: SharedTime) {
+pub(crate) fn attach(writer: Arc<Option<Publisher<Log>>>, node_fqn: &str) {
     *ROSOUT.lock().unwrap_or_else(|e| e.into_inner()) = Some(Target {
         writer,
-        node_name: node_name.to_owned(),
-        time,
+        logger: node_fqn.trim_start_matches('/').replace('/', "."),
     });
 }
 
@@ -104,11 +102,12 @@ impl<S: Subscriber> Layer<S> for RosoutLayer {
         {
             let mut msg = MessageText(String::new());
             event.record(&mut msg);
-            let stamp = t.time.get();
+            // System time, as rcutils stamps every record, sim time or not.
+            let stamp = crate::clock::wall_now();
             let _ = w.publish(Log {
                 stamp: ros2_client::builtin_interfaces::Time::new(stamp.sec, stamp.nanosec),
                 level: level_byte(*meta.level()),
-                name: t.node_name.clone(),
+                name: t.logger.clone(),
                 msg: msg.0,
                 file: meta.file().unwrap_or_default().to_owned(),
                 function: target.to_owned(),

@@ -94,7 +94,6 @@ impl Kit {
         logging::attach(
             node.logging_handle().rosout_writer(),
             &names.fully_qualified_node_name(),
-            clock.shared(),
         );
         tracing::info!(
             "node {} up on ROS_DOMAIN_ID={} ({:?}), use_sim_time={}",

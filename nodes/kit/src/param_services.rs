@@ -67,7 +67,14 @@ impl ParamServices {
                 .decls()
                 .iter()
                 .map(|d| d.name.clone())
-                .filter(|name| req.prefixes.is_empty() || req.prefixes.iter().any(|p| name.starts_with(p.as_str())))
+                // rclcpp: a prefix names a parameter or a `prefix.`-namespace of them.
+                .filter(|name| {
+                    req.prefixes.is_empty()
+                        || req
+                            .prefixes
+                            .iter()
+                            .any(|p| name == p || name.strip_prefix(p.as_str()).is_some_and(|r| r.starts_with('.')))
+                })
                 .collect();
             let result = ListParametersResult {
                 names,
@@ -78,22 +85,34 @@ impl ParamServices {
                 .map_err(|e| dds(&e))?;
             n += 1;
         }
+        // As rclcpp: a request naming an undeclared parameter gets an empty
+        // answer (`ros2 param get` then says "Parameter not set").
+        let declared = |names: &[String]| names.iter().all(|n| params.decls().iter().any(|d| d.name == *n));
         while let Some((id, req)) = self.get.receive_request().map_err(|e| dds(&e))? {
-            let values = req.names.iter().map(|name| value(params, name)).collect();
+            let values = match declared(&req.names) {
+                true => req.names.iter().map(|name| value(params, name)).collect(),
+                false => vec![],
+            };
             self.get
                 .send_response(id, GetParametersResponse { values })
                 .map_err(|e| dds(&e))?;
             n += 1;
         }
         while let Some((id, req)) = self.types.receive_request().map_err(|e| dds(&e))? {
-            let values = req.names.iter().map(|name| value(params, name).ptype).collect();
+            let values = match declared(&req.names) {
+                true => req.names.iter().map(|name| value(params, name).ptype).collect(),
+                false => vec![],
+            };
             self.types
                 .send_response(id, GetParameterTypesResponse { values })
                 .map_err(|e| dds(&e))?;
             n += 1;
         }
         while let Some((id, req)) = self.describe.receive_request().map_err(|e| dds(&e))? {
-            let values = req.names.iter().map(|name| describe(params, name)).collect();
+            let values = match declared(&req.names) {
+                true => req.names.iter().map(|name| describe(params, name)).collect(),
+                false => vec![],
+            };
             self.describe
                 .send_response(id, DescribeParametersResponse { values })
                 .map_err(|e| dds(&e))?;

@@ -28,11 +28,16 @@ fn call<Q: ros2_client::Message + Clone + 'static, P: ros2_client::Message + 'st
 ) -> P {
     let client = kit.client::<Q, P>(service, ty).unwrap();
     let until = Instant::now() + Duration::from_secs(20);
+    // Replies go to every client on the reply topic: only one to a request
+    // of this call is this call's.
+    let mut ids = Vec::new();
     while Instant::now() < until {
-        client.send_request(req.clone()).unwrap();
+        ids.push(client.send_request(req.clone()).unwrap());
         let again = Instant::now() + Duration::from_millis(300);
         while Instant::now() < again {
-            if let Some((_, resp)) = client.receive_response().unwrap() {
+            if let Some((id, resp)) = client.receive_response().unwrap()
+                && ids.contains(&id)
+            {
                 return resp;
             }
             std::thread::sleep(Duration::from_millis(5));
@@ -94,7 +99,7 @@ fn parameters_are_listed_read_and_described_but_not_set() {
         "/ptest/kit_demo/get_parameters",
         "rcl_interfaces/srv/GetParameters",
         GetParametersRequest {
-            names: vec!["seed".into(), "label".into(), "rate".into(), "nope".into()],
+            names: vec!["seed".into(), "label".into(), "rate".into()],
         },
     );
     assert_eq!(
@@ -109,10 +114,31 @@ fn parameters_are_listed_read_and_described_but_not_set() {
         (got.values[2].ptype, got.values[2].double_value),
         (ParameterType::DOUBLE, 0.5)
     );
+    let unknown: GetParametersResponse = call(
+        &mut kit,
+        "/ptest/kit_demo/get_parameters",
+        "rcl_interfaces/srv/GetParameters",
+        GetParametersRequest {
+            names: vec!["seed".into(), "nope".into()],
+        },
+    );
+    assert!(
+        unknown.values.is_empty(),
+        "an undeclared name: an empty answer, as rclcpp gives"
+    );
+    let few: ListParametersResponse = call(
+        &mut kit,
+        "/ptest/kit_demo/list_parameters",
+        "rcl_interfaces/srv/ListParameters",
+        ListParametersRequest {
+            prefixes: vec!["lin".into(), "seed".into()],
+            depth: 0,
+        },
+    );
     assert_eq!(
-        got.values[3].ptype,
-        ParameterType::NOT_SET,
-        "an undeclared name is NOT_SET, as in rcl"
+        few.result.names,
+        ["seed"],
+        "a prefix is a name or a dotted namespace, not any start"
     );
 
     let desc: DescribeParametersResponse = call(
