@@ -250,6 +250,52 @@ pub fn group_processes(pgid: i32) -> Vec<(i32, String)> {
     out
 }
 
+/// Runs `cmd` in a process group of its own to its end and returns its
+/// output; a run that takes longer than `limit` (a hung validator, say) has
+/// its whole group killed and fails the test with what it printed so far.
+pub fn output_within(cmd: &mut Command, limit: Duration) -> std::process::Output {
+    use std::io::Read;
+    use std::os::unix::process::CommandExt;
+    let mut child = cmd
+        .process_group(0)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap_or_else(|e| panic!("spawn {cmd:?}: {e}"));
+    let drain = |r: Option<Box<dyn Read + Send>>| {
+        std::thread::spawn(move || {
+            let mut buf = Vec::new();
+            if let Some(mut r) = r {
+                let _ = r.read_to_end(&mut buf);
+            }
+            buf
+        })
+    };
+    let out = drain(child.stdout.take().map(|s| Box::new(s) as Box<dyn Read + Send>));
+    let err = drain(child.stderr.take().map(|s| Box::new(s) as Box<dyn Read + Send>));
+    let start = Instant::now();
+    let status = loop {
+        if let Some(status) = child.try_wait().expect("try_wait") {
+            break status;
+        }
+        if start.elapsed() > limit {
+            // SAFETY: kill(2) with a negative pid signals the child's own group.
+            unsafe {
+                libc::kill(-(child.id() as i32), libc::SIGKILL);
+            }
+            let _ = child.wait();
+            let text = String::from_utf8_lossy(&out.join().unwrap_or_default()).into_owned();
+            panic!("{cmd:?} did not finish within {limit:?}; it printed:\n{text}");
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    std::process::Output {
+        status,
+        stdout: out.join().unwrap_or_default(),
+        stderr: err.join().unwrap_or_default(),
+    }
+}
+
 /// Polls `cond` every 5 ms until it holds (true) or `limit` passes (false).
 pub fn wait_for(limit: Duration, mut cond: impl FnMut() -> bool) -> bool {
     let since = Instant::now();
@@ -331,4 +377,38 @@ pub fn file_names(dir: &Path) -> Vec<String> {
         .collect();
     v.sort();
     v
+}
+
+#[cfg(test)]
+mod output_within_tests {
+    use super::*;
+
+    #[test]
+    fn a_finished_command_gives_its_output() {
+        let out = output_within(
+            Command::new("sh").args(["-c", "echo out; echo err >&2"]),
+            Duration::from_secs(30),
+        );
+        assert!(out.status.success());
+        assert_eq!((out.stdout, out.stderr), (b"out\n".to_vec(), b"err\n".to_vec()));
+    }
+
+    #[test]
+    fn an_overdue_command_fails_and_its_group_is_killed() {
+        let marker = format!("toddler-overdue-{}", std::process::id());
+        // The marked sleep is a grandchild that holds none of the pipes: only
+        // a kill of the whole group stops it.
+        let script = format!("(exec -a {marker} sleep 30 >/dev/null 2>&1) & wait");
+        let r = std::panic::catch_unwind(|| {
+            output_within(Command::new("bash").args(["-c", &script]), Duration::from_millis(300))
+        });
+        assert!(r.is_err(), "an overdue command must fail the test");
+        std::thread::sleep(Duration::from_millis(200));
+        let left = Command::new("pgrep").args(["-f", &marker]).output().unwrap();
+        assert!(
+            left.stdout.is_empty(),
+            "left running: {}",
+            String::from_utf8_lossy(&left.stdout)
+        );
+    }
 }

@@ -22,8 +22,8 @@ use serde_json::Value;
 use toddler_msgs::cdr::from_cdr;
 use toddler_msgs::{EpisodeEvent, PolicyUpdate};
 use toddler_tests::{
-    Launch, alive, exact_arrays, file_names, process_age_secs, read_checkpoint, read_summary, require_binaries, root,
-    serial, wait_for,
+    Launch, alive, exact_arrays, file_names, output_within, process_age_secs, read_checkpoint, read_summary,
+    require_binaries, root, serial, wait_for,
 };
 
 /// A run of a few short episodes takes a few seconds; this is only the
@@ -451,12 +451,14 @@ fn three_short_episodes_pass_all_bag_validators() {
         groups.entry(expect).or_default().push(bag.path.clone());
     }
     for (expect, bags) in &groups {
-        let out = Command::new("bash")
-            .arg(root().join("tests/bags/run.sh"))
-            .args(bags)
-            .args(["--expect", expect])
-            .output()
-            .expect("run tests/bags/run.sh");
+        // The first call also installs the validators' venv and npm packages.
+        let out = output_within(
+            Command::new("bash")
+                .arg(root().join("tests/bags/run.sh"))
+                .args(bags)
+                .args(["--expect", expect]),
+            Duration::from_secs(900),
+        );
         let text = format!(
             "{}{}",
             String::from_utf8_lossy(&out.stdout),
@@ -1143,12 +1145,13 @@ fn the_in_process_loop_learns_what_the_dds_run_learns() {
     let dds = read_summary(&run_ok(dir.path(), &args, "seed1"));
     let inprocess_dir = dir.path().join("inprocess");
     std::fs::create_dir(&inprocess_dir).unwrap();
-    let out = Command::new(bin.join("episodes_inprocess"))
-        .args(schedule)
-        .arg("--summary")
-        .arg(inprocess_dir.join("summary.jsonl"))
-        .output()
-        .expect("episodes_inprocess runs");
+    let out = output_within(
+        Command::new(bin.join("episodes_inprocess"))
+            .args(schedule)
+            .arg("--summary")
+            .arg(inprocess_dir.join("summary.jsonl")),
+        RUN_LIMIT,
+    );
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let inprocess = read_summary(&inprocess_dir);
     assert!(
