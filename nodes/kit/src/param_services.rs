@@ -16,7 +16,7 @@ use ros2_client::{Node, Server};
 
 use crate::KitError;
 use crate::names::NameResolver;
-use crate::params::{ParamValue, Params, Range};
+use crate::params::{ParamDecl, ParamValue, Params, Range};
 use crate::qos;
 use crate::service::SERVICE_MAPPING;
 
@@ -85,34 +85,22 @@ impl ParamServices {
                 .map_err(|e| dds(&e))?;
             n += 1;
         }
-        // As rclcpp: a request naming an undeclared parameter gets an empty
-        // answer (`ros2 param get` then says "Parameter not set").
-        let declared = |names: &[String]| names.iter().all(|n| params.decls().iter().any(|d| d.name == *n));
         while let Some((id, req)) = self.get.receive_request().map_err(|e| dds(&e))? {
-            let values = match declared(&req.names) {
-                true => req.names.iter().map(|name| value(params, name)).collect(),
-                false => vec![],
-            };
+            let values = each_declared(params, &req.names, |d| value(params, d));
             self.get
                 .send_response(id, GetParametersResponse { values })
                 .map_err(|e| dds(&e))?;
             n += 1;
         }
         while let Some((id, req)) = self.types.receive_request().map_err(|e| dds(&e))? {
-            let values = match declared(&req.names) {
-                true => req.names.iter().map(|name| value(params, name).ptype).collect(),
-                false => vec![],
-            };
+            let values = each_declared(params, &req.names, |d| value(params, d).ptype);
             self.types
                 .send_response(id, GetParameterTypesResponse { values })
                 .map_err(|e| dds(&e))?;
             n += 1;
         }
         while let Some((id, req)) = self.describe.receive_request().map_err(|e| dds(&e))? {
-            let values = match declared(&req.names) {
-                true => req.names.iter().map(|name| describe(params, name)).collect(),
-                false => vec![],
-            };
+            let values = each_declared(params, &req.names, |d| describe(params, d));
             self.describe
                 .send_response(id, DescribeParametersResponse { values })
                 .map_err(|e| dds(&e))?;
@@ -154,13 +142,21 @@ fn empty() -> raw::ParameterValue {
     }
 }
 
-/// The wire value of `name` (type NOT_SET for an undeclared name, as rcl does).
-pub fn value(params: &Params, name: &str) -> raw::ParameterValue {
+/// `f` of every named declaration, in the request's order; nothing at all
+/// when a name is not declared, as rclcpp answers (`ros2 param get` then
+/// says "Parameter not set").
+fn each_declared<T>(params: &Params, names: &[String], f: impl Fn(&ParamDecl) -> T) -> Vec<T> {
+    let decls: Option<Vec<&ParamDecl>> = names
+        .iter()
+        .map(|n| params.decls().iter().find(|d| d.name == *n))
+        .collect();
+    decls.map_or_else(Vec::new, |ds| ds.into_iter().map(f).collect())
+}
+
+/// The wire value of a declared parameter.
+fn value(params: &Params, decl: &ParamDecl) -> raw::ParameterValue {
     let mut v = empty();
-    if !params.decls().iter().any(|d| d.name == name) {
-        return v;
-    }
-    match params.get(name).clone() {
+    match params.get(&decl.name).clone() {
         ParamValue::Bool(b) => (v.ptype, v.boolean_value) = (raw::ParameterType::BOOL, b),
         ParamValue::Integer(i) => (v.ptype, v.int_value) = (raw::ParameterType::INTEGER, i),
         ParamValue::Double(d) => (v.ptype, v.double_value) = (raw::ParameterType::DOUBLE, d),
@@ -172,16 +168,15 @@ pub fn value(params: &Params, name: &str) -> raw::ParameterValue {
     v
 }
 
-fn describe(params: &Params, name: &str) -> raw::ParameterDescriptor {
-    let decl = params.decls().iter().find(|d| d.name == name);
+fn describe(params: &Params, decl: &ParamDecl) -> raw::ParameterDescriptor {
     raw::ParameterDescriptor {
-        name: name.to_string(),
-        r#type: value(params, name).ptype,
-        description: decl.map(|d| d.description.clone()).unwrap_or_default(),
+        name: decl.name.clone(),
+        r#type: value(params, decl).ptype,
+        description: decl.description.clone(),
         additional_constraints: String::new(),
         read_only: true,
         dynamic_typing: false,
-        floating_point_range: match decl.and_then(|d| d.range) {
+        floating_point_range: match decl.range {
             Some(Range::Double { min, max }) => vec![raw::FloatingPointRange {
                 from_value: min,
                 to_value: max,
@@ -189,7 +184,7 @@ fn describe(params: &Params, name: &str) -> raw::ParameterDescriptor {
             }],
             _ => vec![],
         },
-        integer_range: match decl.and_then(|d| d.range) {
+        integer_range: match decl.range {
             Some(Range::Integer { min, max }) => vec![raw::IntegerRange {
                 from_value: min,
                 to_value: max,

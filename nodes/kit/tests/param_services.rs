@@ -5,16 +5,13 @@ mod common;
 
 use std::time::{Duration, Instant};
 
-use common::{Proc, domain};
+use common::{Proc, client_kit, domain};
 use ros2_client::parameters::raw::{Parameter, ParameterType, ParameterValue};
 use ros2_client::rcl_interfaces::{
     DescribeParametersRequest, DescribeParametersResponse, GetParametersRequest, GetParametersResponse,
     ListParametersRequest, ListParametersResponse, SetParametersRequest, SetParametersResponse,
 };
 use toddler_kit::Kit;
-use toddler_kit::args::RosArgs;
-use toddler_kit::context::{ContextConfig, DiscoveryRange};
-use toddler_kit::shutdown::Shutdown;
 
 const DEMO: &str = env!("CARGO_BIN_EXE_kit_demo");
 
@@ -64,18 +61,7 @@ fn parameters_are_listed_read_and_described_but_not_set() {
         ],
         &d,
     );
-    let cfg = ContextConfig {
-        domain_id: d.parse().unwrap(),
-        range: DiscoveryRange::Localhost,
-    };
-    let mut kit = Kit::new(
-        "param_client",
-        vec![],
-        RosArgs::parse(Vec::<String>::new()).unwrap(),
-        cfg,
-        Shutdown::manual(),
-    )
-    .unwrap();
+    let mut kit = client_kit("param_client", &d);
 
     let list: ListParametersResponse = call(
         &mut kit,

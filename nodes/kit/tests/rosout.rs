@@ -6,12 +6,8 @@ mod common;
 
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
-use common::{Proc, domain};
+use common::{Proc, client_kit, domain};
 use ros2_client::Log;
-use toddler_kit::Kit;
-use toddler_kit::args::RosArgs;
-use toddler_kit::context::{ContextConfig, DiscoveryRange};
-use toddler_kit::shutdown::Shutdown;
 
 const DEMO: &str = env!("CARGO_BIN_EXE_kit_demo");
 
@@ -32,18 +28,7 @@ fn rosout_records_carry_system_time_and_the_logger_name_on_sim_time() {
         ],
         &d,
     );
-    let cfg = ContextConfig {
-        domain_id: d.parse().unwrap(),
-        range: DiscoveryRange::Localhost,
-    };
-    let mut kit = Kit::new(
-        "rosout_reader",
-        vec![],
-        RosArgs::parse(Vec::<String>::new()).unwrap(),
-        cfg,
-        Shutdown::manual(),
-    )
-    .unwrap();
+    let mut kit = client_kit("rosout_reader", &d);
     let topic = kit.context().get_rosout_topic();
     // Transient local, as the rosout writer: the node's start-up line is in
     // its history.

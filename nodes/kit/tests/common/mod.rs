@@ -12,6 +12,23 @@ pub fn domain(test_index: u32) -> String {
     (10 + (std::process::id().wrapping_mul(13).wrapping_add(test_index * 37)) % 220).to_string()
 }
 
+/// A node of the test's own (no parameters, loopback only) on `domain`, to
+/// talk to the node under test.
+pub fn client_kit(name: &str, domain: &str) -> toddler_kit::Kit {
+    let cfg = toddler_kit::context::ContextConfig {
+        domain_id: domain.parse().expect("domain id"),
+        range: toddler_kit::context::DiscoveryRange::Localhost,
+    };
+    toddler_kit::Kit::new(
+        name,
+        vec![],
+        toddler_kit::args::RosArgs::parse(Vec::<String>::new()).expect("no arguments"),
+        cfg,
+        toddler_kit::shutdown::Shutdown::manual(),
+    )
+    .expect("test node")
+}
+
 /// A child process killed on drop.
 pub struct Proc(pub Option<Child>);
 
