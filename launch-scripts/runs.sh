@@ -39,7 +39,10 @@ done
 unique() { [ "$(tr ',' '\n' <<< "$1" | sort | uniq -d)" = "" ]; }
 IFS=',' read -ra SEED_LIST <<< "$SEEDS"
 SEEDS_N=()
-for n in "${SEED_LIST[@]}"; do SEEDS_N+=($((10#$n))); done
+for n in "${SEED_LIST[@]}"; do
+  check="$(bash "$ROOT/launch-scripts/learn.sh" --check-only --seed "$n" 2>&1)" || die "--seeds: ${check#learn.sh: }"
+  SEEDS_N+=($((10#$n)))
+done
 SEED_LIST=("${SEEDS_N[@]}")
 unique "$(IFS=,; echo "${SEED_LIST[*]}")" || die "--seeds lists a seed twice: $SEEDS"
 RUNS=()

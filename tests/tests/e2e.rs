@@ -1245,6 +1245,7 @@ fn invalid_launch_arguments_are_refused_before_anything_starts() {
         &["--seeds", "1,2,1"][..],
         &["--slope-runs", "0.02,0.02"],
         &["--slope-runs", "0.02,0.9"],
+        &["--seeds", "1,99999999999999999999"],
     ]
     .iter()
     .enumerate()

@@ -152,7 +152,8 @@ impl Run {
         }
         if !self.rows.is_empty() {
             tracing::info!("resuming run {} after {} episodes", self.cfg.run_id, self.rows.len());
-        } else if self.cfg.schedule.next_slope(&pos).is_some() {
+        } else if self.cfg.record && self.cfg.schedule.next_slope(&pos).is_some() {
+            // θ at start goes into the first bag's metadata only.
             let req = GetParametersRequest {
                 names: vec!["theta_init".into()],
             };
