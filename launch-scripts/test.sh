@@ -4,7 +4,7 @@
 # learner, DDS soak and end-to-end runs of the real binaries through the
 # launch scripts), the Cyclone DDS interop harness, and the MCAP validators
 # (PyPI mcap + mcap-ros2-support, rosbags, npm @mcap/core + @foxglove/rosmsg2-serialization),
-# plus the humble build and the rustfmt check.
+# plus the humble build, the clippy lints and the rustfmt check.
 # Ends with one line "all: N passed, M failed"; exits non-zero on any failure.
 set -uo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -31,26 +31,29 @@ rc=${PIPESTATUS[0]}
 grep '^test result:' "$LOG/cargo.log" > "$LOG/cargo.sum"
 tally "cargo test" "$LOG/cargo.sum" "$rc"
 
-# Humble must stay buildable (24-byte Gids in ros_discovery_info).
-echo "== cargo check --no-default-features --features humble (the four nodes)"
-cargo check --quiet --no-default-features --features humble \
-  -p toddler_nao_sim -p toddler_learner -p toddler_stability -p toddler_supervisor 2>&1 | tee "$LOG/humble.log"
-rc=${PIPESTATUS[0]}
-if [ "$rc" -eq 0 ]; then echo "1 passed, 0 failed" > "$LOG/humble.sum"; else echo "0 passed, 1 failed" > "$LOG/humble.sum"; fi
-tally "humble build" "$LOG/humble.sum" "$rc"
+# A one-test gate: runs a cargo command, shows the head of its output and
+# counts it as one test. A toolchain component missing from rustup's profile
+# (clippy, rustfmt) is reported as not run rather than failed.
+gate() { # name component cmd...
+  local name=$1 component=$2; shift 2
+  echo "== $name: $*"
+  if [ -n "$component" ] && ! cargo "$component" --version >/dev/null 2>&1; then
+    echo "== $name: cargo $component is not installed with this toolchain, check not run"
+    return
+  fi
+  "$@" > "$LOG/gate.log" 2>&1
+  local rc=$?
+  head -n 60 "$LOG/gate.log"
+  if [ "$rc" -eq 0 ]; then echo "1 passed, 0 failed" > "$LOG/gate.sum"; else echo "0 passed, 1 failed" > "$LOG/gate.sum"; fi
+  tally "$name" "$LOG/gate.sum" "$rc"
+}
 
-# Formatting (rustfmt.toml). The toolchain's rustfmt component is part of
-# rustup's default profile; where it is missing the check is reported, not run.
-echo "== cargo fmt --all -- --check"
-if cargo fmt --version >/dev/null 2>&1; then
-  cargo fmt --all -- --check > "$LOG/fmt.log" 2>&1
-  rc=$?
-  head -n 40 "$LOG/fmt.log"
-  if [ "$rc" -eq 0 ]; then echo "1 passed, 0 failed" > "$LOG/fmt.sum"; else echo "0 passed, 1 failed" > "$LOG/fmt.sum"; fi
-  tally "rustfmt" "$LOG/fmt.sum" "$rc"
-else
-  echo "== rustfmt: not installed with this toolchain, check not run"
-fi
+# Humble must stay buildable (24-byte Gids in ros_discovery_info).
+gate "humble build" "" cargo check --quiet --no-default-features --features humble \
+  -p toddler_nao_sim -p toddler_learner -p toddler_stability -p toddler_supervisor
+# Lints on every crate and target; reuses the humble check's dependency metadata.
+gate clippy clippy cargo clippy --quiet --workspace --all-targets -- -D warnings
+gate rustfmt fmt cargo fmt --all -- --check
 
 for suite in tests/interop/run.sh tests/bags/selftest.sh; do
   [ -f "$suite" ] || continue

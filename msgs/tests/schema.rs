@@ -68,8 +68,10 @@ fn cdr_matches_the_hand_checked_bytes() {
 
 #[test]
 fn fixed_arrays_round_trip_without_length_prefix() {
-    let mut m = CpgState::default();
-    m.z = [1.0, 2.0, 3.0, 4.0];
+    let mut m = CpgState {
+        z: [1.0, 2.0, 3.0, 4.0],
+        ..Default::default()
+    };
     m.offsets[9] = -0.25;
     let bytes = cdr::to_cdr(&m);
     assert_eq!(cdr::from_cdr::<CpgState>(&bytes).unwrap(), m);

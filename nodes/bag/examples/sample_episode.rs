@@ -43,7 +43,7 @@ const RUN_ID: &str = "sample-run";
 const EPISODE: u32 = 7;
 /// Larger than 2^53 on purpose: u64 must survive every decoder exactly.
 const SEED: u64 = 12_345_678_901_234_567_890;
-const SLOPE: f64 = 0.0523598775598298873;
+const SLOPE: f64 = 0.05235987755982989;
 
 struct UrdfJoint {
     name: String,

@@ -19,43 +19,41 @@ use ros2_client::Subscription;
 use toddler_msgs::ros::{Clock, Time};
 
 /// A node's clock.
-pub struct NodeClock {
-    sim: Option<Subscription<Clock>>,
-    /// The newest `/clock` value received, ns (sim mode).
-    latest: AtomicU64,
+pub enum NodeClock {
+    /// System time.
+    Wall,
+    /// Sim time: the `/clock` subscription and the newest value it gave, ns.
+    /// The value is atomic because `now()` takes `&self` from any thread;
+    /// the subscription is boxed so that `Wall` stays small.
+    Sim {
+        clock: Box<Subscription<Clock>>,
+        latest: AtomicU64,
+    },
 }
 
 impl NodeClock {
-    /// System time.
-    pub fn wall() -> Self {
-        NodeClock {
-            sim: None,
-            latest: AtomicU64::new(0),
-        }
-    }
-
     /// Sim time from a `/clock` subscription.
     pub fn sim(clock: Subscription<Clock>) -> Self {
-        NodeClock {
-            sim: Some(clock),
+        NodeClock::Sim {
+            clock: Box::new(clock),
             latest: AtomicU64::new(0),
         }
     }
 
     pub fn is_sim(&self) -> bool {
-        self.sim.is_some()
+        matches!(self, NodeClock::Sim { .. })
     }
 
     /// The current time. In sim mode: the newest `/clock` value received
     /// (never goes backwards within one episode's clock stream).
     pub fn now(&self) -> Time {
-        match &self.sim {
-            None => wall_now(),
-            Some(sub) => {
-                while let Ok(Some((msg, _))) = sub.take() {
-                    self.latest.store(msg.clock.as_nanos(), Ordering::Relaxed);
+        match self {
+            NodeClock::Wall => wall_now(),
+            NodeClock::Sim { clock, latest } => {
+                while let Ok(Some((msg, _))) = clock.take() {
+                    latest.store(msg.clock.as_nanos(), Ordering::Relaxed);
                 }
-                Time::from_nanos(self.latest.load(Ordering::Relaxed))
+                Time::from_nanos(latest.load(Ordering::Relaxed))
             }
         }
     }

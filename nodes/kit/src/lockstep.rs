@@ -286,9 +286,25 @@ mod tests {
         let t0 = Instant::now();
         let mut sent = Vec::new();
         let mut r = Requester::<u64, &str>::new(1, T);
-        r.send(1, "req1", t0, |q| Ok::<_, ()>(sent.push(*q))).unwrap();
-        assert!(!r.poll(t0 + T / 2, |q| Ok::<_, ()>(sent.push(*q))).unwrap());
-        assert!(r.poll(t0 + T, |q| Ok::<_, ()>(sent.push(*q))).unwrap());
+        r.send(1, "req1", t0, |q| {
+            sent.push(*q);
+            Ok::<_, ()>(())
+        })
+        .unwrap();
+        assert!(
+            !r.poll(t0 + T / 2, |q| {
+                sent.push(*q);
+                Ok::<_, ()>(())
+            })
+            .unwrap()
+        );
+        assert!(
+            r.poll(t0 + T, |q| {
+                sent.push(*q);
+                Ok::<_, ()>(())
+            })
+            .unwrap()
+        );
         assert_eq!(r.deadline(), Some(t0 + 2 * T));
         assert_eq!(sent, vec!["req1", "req1"]);
         assert_eq!(r.on_answer(0, 1), Verdict::Completed);
@@ -383,28 +399,34 @@ mod tests {
         }
         for step in 1..=2000u64 {
             let r = rand();
-            req.send(step, step, now, |q| Ok::<_, ()>(wire(*q, r, &mut to_resp)))
-                .unwrap();
+            req.send(step, step, now, |q| {
+                wire(*q, r, &mut to_resp);
+                Ok::<_, ()>(())
+            })
+            .unwrap();
             while req.waiting_for().is_some() {
                 now += Duration::from_millis(3);
-                if let Some(q) = to_resp.pop_front() {
-                    if let Some(a) = resp
+                if let Some(q) = to_resp.pop_front()
+                    && let Some(a) = resp
                         .handle(q, || {
                             computed.push(q);
                             q * 2
                         })
                         .answer()
-                    {
-                        wire(*a, rand(), &mut to_req);
-                    }
+                {
+                    wire(*a, rand(), &mut to_req);
                 }
-                if let Some(a) = to_req.pop_front() {
-                    if req.on_answer(0, a / 2) == Verdict::Completed {
-                        completed.push(a / 2);
-                    }
+                if let Some(a) = to_req.pop_front()
+                    && req.on_answer(0, a / 2) == Verdict::Completed
+                {
+                    completed.push(a / 2);
                 }
                 let r = rand();
-                req.poll(now, |q| Ok::<_, ()>(wire(*q, r, &mut to_resp))).unwrap();
+                req.poll(now, |q| {
+                    wire(*q, r, &mut to_resp);
+                    Ok::<_, ()>(())
+                })
+                .unwrap();
             }
         }
         let expect: Vec<u64> = (1..=2000).collect();

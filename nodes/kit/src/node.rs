@@ -89,7 +89,7 @@ impl Kit {
             let sub = node.create_subscription(&topic, Some(qos::clock_subscription()));
             NodeClock::sim(sub.map_err(dds_err("/clock"))?)
         } else {
-            NodeClock::wall()
+            NodeClock::Wall
         };
         logging::attach(
             node.logging_handle().rosout_writer(),

@@ -95,7 +95,7 @@ impl Payload for Header {
     }
     fn answer(&self) -> Self {
         Header {
-            stamp: self.stamp.clone(),
+            stamp: self.stamp,
             frame_id: "ack".into(),
         }
     }
