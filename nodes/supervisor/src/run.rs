@@ -303,8 +303,13 @@ impl Run {
 
         // The learner's decision and the indicator's summary for this episode.
         let wait_from = Instant::now();
-        while seen.policy.is_none() || seen.summary.is_none() {
+        loop {
+            // Checked right after draining: a wait after both are in would
+            // cost every episode that wait.
             self.drain_for(episode, &mut seen)?;
+            if seen.policy.is_some() && seen.summary.is_some() {
+                break;
+            }
             if self.kit.shutdown().requested() {
                 return Ok(self.interrupted(episode));
             }
