@@ -25,6 +25,11 @@
 #                                             (DDS run as launched: recording; in-process: none)
 #   dds_cost_per_step_us_norecord             DDS --no-record vs in-process: the transport alone
 #   dds_cost_per_step_us_both_record          DDS vs in-process --record: recorder's DDS side
+#   episode_step_us_p50_dds / _p99_dds        a control step's wall time as nao_sim lives it (physics,
+#                                             publishing, the wait for both answers), all steps of the run
+#   episode_step_us_p50_dds_norecord          the same with --no-record
+#   episode_step_us_p50_inprocess / _p99_...  the same Stepper in process (episodes_inprocess)
+#   dds_cost_per_step_us_p50                  episode_step_us_p50_dds − episode_step_us_p50_inprocess
 #   bag_bytes_per_episode                     mean size of the DDS run's MCAP files
 #   recording_overhead_pct                    (median wall DDS / median wall DDS --no-record − 1) · 100
 #   inprocess_dds_identical_episodes          episodes whose episode, AR, GAR, accepted, θ, distance, steps
@@ -105,12 +110,13 @@ if want episodes; then
   run_dds dds_norecord $((BASE + 2)) --no-record
   log "in-process runs: $EPISODES × $SECS s, seed 1 (with and without recording)"
   "$BIN/episodes_inprocess" --episodes "$EPISODES" --episode-secs "$SECS" --seed 1 \
-    --summary "$WORK/inproc.jsonl" >&2 || die "in-process run failed"
+    --summary "$WORK/inproc.jsonl" > "$WORK/inproc.out" || die "in-process run failed"
+  cat "$WORK/inproc.out" >&2
   mkdir -p "$WORK/inproc_bags"
   "$BIN/episodes_inprocess" --episodes "$EPISODES" --episode-secs "$SECS" --seed 1 \
     --summary "$WORK/inproc_record.jsonl" --record "$WORK/inproc_bags" >&2 || die "in-process run (record) failed"
   python3 - "$WORK" <<'EOF'
-import json, os, statistics, sys
+import json, os, re, statistics, sys
 w = sys.argv[1]
 rows = lambda f: [json.loads(l) for l in open(os.path.join(w, f)) if l.strip()]
 dds, dnr = rows("dds/summary.jsonl"), rows("dds_norecord/summary.jsonl")
@@ -136,6 +142,19 @@ bags = [os.path.getsize(os.path.join(w, "dds", r["bag"])) for r in dds if r["bag
 out.append(("bag_bytes_per_episode", statistics.mean(bags) if bags else 0, "bytes"))
 out.append(("recording_overhead_pct", (wall(dds) / wall(dnr) - 1) * 100, "%"))
 out.append(("recording_overhead_pct_inprocess", (wall(inr) / wall(inp) - 1) * 100, "%"))
+def step_wall(f):
+    """(p50, p99) of nao_sim's "step wall time" line (the Stepper's, in process)."""
+    m = re.findall(r"step wall time p50 (\d+) us, p99 (\d+) us", open(os.path.join(w, f)).read())
+    if not m:
+        sys.exit(f"no 'step wall time' line in {f}")
+    return tuple(map(float, m[-1]))
+sd, sn, si = step_wall("dds.log"), step_wall("dds_norecord.log"), step_wall("inproc.out")
+out.append(("episode_step_us_p50_dds", sd[0], "us"))
+out.append(("episode_step_us_p99_dds", sd[1], "us"))
+out.append(("episode_step_us_p50_dds_norecord", sn[0], "us"))
+out.append(("episode_step_us_p50_inprocess", si[0], "us"))
+out.append(("episode_step_us_p99_inprocess", si[1], "us"))
+out.append(("dds_cost_per_step_us_p50", sd[0] - si[0], "us"))
 key = lambda r: (r["episode"], r["steps"], r["ar"], r["gar"] if r["gar"] == r["gar"] else None, r["accepted"], r["theta"], r["distance"], r["fell"])
 same = sum(key(a) == key(b) == key(c) for a, b, c in zip(dds, dnr, inp))
 out.append(("inprocess_dds_identical_episodes", same, f"of_{len(dds)}"))

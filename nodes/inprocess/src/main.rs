@@ -418,4 +418,5 @@ fn main() {
         us(total.record)
     )
     .unwrap_or_else(stdout_closed);
+    writeln!(out, "{}", stepper.step_wall()).unwrap_or_else(stdout_closed);
 }

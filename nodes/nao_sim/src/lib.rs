@@ -5,4 +5,4 @@
 pub mod convert;
 pub mod stepper;
 
-pub use stepper::{StepMessages, Stepper};
+pub use stepper::{StepMessages, StepWall, Stepper};

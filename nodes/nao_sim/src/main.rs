@@ -233,9 +233,10 @@ fn main() -> ExitCode {
             waiter.wait(wait)?;
         }
         tracing::info!(
-            "stopping: {} re-sends, {} late answers ignored",
+            "stopping: {} re-sends, {} late answers ignored; {}",
             stepper.resends(),
-            stepper.stale_answers()
+            stepper.stale_answers(),
+            stepper.step_wall()
         );
         Ok(())
     })

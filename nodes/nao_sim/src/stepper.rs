@@ -6,6 +6,7 @@
 
 use std::time::{Duration, Instant};
 
+use hdrhistogram::Histogram;
 use toddler_kit::lockstep::{Requester, Verdict};
 use toddler_msgs::ros::{Clock, Header, Imu, JointState, StringMsg, TFMessage, Time};
 use toddler_msgs::{FootPressure, GroundTruth, ResetRequest, ResetResponse, SimStatus, StepReward};
@@ -38,6 +39,29 @@ struct Episode {
     start_ns: u64,
 }
 
+/// The wall time of the control steps so far, as the simulator lives them
+/// (µs): a step runs from its start (the episode's first sample about to be
+/// sent, or the previous step's answers complete) to its own answers
+/// complete. It holds the physics, sending the sample, and the wait for both
+/// answers: the round trips over DDS, the node logic alone in process.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StepWall {
+    pub steps: u64,
+    pub p50_us: u64,
+    pub p99_us: u64,
+    pub max_us: u64,
+}
+
+impl std::fmt::Display for StepWall {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "step wall time p50 {} us, p99 {} us, max {} us over {} steps",
+            self.p50_us, self.p99_us, self.max_us, self.steps
+        )
+    }
+}
+
 /// What [`Stepper::on_command`] / [`Stepper::on_reward`] led to.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Progress {
@@ -66,6 +90,9 @@ pub struct Stepper {
     settle_periods: u32,
     status_every: u32,
     logged: [bool; 3],
+    /// When the current step started (see [`StepWall`]).
+    step_from: Option<Instant>,
+    step_wall: Histogram<u64>,
 }
 
 impl Stepper {
@@ -93,6 +120,9 @@ impl Stepper {
             settle_periods,
             status_every: status_every.max(1),
             logged: [false; 3],
+            step_from: None,
+            // 1 µs to an hour, 3 significant digits.
+            step_wall: Histogram::new_with_bounds(1, 3_600_000_000, 3).map_err(|e| e.to_string())?,
         })
     }
 
@@ -169,6 +199,7 @@ impl Stepper {
     /// Sends the first sample of the episode set up by [`reset`](Self::reset).
     pub fn start<E>(&mut self, now: Instant, send: impl FnMut(&StepMessages) -> Result<(), E>) -> Result<(), E> {
         let msgs = self.messages();
+        self.step_from = Some(now);
         self.requester.send(msgs.clock.clock, msgs, now, send)
     }
 
@@ -238,6 +269,10 @@ impl Stepper {
         };
         let cmd = self.command.take().expect("checked");
         let reward = self.reward.take().expect("checked");
+        if let Some(from) = self.step_from.take() {
+            let us = now.saturating_duration_since(from).as_micros();
+            self.step_wall.saturating_record(u64::try_from(us).unwrap_or(u64::MAX));
+        }
         if let Err(why) = self.sim.command(&cmd.name, &cmd.position) {
             self.log_rejection(&why);
         }
@@ -253,6 +288,7 @@ impl Stepper {
             ..ep
         });
         let msgs = self.messages();
+        self.step_from = Some(now);
         self.requester.send(msgs.clock.clock, msgs, now, send)?;
         Ok(Progress::Stepped(status))
     }
@@ -290,6 +326,17 @@ impl Stepper {
     /// runs with the same seed must be identical.
     pub fn stale_answers(&self) -> u64 {
         self.rejected_stale
+    }
+
+    /// The wall time of every control step completed so far.
+    pub fn step_wall(&self) -> StepWall {
+        let h = &self.step_wall;
+        StepWall {
+            steps: h.len(),
+            p50_us: h.value_at_quantile(0.5),
+            p99_us: h.value_at_quantile(0.99),
+            max_us: h.max(),
+        }
     }
 
     /// Re-sends so far.

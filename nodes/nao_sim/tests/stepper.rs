@@ -196,3 +196,45 @@ fn a_fall_ends_the_episode_and_garbage_commands_are_counted_not_applied() {
     let last = sent.last().unwrap();
     assert!(last.ground_truth.tilt < 0.15);
 }
+
+#[test]
+fn step_wall_time_runs_from_a_steps_start_to_its_answers_complete() {
+    let mut st = stepper(Duration::from_millis(50));
+    let mut sent = Vec::new();
+    let t = Instant::now();
+    let at = |ms: u64| t + Duration::from_millis(ms);
+    assert_eq!(st.step_wall().steps, 0);
+    st.reset(&reset_req(0, 0, 3, 0));
+    st.start(at(0), sink(&mut sent)).unwrap();
+    // Step 0: the command after 3 ms, a re-send at 50 ms, the reward at 70 ms.
+    let s0 = sent[0].clock.clock;
+    st.on_command(cmd(s0, &[], &[]), at(3), sink(&mut sent)).unwrap();
+    assert!(st.poll(at(50), sink(&mut sent)).unwrap());
+    assert_eq!(st.step_wall().steps, 0, "a step counts once both answers are in");
+    st.on_reward(reward(s0, false), at(70), sink(&mut sent)).unwrap();
+    // Step 1 starts when step 0's answers were complete: 2 ms.
+    let s1 = sent.last().unwrap().clock.clock;
+    st.on_reward(reward(s1, false), at(71), sink(&mut sent)).unwrap();
+    st.on_command(cmd(s1, &[], &[]), at(72), sink(&mut sent)).unwrap();
+    // The last step (max_steps 3) counts too: 4 ms.
+    let s2 = sent.last().unwrap().clock.clock;
+    st.on_command(cmd(s2, &[], &[]), at(75), sink(&mut sent)).unwrap();
+    assert!(matches!(
+        st.on_reward(reward(s2, false), at(76), sink(&mut sent)).unwrap(),
+        Progress::Ended(_)
+    ));
+    // The pause before the next episode is not a step: its first one runs from start().
+    st.reset(&reset_req(1, 0, 3, 10));
+    st.start(at(1000), sink(&mut sent)).unwrap();
+    let s3 = sent.last().unwrap().clock.clock;
+    st.on_command(cmd(s3, &[], &[]), at(1001), sink(&mut sent)).unwrap();
+    st.on_reward(reward(s3, false), at(1001), sink(&mut sent)).unwrap();
+    let w = st.step_wall();
+    assert_eq!(w.steps, 4);
+    // 1, 2, 4 and 70 ms, to the histogram's 3 significant digits.
+    let near = |us: u64, ms: u64| us.abs_diff(ms * 1000) <= ms; // 0.1 %
+    assert!(near(w.max_us, 70), "max {w:?}");
+    assert!(near(w.p50_us, 2), "median {w:?}");
+    assert!(near(w.p99_us, 70), "p99 {w:?}");
+    assert!(w.to_string().starts_with("step wall time p50 "), "{w}");
+}
