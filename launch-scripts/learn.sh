@@ -28,6 +28,11 @@
 #   --no-record            do not write MCAP files
 #   --no-respawn           a node that dies ends the run instead of being restarted
 #   --release              use release binaries (target/release)
+#   --no-pin               leave the nodes' placement to the kernel (by default, with
+#                          two or more CPUs allowed, nao_sim, learner and
+#                          stability_indicator share the first CPU and the supervisor
+#                          gets the second: ~18 % faster on the 2-core machine the
+#                          figures come from, docs/results/benchmarks.md)
 # The run directory <bags>/<run-id>/ receives one MCAP file per episode,
 # summary.jsonl (one row per episode) and the learner's checkpoint; running
 # the same command again resumes the run where it stopped.
@@ -66,7 +71,7 @@ is_slopes() {
 }
 
 SEED=1 EPISODES=100 SECS=30 SLOPES=0 PER_SLOPE=0 THETA="" BAGS="bags" RUN_ID="" DOMAIN="${ROS_DOMAIN_ID:-0}"
-PARAMS_FILE="" RECORD=true RESPAWN=1 PROFILE=debug CHECK_ONLY=0 NAMESPACE=""
+PARAMS_FILE="" RECORD=true RESPAWN=1 PROFILE=debug CHECK_ONLY=0 NAMESPACE="" PIN=1
 declare -A SET   # the parameters given as options here (they override a --params-file)
 while (($#)); do
   opt="$1"; val="${2-}"
@@ -90,6 +95,7 @@ while (($#)); do
     --no-record) RECORD=false; SET[record]=1 ;;
     --no-respawn) RESPAWN=0 ;;
     --release) PROFILE=release ;;
+    --no-pin) PIN=0 ;;
     --check-only) CHECK_ONLY=1 ;;
     -h|--help) sed -n '2,/^[^#]/{/^#/s/^# \{0,1\}//p}' "$0"; exit 0 ;;
     *) die "unknown option '$opt' (see --help)" ;;
@@ -153,16 +159,31 @@ args_for() {
   esac
 }
 
+# Placement: the three lockstep nodes hand each step to one another, and on
+# a CPU of their own those hand-offs stay on it; the supervisor (the
+# recorder) works beside them on another.
+declare -A CPU_OF
+PLACEMENT=""
+if ((PIN)); then
+  source "$ROOT/launch-scripts/lib/cpus.sh"
+  allowed_cpus
+  if ((${#CPUS[@]} > 1)); then
+    CPU_OF=([nao_sim]="${CPUS[0]}" [learner]="${CPUS[0]}" [stability_indicator]="${CPUS[0]}" [supervisor]="${CPUS[1]}")
+    PLACEMENT=", nao_sim, learner and stability_indicator on CPU ${CPUS[0]}, supervisor on CPU ${CPUS[1]}"
+  fi
+fi
+
 declare -A PID STARTED RESPAWNS
 STOPPING=0
 start() {
-  local n="$1"
+  local n="$1" pin=()
   args_for "$n"
+  [ -n "${CPU_OF[$n]:-}" ] && pin=(taskset -c "${CPU_OF[$n]}")
   if [ "$n" = supervisor ] && [ -t 2 ]; then
     # Its progress bar needs the terminal: stderr unprefixed.
-    "$BIN/$n" "${ARGS[@]}" > >(sed -u "s/^/[$n] /") &
+    "${pin[@]}" "$BIN/$n" "${ARGS[@]}" > >(sed -u "s/^/[$n] /") &
   else
-    "$BIN/$n" "${ARGS[@]}" > >(sed -u "s/^/[$n] /") 2> >(sed -u "s/^/[$n] /" >&2) &
+    "${pin[@]}" "$BIN/$n" "${ARGS[@]}" > >(sed -u "s/^/[$n] /") 2> >(sed -u "s/^/[$n] /" >&2) &
   fi
   PID[$n]=$!
   STARTED[$n]=$SECONDS
@@ -190,7 +211,7 @@ stop_all() {
 on_signal() { echo "[launch] stopping (signal)"; stop_all; exit 130; }
 trap on_signal INT TERM
 
-echo "[launch] run $RUN_ID: seed $SEED, $EPISODES episodes of $SECS s, slopes $SLOPES${PARAMS_FILE:+ (where $PARAMS_FILE does not set them otherwise)}, ROS_DOMAIN_ID=$DOMAIN${NAMESPACE:+, namespace $NAMESPACE}, bags in $RUN_DIR"
+echo "[launch] run $RUN_ID: seed $SEED, $EPISODES episodes of $SECS s, slopes $SLOPES${PARAMS_FILE:+ (where $PARAMS_FILE does not set them otherwise)}, ROS_DOMAIN_ID=$DOMAIN${NAMESPACE:+, namespace $NAMESPACE}, bags in $RUN_DIR$PLACEMENT"
 for n in "${NODES[@]}"; do start "$n"; done
 
 while :; do

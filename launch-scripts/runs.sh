@@ -6,10 +6,10 @@
 #   launch-scripts/runs.sh -j 2 --seeds 1 --slope-runs 0.02,0.05,-0.05 --episodes 30
 #
 #   -j N             runs at a time (default 1; each run uses about one core)
-#   --no-pin         with -j 2 or more (and two or more CPUs), do not pin each run to a CPU of its own
-#                    (by default a run gets a free CPU while one is left; pinned
-#                    runs each go as fast as a lone run on all cores, see
-#                    docs/results/benchmarks.md)
+#   --no-pin         do not pin: with -j 2 or more (and two or more CPUs) a run gets
+#                    a free CPU while one is left (pinned runs each go as fast as a
+#                    lone run on all cores, see docs/results/benchmarks.md); with
+#                    -j 1 the run places its nodes as learn.sh does (see --no-pin there)
 #   --seeds LIST     comma-separated seeds (default 1)
 #   --slope-runs L   one run per slope and seed (run ids slope<s>_seed<n>)
 #   --domain-base N  first ROS_DOMAIN_ID (default 10); run i uses base + i
@@ -65,15 +65,16 @@ declare -A PIDS
 cleanup() { echo "[runs] stopping all runs"; for p in "${!PIDS[@]}"; do kill -TERM "$p" 2>/dev/null; done; wait; exit 130; }
 trap cleanup INT TERM
 
-# The CPUs this script may use, e.g. "0-3,6" -> 0 1 2 3 6.
+# The CPUs this script may use. With -j 2 or more, each run is pinned whole
+# to a free CPU (learn.sh's own placement is turned off: the runs would stack
+# their lockstep nodes on the same CPU); a lone run places its nodes itself.
+source "$ROOT/launch-scripts/lib/cpus.sh"
 CPUS=()
-if ((PIN && JOBS > 1)) && command -v taskset > /dev/null; then
-  IFS=',' read -ra ranges <<< "$(sed -n 's/^Cpus_allowed_list:[[:space:]]*//p' /proc/self/status)"
-  for r in "${ranges[@]}"; do
-    if [[ "$r" == *-* ]]; then CPUS+=($(seq "${r%-*}" "${r#*-}")); else CPUS+=("$r"); fi
-  done
+if ((PIN && JOBS > 1)); then
+  allowed_cpus
   ((${#CPUS[@]} > 1)) || CPUS=()   # one CPU: nothing to place
 fi
+((JOBS > 1 || !PIN)) && PASS+=(--no-pin)
 declare -A CPU_OF   # pid -> the CPU its run is pinned to
 free_cpu() {
   local c p

@@ -1440,6 +1440,75 @@ fn runs_sh_runs_seeds_in_parallel_on_their_own_domains_and_cpus() {
     assert_eq!(seed1, alone, "seed 1 under runs.sh differs from seed 1 alone");
 }
 
+/// (8b) Placement of a lone run: with two or more CPUs allowed, learn.sh puts
+/// nao_sim, learner and stability_indicator on the first and the supervisor
+/// on the second (ROS_DOMAIN_ID 223); with `--no-pin` every node keeps the
+/// CPUs learn.sh had (224). Both runs give the same summary.
+#[test]
+fn learn_sh_places_the_lockstep_nodes_on_one_cpu_and_the_supervisor_on_another() {
+    let _serial = serial();
+    require_binaries();
+    let dir = tmp("placement");
+    let bags = dir.path().join("bags");
+    let allowed = toddler_tests::cpus_allowed(std::process::id() as i32).unwrap();
+    // The CPUs the test may use, "0-3,6" -> 0 1 2 3 6 (as learn.sh reads them).
+    let cpus: Vec<String> = allowed
+        .split(',')
+        .flat_map(|r| match r.split_once('-') {
+            Some((a, b)) => (a.parse::<u32>().unwrap()..=b.parse().unwrap())
+                .map(|c| c.to_string())
+                .collect(),
+            None => vec![r.to_string()],
+        })
+        .collect();
+    let placed = |extra: &[&str], domain: &str, run_id: &str| {
+        let mut all = vec![
+            "--bags",
+            bags.to_str().unwrap(),
+            "--episodes",
+            "2",
+            "--episode-secs",
+            "4",
+            "--domain",
+            domain,
+            "--run-id",
+            run_id,
+        ];
+        all.extend_from_slice(extra);
+        let mut run = Launch::start(&all, &dir.path().join(format!("{run_id}.log")));
+        // Each node's CPUs, as seen while it runs.
+        let mut seen: BTreeMap<String, String> = BTreeMap::new();
+        let t0 = Instant::now();
+        while run.try_wait().is_none() && t0.elapsed() < RUN_LIMIT {
+            for (name, pid) in run.node_pids() {
+                if let Some(c) = toddler_tests::cpus_allowed(pid) {
+                    seen.insert(name, c);
+                }
+            }
+            std::thread::sleep(Duration::from_millis(10));
+        }
+        let code = run.finish(Duration::from_secs(1));
+        assert_eq!(code, 0, "learn.sh {all:?} exited {code}\n{}", run.log_text());
+        assert_eq!(seen.len(), 4, "want all four nodes seen running: {seen:?}");
+        (seen, run.log_text(), without(read_summary(&bags.join(run_id)), &["wall_secs"]))
+    };
+
+    let (seen, log, pinned_rows) = placed(&[], "223", "pinned");
+    if cpus.len() > 1 {
+        for n in ["nao_sim", "learner", "stability_indicator"] {
+            assert_eq!(seen[n], cpus[0], "{n} on the first CPU: {seen:?}");
+        }
+        assert_eq!(seen["supervisor"], cpus[1], "supervisor on the second CPU: {seen:?}");
+        assert!(log.contains(&format!("supervisor on CPU {}", cpus[1])), "{log}");
+    } else {
+        assert!(seen.values().all(|c| *c == allowed), "one CPU: nothing to place: {seen:?}");
+    }
+    let (seen, log, free_rows) = placed(&["--no-pin"], "224", "free");
+    assert!(seen.values().all(|c| *c == allowed), "--no-pin: {seen:?} (allowed {allowed})");
+    assert!(!log.contains(" on CPU "), "{log}");
+    assert_eq!(pinned_rows, free_rows, "placement changed the run");
+}
+
 /// (9) SIGTERM to `runs.sh` alone, while two runs are each mid-episode
 /// (ROS_DOMAIN_ID 215, 216): runs.sh stops both learn.sh runs, every process
 /// is gone within 5 s, runs.sh exits 130, and both open bags are finished
