@@ -6,10 +6,11 @@
 #   launch-scripts/runs.sh -j 2 --seeds 1 --slope-runs 0.02,0.05,-0.05 --episodes 30
 #
 #   -j N             runs at a time (default 1; each run uses about one core)
-#   --no-pin         do not pin: with -j 2 or more (and two or more CPUs) a run gets
-#                    a free CPU while one is left (pinned runs each go as fast as a
-#                    lone run on all cores, see docs/results/benchmarks.md); with
-#                    -j 1 the run places its nodes as learn.sh does (see --no-pin there)
+#   --no-pin         leave placement to the kernel. By default, with -j 2 or more
+#                    (and two or more CPUs), each run is pinned whole to a free CPU
+#                    while one is left (pinned runs each go as fast as a lone run on
+#                    all cores, see docs/results/benchmarks.md); with -j 1 the run
+#                    places its nodes as learn.sh does
 #   --seeds LIST     comma-separated seeds (default 1)
 #   --slope-runs L   one run per slope and seed (run ids slope<s>_seed<n>)
 #   --domain-base N  first ROS_DOMAIN_ID (default 10); run i uses base + i
