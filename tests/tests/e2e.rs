@@ -1490,7 +1490,11 @@ fn learn_sh_places_the_lockstep_nodes_on_one_cpu_and_the_supervisor_on_another()
         let code = run.finish(Duration::from_secs(1));
         assert_eq!(code, 0, "learn.sh {all:?} exited {code}\n{}", run.log_text());
         assert_eq!(seen.len(), 4, "want all four nodes seen running: {seen:?}");
-        (seen, run.log_text(), without(read_summary(&bags.join(run_id)), &["wall_secs"]))
+        (
+            seen,
+            run.log_text(),
+            without(read_summary(&bags.join(run_id)), &["wall_secs"]),
+        )
     };
 
     let (seen, log, pinned_rows) = placed(&[], "223", "pinned");
@@ -1501,10 +1505,16 @@ fn learn_sh_places_the_lockstep_nodes_on_one_cpu_and_the_supervisor_on_another()
         assert_eq!(seen["supervisor"], cpus[1], "supervisor on the second CPU: {seen:?}");
         assert!(log.contains(&format!("supervisor on CPU {}", cpus[1])), "{log}");
     } else {
-        assert!(seen.values().all(|c| *c == allowed), "one CPU: nothing to place: {seen:?}");
+        assert!(
+            seen.values().all(|c| *c == allowed),
+            "one CPU: nothing to place: {seen:?}"
+        );
     }
     let (seen, log, free_rows) = placed(&["--no-pin"], "224", "free");
-    assert!(seen.values().all(|c| *c == allowed), "--no-pin: {seen:?} (allowed {allowed})");
+    assert!(
+        seen.values().all(|c| *c == allowed),
+        "--no-pin: {seen:?} (allowed {allowed})"
+    );
     assert!(!log.contains(" on CPU "), "{log}");
     assert_eq!(pinned_rows, free_rows, "placement changed the run");
 }
