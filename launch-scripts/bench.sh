@@ -110,8 +110,10 @@ if want episodes; then
   run_dds dds_norecord $((BASE + 2)) --no-record
   log "in-process runs: $EPISODES × $SECS s, seed 1 (with and without recording)"
   "$BIN/episodes_inprocess" --episodes "$EPISODES" --episode-secs "$SECS" --seed 1 \
-    --summary "$WORK/inproc.jsonl" > "$WORK/inproc.out" || die "in-process run failed"
+    --summary "$WORK/inproc.jsonl" > "$WORK/inproc.out"
+  rc=$?
   cat "$WORK/inproc.out" >&2
+  ((rc == 0)) || die "in-process run failed"
   mkdir -p "$WORK/inproc_bags"
   "$BIN/episodes_inprocess" --episodes "$EPISODES" --episode-secs "$SECS" --seed 1 \
     --summary "$WORK/inproc_record.jsonl" --record "$WORK/inproc_bags" >&2 || die "in-process run (record) failed"
@@ -143,18 +145,24 @@ out.append(("bag_bytes_per_episode", statistics.mean(bags) if bags else 0, "byte
 out.append(("recording_overhead_pct", (wall(dds) / wall(dnr) - 1) * 100, "%"))
 out.append(("recording_overhead_pct_inprocess", (wall(inr) / wall(inp) - 1) * 100, "%"))
 def step_wall(f):
-    """(p50, p99) of nao_sim's "step wall time" line (the Stepper's, in process)."""
+    """(p50, p99) of nao_sim's "step wall time" line (the Stepper's, in process);
+    None if the log has none (nao_sim's info log filtered out by RUST_LOG)."""
     m = re.findall(r"step wall time p50 (\d+) us, p99 (\d+) us", open(os.path.join(w, f)).read())
     if not m:
-        sys.exit(f"no 'step wall time' line in {f}")
+        print(f"[bench] no 'step wall time' line in {f}: its step figures are left out", file=sys.stderr)
+        return None
     return tuple(map(float, m[-1]))
 sd, sn, si = step_wall("dds.log"), step_wall("dds_norecord.log"), step_wall("inproc.out")
-out.append(("episode_step_us_p50_dds", sd[0], "us"))
-out.append(("episode_step_us_p99_dds", sd[1], "us"))
-out.append(("episode_step_us_p50_dds_norecord", sn[0], "us"))
-out.append(("episode_step_us_p50_inprocess", si[0], "us"))
-out.append(("episode_step_us_p99_inprocess", si[1], "us"))
-out.append(("dds_cost_per_step_us_p50", sd[0] - si[0], "us"))
+if sd:
+    out.append(("episode_step_us_p50_dds", sd[0], "us"))
+    out.append(("episode_step_us_p99_dds", sd[1], "us"))
+if sn:
+    out.append(("episode_step_us_p50_dds_norecord", sn[0], "us"))
+if si:
+    out.append(("episode_step_us_p50_inprocess", si[0], "us"))
+    out.append(("episode_step_us_p99_inprocess", si[1], "us"))
+if sd and si:
+    out.append(("dds_cost_per_step_us_p50", sd[0] - si[0], "us"))
 key = lambda r: (r["episode"], r["steps"], r["ar"], r["gar"] if r["gar"] == r["gar"] else None, r["accepted"], r["theta"], r["distance"], r["fell"])
 same = sum(key(a) == key(b) == key(c) for a, b, c in zip(dds, dnr, inp))
 out.append(("inprocess_dds_identical_episodes", same, f"of_{len(dds)}"))

@@ -6,11 +6,12 @@
 #   launch-scripts/runs.sh -j 2 --seeds 1 --slope-runs 0.02,0.05,-0.05 --episodes 30
 #
 #   -j N             runs at a time (default 1; each run uses about one core)
-#   --no-pin         leave placement to the kernel. By default, with -j 2 or more
-#                    (and two or more CPUs), each run is pinned whole to a free CPU
-#                    while one is left (pinned runs each go as fast as a lone run on
-#                    all cores, see docs/results/benchmarks.md); with -j 1 the run
-#                    places its nodes as learn.sh does
+#   --no-pin         leave placement to the kernel. By default, with two or more
+#                    runs at a time (and two or more CPUs), each run is pinned whole
+#                    to a free CPU while one is left (pinned runs each go about as
+#                    fast as a lone run left to the kernel, learn.sh --no-pin, see
+#                    docs/results/benchmarks.md); runs one at a time place their
+#                    nodes as learn.sh does
 #   --seeds LIST     comma-separated seeds (default 1)
 #   --slope-runs L   one run per slope and seed (run ids slope<s>_seed<n>)
 #   --domain-base N  first ROS_DOMAIN_ID (default 10); run i uses base + i
@@ -66,16 +67,18 @@ declare -A PIDS
 cleanup() { echo "[runs] stopping all runs"; for p in "${!PIDS[@]}"; do kill -TERM "$p" 2>/dev/null; done; wait; exit 130; }
 trap cleanup INT TERM
 
-# The CPUs this script may use. With -j 2 or more, each run is pinned whole
-# to a free CPU (learn.sh's own placement is turned off: the runs would stack
-# their lockstep nodes on the same CPU); a lone run places its nodes itself.
+# The CPUs this script may use. With two or more runs at a time, each run
+# is pinned whole to a free CPU (learn.sh's own placement is turned off: the
+# runs would stack their lockstep nodes on the same CPU); runs one at a time
+# place their nodes as learn.sh does.
 source "$ROOT/launch-scripts/lib/cpus.sh"
+PARALLEL=$((JOBS < ${#RUNS[@]} ? JOBS : ${#RUNS[@]}))
 CPUS=()
-if ((PIN && JOBS > 1)); then
+if ((PIN && PARALLEL > 1)); then
   allowed_cpus
   ((${#CPUS[@]} > 1)) || CPUS=()   # one CPU: nothing to place
 fi
-((JOBS > 1 || !PIN)) && PASS+=(--no-pin)
+((PARALLEL > 1 || !PIN)) && PASS+=(--no-pin)
 declare -A CPU_OF   # pid -> the CPU its run is pinned to
 free_cpu() {
   local c p

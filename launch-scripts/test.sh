@@ -51,7 +51,8 @@ gate() { # name component cmd...
 # Humble must stay buildable (24-byte Gids in ros_discovery_info).
 gate "humble build" "" cargo check --quiet --no-default-features --features humble \
   -p toddler_nao_sim -p toddler_learner -p toddler_stability -p toddler_supervisor
-# Lints on every crate and target; reuses the humble check's dependency metadata.
+# Lints on every crate and target, default features (the humble-only lines
+# are compiled by the check above, not linted).
 gate clippy clippy cargo clippy --quiet --workspace --all-targets -- -D warnings
 gate rustfmt fmt cargo fmt --all -- --check
 

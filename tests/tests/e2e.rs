@@ -1451,9 +1451,21 @@ fn learn_sh_places_the_lockstep_nodes_on_one_cpu_and_the_supervisor_on_another()
     let dir = tmp("placement");
     let bags = dir.path().join("bags");
     let allowed = toddler_tests::cpus_allowed(std::process::id() as i32).unwrap();
-    // The CPUs the test may use, "0-3,6" -> 0 1 2 3 6 (as learn.sh reads them).
-    let cpus: Vec<String> = allowed
+    // The CPUs learn.sh may place nodes on: the affinity `taskset -pc` reports
+    // (online CPUs only), "0-3,6" -> 0 1 2 3 6; none without taskset.
+    let affinity = Command::new("taskset")
+        .args(["-pc", &std::process::id().to_string()])
+        .output()
+        .ok()
+        .filter(|o| o.status.success())
+        .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string());
+    let list = affinity
+        .as_deref()
+        .and_then(|a| a.rsplit_once(": "))
+        .map_or("", |(_, l)| l);
+    let cpus: Vec<String> = list
         .split(',')
+        .filter(|r| !r.is_empty())
         .flat_map(|r| match r.split_once('-') {
             Some((a, b)) => (a.parse::<u32>().unwrap()..=b.parse().unwrap())
                 .map(|c| c.to_string())
