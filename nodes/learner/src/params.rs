@@ -266,16 +266,9 @@ fn choice<T: Copy>(p: &Params, name: &str, preset: Option<T>, options: &[(&str, 
 /// Builds the configuration from validated parameters; a bad combination is a
 /// one-line error naming the parameter.
 pub fn node_config(p: &Params) -> Result<NodeConfig, KitError> {
-    let mut c = match p.string("preset") {
-        "stepping" => LearnerConfig::default(),
-        "paper" => LearnerConfig::paper(),
-        other => {
-            return Err(param_err(
-                "preset",
-                format!("{other:?} is not a preset (allowed: stepping, paper)"),
-            ));
-        }
-    };
+    let stepping: fn() -> LearnerConfig = LearnerConfig::default;
+    let presets = [("stepping", stepping), ("paper", LearnerConfig::paper)];
+    let mut c = choice(p, "preset", None, &presets)?();
     let theta = p.double_array("theta_init");
     c.actor.initial_theta = theta.try_into().map_err(|_| {
         param_err(
@@ -291,22 +284,18 @@ pub fn node_config(p: &Params) -> Result<NodeConfig, KitError> {
 
     let l = &mut c.learning;
     let (epsilon, alpha, cap) = (p.double("step_epsilon"), p.double("step_alpha"), p.double("step_cap"));
-    let rule = match (p.string("step_rule"), &l.step) {
-        ("", StepRule::Normalised { .. }) | ("normalised", _) => "normalised",
-        ("", StepRule::Alpha { .. }) | ("alpha", _) => "alpha",
-        ("", StepRule::Capped { .. }) | ("capped", _) => "capped",
-        (other, _) => {
-            return Err(param_err(
-                "step_rule",
-                format!("{other:?} is not a step rule (allowed: '' for the preset's, normalised, alpha, capped)"),
-            ));
-        }
-    };
-    l.step = match rule {
-        "normalised" => StepRule::Normalised { epsilon },
-        "alpha" => StepRule::Alpha { alpha },
-        _ => StepRule::Capped { alpha, cap },
-    };
+    let rules = [
+        ("normalised", StepRule::Normalised { epsilon }),
+        ("alpha", StepRule::Alpha { alpha }),
+        ("capped", StepRule::Capped { alpha, cap }),
+    ];
+    // The chosen rule (the preset's for ''), with this node's numbers.
+    let rule = std::mem::discriminant(&choice(p, "step_rule", Some(l.step), &rules)?);
+    l.step = rules
+        .iter()
+        .map(|(_, r)| *r)
+        .find(|r| std::mem::discriminant(r) == rule)
+        .expect("every rule is listed");
     match p.double("step_decay") {
         k if k < 0.0 => {}
         k => l.step_decay = Some(k).filter(|k| *k > 0.0),
