@@ -576,6 +576,7 @@ mod tests {
             ("roll_mode:=spin", "'roll_mode'"),
             ("roll_gains:=[0.1]", "'roll_gains'"),
             ("slope_change:=later", "'slope_change'"),
+            ("preset:=fast", "'preset'"),
         ] {
             let e = config(&[arg]).unwrap_err();
             let msg = e.to_string();
