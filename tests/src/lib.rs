@@ -4,6 +4,7 @@
 //! and is killed (group-wide) when dropped, process-group inspection through
 //! `/proc`, and the run summary.
 
+use std::collections::BTreeMap;
 use std::fs::File;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, ExitStatus, Stdio};
@@ -115,6 +116,23 @@ impl Launch {
             }
             std::thread::sleep(Duration::from_millis(20));
         }
+    }
+
+    /// Watches the script's nodes until it exits or `limit` passes: for each
+    /// node process seen, its name and the CPUs it may run on. Call
+    /// [`finish`](Self::finish) next.
+    pub fn node_cpus_until_exit(&mut self, limit: Duration) -> BTreeMap<i32, (String, String)> {
+        let mut seen = BTreeMap::new();
+        let since = Instant::now();
+        while self.try_wait().is_none() && since.elapsed() < limit {
+            for (name, pid) in self.node_pids() {
+                if let Some(cpus) = cpus_allowed(pid) {
+                    seen.insert(pid, (name, cpus));
+                }
+            }
+            std::thread::sleep(Duration::from_millis(10));
+        }
+        seen
     }
 
     /// Waits for the script to exit (panics with its log after `limit`) and

@@ -7,7 +7,7 @@
 //! and npm packages on first use.
 //!
 //! Every run has its own temp directory and its own ROS_DOMAIN_ID in
-//! 201..=222; the tests run one at a time (`serial()`), and every launch
+//! 201..=224; the tests run one at a time (`serial()`), and every launch
 //! script runs in its own process group, killed when the test ends, pass or
 //! fail. Other test binaries use pid-derived ids (the kit's in 10..=229), but
 //! cargo runs test binaries one after another, so they never overlap in one
@@ -1389,17 +1389,13 @@ fn runs_sh_runs_seeds_in_parallel_on_their_own_domains_and_cpus() {
     ];
     all.extend_from_slice(&args);
     let mut runs = Launch::script("runs.sh", &all, &dir.path().join("runs.log"));
-    // Both runs' nodes, as seen while they run: (pid, CPUs allowed).
-    let mut seen: BTreeMap<i32, String> = BTreeMap::new();
-    let t0 = Instant::now();
-    while runs.try_wait().is_none() && t0.elapsed() < RUN_LIMIT {
-        for (_, pid) in runs.node_pids().into_iter().filter(|(n, _)| n == "nao_sim") {
-            if let Some(cpus) = toddler_tests::cpus_allowed(pid) {
-                seen.insert(pid, cpus);
-            }
-        }
-        std::thread::sleep(Duration::from_millis(10));
-    }
+    // Both runs' nao_sim, as seen while they run: pid -> CPUs allowed.
+    let seen: BTreeMap<i32, String> = runs
+        .node_cpus_until_exit(RUN_LIMIT)
+        .into_iter()
+        .filter(|(_, (name, _))| name == "nao_sim")
+        .map(|(pid, (_, cpus))| (pid, cpus))
+        .collect();
     let code = runs.finish(Duration::from_secs(1));
     let log = runs.log_text();
     assert_eq!(code, 0, "runs.sh exited {code}\n{log}");
@@ -1489,16 +1485,7 @@ fn learn_sh_places_the_lockstep_nodes_on_one_cpu_and_the_supervisor_on_another()
         all.extend_from_slice(extra);
         let mut run = Launch::start(&all, &dir.path().join(format!("{run_id}.log")));
         // Each node's CPUs, as seen while it runs.
-        let mut seen: BTreeMap<String, String> = BTreeMap::new();
-        let t0 = Instant::now();
-        while run.try_wait().is_none() && t0.elapsed() < RUN_LIMIT {
-            for (name, pid) in run.node_pids() {
-                if let Some(c) = toddler_tests::cpus_allowed(pid) {
-                    seen.insert(name, c);
-                }
-            }
-            std::thread::sleep(Duration::from_millis(10));
-        }
+        let seen: BTreeMap<String, String> = run.node_cpus_until_exit(RUN_LIMIT).into_values().collect();
         let code = run.finish(Duration::from_secs(1));
         assert_eq!(code, 0, "learn.sh {all:?} exited {code}\n{}", run.log_text());
         assert_eq!(seen.len(), 4, "want all four nodes seen running: {seen:?}");
