@@ -4,7 +4,8 @@
 # learner, DDS soak and end-to-end runs of the real binaries through the
 # launch scripts), the Cyclone DDS interop harness, and the MCAP validators
 # (PyPI mcap + mcap-ros2-support, rosbags, npm @mcap/core + @foxglove/rosmsg2-serialization),
-# plus the humble build, the clippy lints and the rustfmt check.
+# plus the tests of the patch in the vendored RustDDS, the humble build, the
+# clippy lints and the rustfmt check.
 # Ends with one line "all: N passed, M failed"; exits non-zero on any failure.
 set -uo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -30,6 +31,16 @@ cargo test --workspace --no-fail-fast 2>&1 | tee "$LOG/cargo.log"
 rc=${PIPESTATUS[0]}
 grep '^test result:' "$LOG/cargo.log" > "$LOG/cargo.sum"
 tally "cargo test" "$LOG/cargo.sum" "$rc"
+
+# The vendored RustDDS's own tests of this project's patch
+# (third_party/README.md). Only those: its other tests use multicast.
+echo "== rustdds patch tests"
+CARGO_TARGET_DIR="$ROOT/target/rustdds" cargo test --locked --manifest-path third_party/rustdds/Cargo.toml \
+  --lib -- toddler_patch 2>&1 | tee "$LOG/rustdds.log"
+rc=${PIPESTATUS[0]}
+grep '^test result:' "$LOG/rustdds.log" > "$LOG/rustdds.sum"
+grep -q ' [1-9][0-9]* passed' "$LOG/rustdds.sum" || { echo "no rustdds patch test ran"; rc=1; }
+tally "rustdds patch tests" "$LOG/rustdds.sum" "$rc"
 
 # A one-test gate: runs a cargo command, shows the head of its output and
 # counts it as one test. A toolchain component missing from rustup's profile
