@@ -25,6 +25,10 @@ pub mod sync;
 pub mod waiter;
 
 pub use node::Kit;
+/// Publishes made inside leave in one pass of the participant's event loop,
+/// one datagram per destination (the patched RustDDS, `third_party/README.md`):
+/// wrap the samples of one step in it.
+pub use rustdds::coalesce_writes;
 
 use std::process::ExitCode;
 

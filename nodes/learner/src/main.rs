@@ -63,11 +63,14 @@ fn main() -> ExitCode {
         }
 
         let answer = |a: Option<Answer>| -> Result<(), KitError> {
-            if let Some((cmd, state)) = a {
-                publish(&commands, cmd, "joint_commands")?;
-                publish(&cpg, state, "cpg_state")?;
-            }
-            Ok(())
+            // The command and the CPG state of one step leave together.
+            toddler_kit::coalesce_writes(|| match a {
+                Some((cmd, state)) => {
+                    publish(&commands, cmd, "joint_commands")?;
+                    publish(&cpg, state, "cpg_state")
+                }
+                None => Ok(()),
+            })
         };
         let shutdown = kit.shutdown().clone();
         while !shutdown.requested() {

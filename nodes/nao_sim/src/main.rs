@@ -113,10 +113,15 @@ struct Outputs {
 }
 
 impl Outputs {
-    /// The samples the learner and the indicator wait for go first (the
-    /// participant's event loop sends in write order), `tf` and `clock`,
-    /// which only the recorder and viewers need, last.
+    /// One step's samples leave together, one datagram per reader process
+    /// (`coalesce_writes`); in write order: what the learner and the indicator
+    /// wait for first, `tf` and `clock`, which only the recorder and viewers
+    /// need, last.
     fn send(&self, m: &StepMessages) -> Result<(), KitError> {
+        toddler_kit::coalesce_writes(|| self.send_each(m))
+    }
+
+    fn send_each(&self, m: &StepMessages) -> Result<(), KitError> {
         let e = |what: &str, err: &dyn std::fmt::Display| KitError::Dds(format!("publish {what}: {err}"));
         self.joint_states
             .publish(m.joint_states.clone())

@@ -5,7 +5,9 @@
 //! so neither side hard-codes a value and a field-order mistake on either side
 //! shows up as a mismatch. The node
 //! - publishes the canonical sample of every standard and project message on
-//!   `interop/<pkg>_<Type>` every 100 ms (Cyclone checks each field);
+//!   `interop/<pkg>_<Type>` every 100 ms (Cyclone checks each field), all of
+//!   them in one `coalesce_writes`, so Cyclone reads datagrams that carry the
+//!   DATA of several writers (the patched RustDDS, `third_party/README.md`);
 //! - subscribes to `interop/py_cmd` (JointState), compares what Cyclone sent
 //!   with the canonical JointState and reports on `interop/py_verdict`;
 //! - serves `~/reset` (toddler_msgs/srv/Reset, Cyclone service mapping): a
@@ -129,9 +131,7 @@ fn main() -> ExitCode {
         println!("interop_node ready");
         let mut last_verdict: Option<String> = None;
         while !kit.shutdown().requested() {
-            for p in &publishers {
-                p()?;
-            }
+            toddler_kit::coalesce_writes(|| publishers.iter().try_for_each(|p| p()))?;
             while let Ok(Some((cmd, _))) = py_cmd.take() {
                 last_verdict = Some(if cmd == want_cmd {
                     "py_cmd ok".into()
