@@ -645,18 +645,20 @@ fn assert_interrupted_bag(run_dir: &Path) -> Bag {
 
 /// Shared by both simulator-kill tests: starts a run with the supervisor's
 /// `episode_timeout` at 5 s (it applies to every episode, so it stays well
-/// above a stall of a loaded machine), waits until episode `episode` is recording
-/// (first chunk flushed, so it is mid-episode) and nao_sim has been up long
-/// enough for learn.sh to respawn it, SIGKILLs nao_sim, and waits for the
-/// run to complete. Returns the run directory and the launch log.
+/// above a stall of a loaded machine), waits until nao_sim has been up long
+/// enough for learn.sh to respawn it and an episode numbered `from` or later
+/// is recording (first chunk flushed, so it is mid-episode), SIGKILLs nao_sim,
+/// and waits for the run to complete. Which episode that is depends on the
+/// machine's speed, so it is returned with the run directory and the launch
+/// log; the run must have episodes enough after `from` at any speed.
 fn run_and_kill_sim(
     dir: &Path,
     seed: &str,
     domain: &str,
     episodes: &str,
     secs: &str,
-    episode: u32,
-) -> (PathBuf, String) {
+    from: u32,
+) -> (PathBuf, String, u32) {
     let bags = dir.join("bags");
     let params = params_file(dir, "supervisor:\n  ros__parameters:\n    episode_timeout: 5.0\n");
     let mut run = Launch::start(
@@ -677,24 +679,33 @@ fn run_and_kill_sim(
         &dir.join("launch.log"),
     );
     let run_dir = bags.join(format!("seed{seed}"));
-    let part = run_dir.join(format!("episode_{episode:04}.mcap.part"));
-    let done = run_dir.join(format!("episode_{episode:04}.mcap"));
+    let part = |e: u32| run_dir.join(format!("episode_{e:04}.mcap.part"));
+    let last = episodes.parse::<u32>().unwrap() - 1;
     let sim_pid = || {
         run.node_pids()
             .into_iter()
             .find(|(n, _)| n == "nao_sim")
             .map(|(_, p)| p)
     };
+    let mut episode = None;
     // learn.sh respawns a node only if it was up for 2 s (SECONDS, whole seconds).
     let ready = wait_for(Duration::from_secs(90), || {
-        done.exists() || (file_size(&part) > 100_000 && sim_pid().and_then(process_age_secs).is_some_and(|a| a > 3.2))
+        if run_dir.join(format!("episode_{last:04}.mcap")).exists() {
+            return true; // too late: the run is over
+        }
+        if !sim_pid().and_then(process_age_secs).is_some_and(|a| a > 3.2) {
+            return false;
+        }
+        episode = (from..=last).find(|&e| file_size(&part(e)) > 100_000);
+        episode.is_some()
     });
-    assert!(
-        ready && !done.exists(),
-        "missed episode {episode} (done: {})\n{}",
-        done.exists(),
-        run.log_text()
-    );
+    let Some(episode) = episode.filter(|_| ready) else {
+        panic!(
+            "no episode from {from} on was recording once nao_sim could be respawned\n{}",
+            run.log_text()
+        );
+    };
+    let part = part(episode);
     let pid = sim_pid().expect("nao_sim running");
     unsafe {
         libc::kill(pid, libc::SIGKILL);
@@ -708,7 +719,7 @@ fn run_and_kill_sim(
         log.contains("[launch] nao_sim exited") && log.contains("restarting it"),
         "no respawn in the log\n{log}"
     );
-    (run_dir, log)
+    (run_dir, log, episode)
 }
 
 /// The aborted attempt's bag: finished, summary present, `complete: false`,
@@ -793,49 +804,45 @@ fn assert_checkpoint_counts(run_dir: &Path, rows: &[Value]) {
     }
 }
 
-/// (4) Killing the simulator during episode 1 of a 3-episode run (20 s
-/// episodes): learn.sh respawns it, the supervisor aborts the attempt
-/// (`episode_0001.attempt0.aborted.mcap`, complete: false, aborted reason)
-/// and re-runs episode 1; the run completes with episodes 0, 1, 2 once each
-/// and the learner counted 3 episodes. ROS_DOMAIN_ID 205.
+/// (4) Killing the simulator mid-episode (the first of episodes 1 to 7 of an
+/// 8-episode run of 20 s episodes that is recording once nao_sim is old
+/// enough to be respawned, K): learn.sh respawns it, the supervisor aborts the
+/// attempt (`episode_000K.attempt0.aborted.mcap`, complete: false, aborted
+/// reason) and re-runs episode K; the run completes with every episode once
+/// and the learner counted 8 episodes. ROS_DOMAIN_ID 205.
 #[test]
 fn killing_the_simulator_aborts_the_episode_and_the_run_resumes() {
     let _serial = serial();
     require_binaries();
     let dir = tmp("kill");
-    let (run_dir, _log) = run_and_kill_sim(dir.path(), "1", "205", "3", "20", 1);
+    let (run_dir, _log, k) = run_and_kill_sim(dir.path(), "1", "205", "8", "20", 1);
     let names = file_names(&run_dir);
-    assert_eq!(
-        names,
-        [
-            "episode_0000.mcap",
-            "episode_0001.attempt0.aborted.mcap",
-            "episode_0001.mcap",
-            "episode_0002.mcap",
-            "learner_checkpoint.json",
-            "summary.jsonl"
-        ]
-    );
-    assert_aborted_bag(&run_dir.join("episode_0001.attempt0.aborted.mcap"), 1);
+    let aborted = format!("episode_{k:04}.attempt0.aborted.mcap");
+    let mut expected: Vec<String> = (0..8).map(|e| format!("episode_{e:04}.mcap")).collect();
+    expected.push(aborted.clone());
+    expected.extend(["learner_checkpoint.json".to_string(), "summary.jsonl".to_string()]);
+    expected.sort();
+    assert_eq!(names, expected);
+    assert_aborted_bag(&run_dir.join(&aborted), k);
     let rows = read_summary(&run_dir);
     let eps: Vec<u64> = rows.iter().map(|r| r["episode"].as_u64().unwrap()).collect();
-    assert_eq!(eps, [0, 1, 2], "summary episodes");
-    let retry = Bag::open(&run_dir.join("episode_0001.mcap"));
+    assert_eq!(eps, (0..8).collect::<Vec<u64>>(), "summary episodes");
+    let retry = Bag::open(&run_dir.join(format!("episode_{k:04}.mcap")));
     assert_eq!(retry.metadata()["episode"]["attempt"], "1");
     assert_eq!(
         retry.payloads("/clock").len() as u64,
-        rows[1]["steps"].as_u64().unwrap()
+        rows[k as usize]["steps"].as_u64().unwrap()
     );
     assert_learning_consistent(&run_dir, &rows);
     assert_checkpoint_counts(&run_dir, &rows);
 }
 
-/// (4b) The same with updates at stake: seed 3, 14 episodes of 4 s, nao_sim
-/// killed during episode 10 (episode 9 is the learner's first possible
-/// update, and seed 3 accepts it): no update lost or applied twice — the
-/// `updates` column equals the number of accepted rows, θ moved exactly on
-/// those, every bag's /policy agrees, and the checkpoint counts 14 episodes
-/// and the same updates. And the run learns exactly what the same run
+/// (4b) The same with updates at stake: seed 3, 40 episodes of 4 s, nao_sim
+/// killed during episode 10 or a later one (episode 9 is the learner's first
+/// possible update, and seed 3 accepts it): no update lost or applied twice —
+/// the `updates` column equals the number of accepted rows, θ moved exactly
+/// on those, every bag's /policy agrees, and the checkpoint counts 40
+/// episodes and the same updates. And the run learns exactly what the same run
 /// without the kill learns (the retry explores as the aborted attempt did):
 /// every summary row equals the clean run's but for wall time and bag name.
 /// ROS_DOMAIN_ID 206 (the clean run: 210).
@@ -844,18 +851,18 @@ fn killing_the_simulator_after_updates_loses_no_update() {
     let _serial = serial();
     require_binaries();
     let dir = tmp("kill-late");
-    let (run_dir, _log) = run_and_kill_sim(dir.path(), "3", "206", "14", "4", 10);
+    let (run_dir, _log, k) = run_and_kill_sim(dir.path(), "3", "206", "40", "4", 10);
     let names = file_names(&run_dir);
     let aborted: Vec<&String> = names.iter().filter(|n| n.contains("aborted")).collect();
-    assert_eq!(aborted, ["episode_0010.attempt0.aborted.mcap"]);
-    assert_aborted_bag(&run_dir.join(aborted[0]), 10);
+    assert_eq!(aborted, [&format!("episode_{k:04}.attempt0.aborted.mcap")]);
+    assert_aborted_bag(&run_dir.join(aborted[0]), k);
     let rows = read_summary(&run_dir);
     let eps: Vec<u64> = rows.iter().map(|r| r["episode"].as_u64().unwrap()).collect();
-    assert_eq!(eps, (0..14).collect::<Vec<u64>>(), "summary episodes");
+    assert_eq!(eps, (0..40).collect::<Vec<u64>>(), "summary episodes");
     let (accepted, rejected) = assert_learning_consistent(&run_dir, &rows);
     assert_checkpoint_counts(&run_dir, &rows);
     let decisions: Vec<&str> = rows.iter().map(|r| r["decision"].as_str().unwrap()).collect();
-    eprintln!("14 episodes, nao_sim killed in episode 10: {accepted} accepted, {rejected} rejected; {decisions:?}");
+    eprintln!("40 episodes, nao_sim killed in episode {k}: {accepted} accepted, {rejected} rejected; {decisions:?}");
     // Seed 3 accepts episode 9, before the kill.
     assert_eq!(rows[9]["decision"], "accepted", "episode 9 of seed 3");
     assert!(accepted >= 1);
@@ -865,7 +872,7 @@ fn killing_the_simulator_after_updates_loses_no_update() {
         "--seed",
         "3",
         "--episodes",
-        "14",
+        "40",
         "--episode-secs",
         "4",
         "--domain",
