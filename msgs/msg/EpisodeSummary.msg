@@ -17,3 +17,6 @@ float64 mean_r_distance
 float64 distance
 bool fell
 string fall_reason
+# The immediate reward r of every step, in step order (steps entries): the
+# learner's return comes from here, so it needs no per-step reward sample.
+float64[] rewards

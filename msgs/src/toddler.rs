@@ -62,6 +62,7 @@ ros_message! {
         pub distance: f64,
         pub fell: bool,
         pub fall_reason: String,
+        pub rewards: Vec<f64>,
     }
 }
 

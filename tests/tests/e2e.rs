@@ -327,6 +327,13 @@ fn assert_learning_consistent(run_dir: &Path, rows: &[Value]) -> (usize, usize) 
         );
         let summaries = bag.payloads("/episode_summary");
         let s: toddler_msgs::EpisodeSummary = from_cdr(&summaries[0]).expect("decode /episode_summary");
+        // The learner's rewards are the summary's: each step's `reward`, in order.
+        let per_step: Vec<f64> = bag
+            .payloads("/reward")
+            .iter()
+            .map(|b| from_cdr::<toddler_msgs::StepReward>(b).expect("decode /reward").r)
+            .collect();
+        assert_eq!(s.rewards, per_step, "{}: the summary's rewards", bag.path.display());
         assert_eq!(
             meta["episode_end"]["mean_reward"],
             s.ar.to_string(),

@@ -545,6 +545,7 @@ fn main() {
             distance,
             fell: false,
             fall_reason: String::new(),
+            rewards,
         },
     );
     let w: Vec<f64> = (0..9).map(|i| 0.01 * (i as f64 - 4.0)).collect();

@@ -308,11 +308,10 @@ fn main() {
             let _ = indicator.on_part(Part::Truth(ground_truth));
             let reward = indicator.on_part(Part::Imu(imu.clone())).expect("indicator answers");
             let t2 = Instant::now();
-            // Learner: joint_states + imu + foot_pressure → joint_commands + cpg_state; then the reward.
+            // Learner: joint_states + imu + foot_pressure → joint_commands + cpg_state.
             let _ = learner.on_sensor(Sensor::Joints(joint_states));
             let _ = learner.on_sensor(Sensor::Imu(imu));
             let (cmd, cpg) = learner.on_sensor(Sensor::Feet(foot_pressure)).expect("learner answers");
-            assert!(learner.on_reward(&reward).expect("learner").is_none());
             let t3 = Instant::now();
             if let Some(r) = &mut rec {
                 let t = reward.header.stamp.as_nanos();
@@ -349,13 +348,14 @@ fn main() {
         };
         let end = sup.end_event(episode, slope, &last);
         let steps = end.steps;
-        let t0 = Instant::now();
-        let policy = learner
-            .on_event(&end)
-            .expect("learner")
-            .expect("decision after the last reward");
-        split.learner += t0.elapsed();
         let summary = indicator.on_event(&end).expect("episode summary");
+        let t0 = Instant::now();
+        assert!(learner.on_event(&end).expect("learner").is_none());
+        let policy = learner
+            .on_summary(&summary)
+            .expect("learner")
+            .expect("decision once the summary is in");
+        split.learner += t0.elapsed();
         let wall = wall_start.elapsed().as_secs_f64();
         if let Some(mut r) = rec.take() {
             r.write("episode", end.header.stamp.as_nanos(), &end);

@@ -5,8 +5,8 @@
 //! learner [--ros-args -p seed:=1 -p run_dir:=bags/seed1 -p preset:=stepping ...]
 //! ```
 //! Parameters: see `params.rs` (each declaration carries its description).
-//! Topics: subscribes `joint_states`, `imu`, `foot_pressure` (sensor), `reward`
-//! (command), `episode` (event); publishes `joint_commands` (command),
+//! Topics: subscribes `joint_states`, `imu`, `foot_pressure` (sensor),
+//! `episode`, `episode_summary` (event); publishes `joint_commands` (command),
 //! `cpg_state` (sensor), `policy` (event, transient local). All the protocol
 //! logic lives in `node.rs`; this file only moves messages.
 //!
@@ -24,7 +24,7 @@ use serde::de::DeserializeOwned;
 use toddler_kit::waiter::{MAX_WAIT, Waiter};
 use toddler_kit::{Kit, KitError, qos, run};
 use toddler_msgs::ros::{Imu, JointState};
-use toddler_msgs::{CpgState, EpisodeEvent, FootPressure, PolicyUpdate, StepReward};
+use toddler_msgs::{CpgState, EpisodeEvent, EpisodeSummary, FootPressure, PolicyUpdate};
 
 use crate::node::{Answer, LearnerNode, Sensor};
 
@@ -47,11 +47,11 @@ fn main() -> ExitCode {
         let mut joints: Subscription<JointState> = kit.subscription("joint_states", qos::lockstep_input())?;
         let mut imu: Subscription<Imu> = kit.subscription("imu", qos::lockstep_input())?;
         let mut feet: Subscription<FootPressure> = kit.subscription("foot_pressure", qos::lockstep_input())?;
-        let mut rewards: Subscription<StepReward> = kit.subscription("reward", qos::command())?;
+        let mut summaries: Subscription<EpisodeSummary> = kit.subscription("episode_summary", qos::event())?;
         let mut events: Subscription<EpisodeEvent> = kit.subscription("episode", qos::event())?;
         let mut waiter = Waiter::new()?;
         waiter.register(&mut events)?;
-        waiter.register(&mut rewards)?;
+        waiter.register(&mut summaries)?;
         waiter.register(&mut joints)?;
         waiter.register(&mut imu)?;
         waiter.register(&mut feet)?;
@@ -83,8 +83,8 @@ fn main() -> ExitCode {
                     publish(&policy, p, "policy")?;
                 }
             }
-            for r in drain(&rewards, "reward") {
-                if let Some(p) = node.on_reward(&r).map_err(KitError::Other)? {
+            for s in drain(&summaries, "episode_summary") {
+                if let Some(p) = node.on_summary(&s).map_err(KitError::Other)? {
                     publish(&policy, p, "policy")?;
                 }
             }
@@ -105,14 +105,14 @@ fn main() -> ExitCode {
         let s = node.stats();
         tracing::info!(
             "stopping: answered {} samples ({} repeated from cache, {} refused, {} stale, {} outside an episode), \
-             {} rewards ({} ignored), {} replayed events",
+             {} rewards learned from ({} summaries ignored), {} replayed events",
             s.answered,
             s.repeated,
             s.refused,
             s.stale,
             s.outside_episode,
             s.rewards,
-            s.rewards_ignored,
+            s.summaries_ignored,
             s.replayed_events
         );
         Ok(())

@@ -15,10 +15,14 @@
 //!   joined an episode already under way, e.g. after a crash, or a late copy from
 //!   the previous episode) is not answered, so the supervisor sees no progress,
 //!   aborts the episode and retries it from step 0.
-//! - Rewards (`StepReward`) of the current episode are applied once per step, in
-//!   step order (early ones wait, duplicates are dropped).
-//! - `PHASE_END` with `steps`: once the rewards of all `steps` steps are in, the
-//!   learner's eNAC update runs, the checkpoint is written (atomically, with the
+//! - Rewards come once per episode, in the stability indicator's
+//!   `EpisodeSummary` (one r per step, in step order), not per step: eNAC
+//!   needs them only at the end, and a per-step `reward` sample would cost the
+//!   lockstep's CPU a datagram and two wake-ups every control step. A summary
+//!   of another episode, a repeat, or one whose rewards do not match its
+//!   `steps` or are not finite is ignored (counted, never learned from).
+//! - `PHASE_END` with `steps`: once the summary with the rewards of all `steps`
+//!   steps is in, the learner's eNAC update runs, the checkpoint is written (atomically, with the
 //!   decision inside it) and the `PolicyUpdate` is returned for publishing. Its
 //!   stamp is that of the episode's last sample; `gar` is NaN until the first
 //!   evaluation has completed.
@@ -30,7 +34,6 @@
 //!   stream (mean policy, nothing learned) so that a re-run of that episode can
 //!   step; events of older episodes are ignored.
 
-use std::collections::BTreeMap;
 use std::path::PathBuf;
 
 use serde::{Deserialize, Serialize};
@@ -39,7 +42,7 @@ use toddler_kit::sync::ExactSync;
 use toddler_learner::{Command, CpgSnapshot, Learner, PolicyDecision, checkpoint};
 use toddler_msgs::cdr::{from_cdr, to_cdr};
 use toddler_msgs::ros::{Header, Imu, JointState, Time};
-use toddler_msgs::{CpgState, EpisodeEvent, FootPressure, PolicyUpdate, StepReward};
+use toddler_msgs::{CpgState, EpisodeEvent, EpisodeSummary, FootPressure, PolicyUpdate};
 
 use crate::params::NodeConfig;
 use crate::sensors::sensor_input;
@@ -77,8 +80,9 @@ pub struct NodeStats {
     /// Samples not answered because they are not the episode's next step, come
     /// after its last step, or lack a joint.
     pub refused: u64,
+    /// Rewards learned from.
     pub rewards: u64,
-    pub rewards_ignored: u64,
+    pub summaries_ignored: u64,
     /// Events of episodes already decided.
     pub replayed_events: u64,
 }
@@ -145,14 +149,13 @@ impl Stream {
     }
 }
 
-/// The learner's open episode: rewards and the END.
+/// The learner's open episode: its END and its rewards.
 struct Open {
     episode: u32,
-    next_reward: u32,
-    early: BTreeMap<u32, (f64, Time)>,
-    last_reward_stamp: Option<Time>,
     /// `(steps, stamp)` of its PHASE_END.
     end: Option<(u32, Time)>,
+    /// r of each step, from the indicator's summary.
+    rewards: Option<Vec<f64>>,
     warned: bool,
 }
 
@@ -342,37 +345,30 @@ impl LearnerNode {
         self.responder.handle(key, || answer).answer().cloned()
     }
 
-    /// One `reward` sample. Returns the decision when it completes an ended episode.
-    pub fn on_reward(&mut self, r: &StepReward) -> Result<Option<PolicyUpdate>, String> {
-        let Some(open) = self.open.as_mut().filter(|o| o.episode == r.episode) else {
-            self.stats.rewards_ignored += 1;
+    /// The indicator's `episode_summary`. Returns the decision when it
+    /// completes an ended episode.
+    pub fn on_summary(&mut self, summary: &EpisodeSummary) -> Result<Option<PolicyUpdate>, String> {
+        let Some(open) = self
+            .open
+            .as_mut()
+            .filter(|o| o.episode == summary.episode && o.rewards.is_none())
+        else {
+            self.stats.summaries_ignored += 1;
             return Ok(None);
         };
-        let beyond_end = open.end.is_some_and(|(steps, _)| r.step >= steps);
-        if r.step < open.next_reward || open.early.contains_key(&r.step) || beyond_end {
-            self.stats.rewards_ignored += 1;
+        let rewards = &summary.rewards;
+        if rewards.len() != summary.steps as usize || !rewards.iter().all(|r| r.is_finite()) {
+            tracing::error!(
+                "episode {}: summary with {} rewards for {} steps, {} of them not finite; not learned from",
+                open.episode,
+                rewards.len(),
+                summary.steps,
+                rewards.iter().filter(|r| !r.is_finite()).count()
+            );
+            self.stats.summaries_ignored += 1;
             return Ok(None);
         }
-        if !r.r.is_finite() {
-            if !open.warned {
-                tracing::error!(
-                    "episode {}: reward of step {} is {}; not learned from",
-                    open.episode,
-                    r.step,
-                    r.r
-                );
-                open.warned = true;
-            }
-            self.stats.rewards_ignored += 1;
-            return Ok(None);
-        }
-        open.early.insert(r.step, (r.r, r.header.stamp));
-        while let Some((value, stamp)) = open.early.remove(&open.next_reward) {
-            self.learner.on_reward(value);
-            self.stats.rewards += 1;
-            open.next_reward += 1;
-            open.last_reward_stamp = Some(stamp);
-        }
+        open.rewards = Some(rewards.clone());
         self.try_finish()
     }
 
@@ -419,9 +415,7 @@ impl LearnerNode {
         match ev.phase {
             EpisodeEvent::PHASE_START => {
                 if let Some(open) = &self.open {
-                    let untouched = open.next_reward == 0
-                        && open.early.is_empty()
-                        && self.stream.as_ref().is_some_and(|s| s.answered == 0);
+                    let untouched = open.rewards.is_none() && self.stream.as_ref().is_some_and(|s| s.answered == 0);
                     if open.episode == e && untouched {
                         return Ok(None); // the same START twice
                     }
@@ -440,10 +434,8 @@ impl LearnerNode {
                 self.learner.plan_episode_length(ev.max_steps);
                 self.open = Some(Open {
                     episode: e,
-                    next_reward: 0,
-                    early: BTreeMap::new(),
-                    last_reward_stamp: None,
                     end: None,
+                    rewards: None,
                     warned: false,
                 });
                 self.open_stream(e, Mode::Learning, ev.header.stamp.as_nanos());
@@ -457,14 +449,6 @@ impl LearnerNode {
                 };
                 if open.end.is_none() {
                     open.end = Some((ev.steps, ev.header.stamp));
-                    open.early.retain(|step, _| *step < ev.steps);
-                    if open.next_reward > ev.steps {
-                        tracing::warn!(
-                            "episode {e}: END says {} steps but {} rewards came",
-                            ev.steps,
-                            open.next_reward
-                        );
-                    }
                 }
                 self.try_finish()
             }
@@ -501,7 +485,7 @@ impl LearnerNode {
 
     /// The decision of the ended episode once it is complete: END, the
     /// rewards of all its steps, and this learner's answers to all its
-    /// samples. Call after answering samples: the END and the last reward can
+    /// samples. Call after answering samples: the END and the summary can
     /// arrive before the last sample (the indicator's reward reaches the
     /// supervisor, which sends END, while the learner's join of that sample
     /// is still incomplete); updating then would close the episode before
@@ -511,11 +495,21 @@ impl LearnerNode {
     }
 
     fn try_finish(&mut self) -> Result<Option<PolicyUpdate>, String> {
-        let Some(open) = &self.open else { return Ok(None) };
-        let Some((steps, end_stamp)) = open.end else {
+        let Some(open) = self.open.as_mut() else {
             return Ok(None);
         };
-        if open.next_reward < steps {
+        let (Some((steps, end_stamp)), Some(rewards)) = (open.end, &open.rewards) else {
+            return Ok(None);
+        };
+        if rewards.len() != steps as usize {
+            if !open.warned {
+                tracing::error!(
+                    "episode {}: END says {steps} steps, the summary has {} rewards; not learned from",
+                    open.episode,
+                    rewards.len()
+                );
+                open.warned = true;
+            }
             return Ok(None);
         }
         if self
@@ -525,14 +519,14 @@ impl LearnerNode {
         {
             return Ok(None);
         }
-        let stamp = if steps > 0 {
-            open.last_reward_stamp.unwrap_or(end_stamp)
-        } else {
-            end_stamp
-        };
         let episode = open.episode;
+        for &r in rewards {
+            self.learner.on_reward(r);
+        }
+        self.stats.rewards += u64::from(steps);
         let d = self.learner.end_episode();
-        let policy = policy_msg(&d, stamp);
+        // END's stamp is that of the episode's last sample.
+        let policy = policy_msg(&d, end_stamp);
         let annex = Annex {
             last_decided: episode,
             policy_cdr: hex(&to_cdr(&policy)),
@@ -699,13 +693,13 @@ mod tests {
         }
     }
 
-    fn reward(episode: u32, step: u32) -> StepReward {
-        let r = 0.5 + 0.1 * step as f64;
-        StepReward {
-            header: Header::new(Time::from_nanos(step as u64 * MS10), ""),
+    /// The indicator's summary of an episode of `steps` steps: r = 0.5 + 0.1 k.
+    fn summary(episode: u32, steps: u32) -> EpisodeSummary {
+        EpisodeSummary {
+            header: Header::new(Time::from_nanos(steps.saturating_sub(1) as u64 * MS10), ""),
             episode,
-            step,
-            r,
+            steps,
+            rewards: (0..steps).map(|k| 0.5 + 0.1 * k as f64).collect(),
             ..Default::default()
         }
     }
@@ -723,14 +717,14 @@ mod tests {
         );
         for k in 0..steps {
             feed(node, k as u64).expect("answered");
-            assert!(node.on_reward(&reward(e, k)).unwrap().is_none());
         }
+        assert!(node.on_summary(&summary(e, steps)).unwrap().is_none());
         node.on_event(&event(EpisodeEvent::PHASE_END, e, steps))
             .unwrap()
             .expect("decided")
     }
 
-    /// END and the last reward before the learner's join of the last sample
+    /// END and the summary before the learner's join of the last sample
     /// (the supervisor hears the indicator first): the decision waits for
     /// that sample, which is answered by the exploring policy of the
     /// episode, exactly as when it comes first.
@@ -749,8 +743,8 @@ mod tests {
                 let mut last = None;
                 for k in 0..steps {
                     last = feed(&mut node, k as u64);
-                    assert!(node.on_reward(&reward(0, k)).unwrap().is_none());
                 }
+                assert!(node.on_summary(&summary(0, steps)).unwrap().is_none());
                 last.unwrap()
             };
             let p = node
@@ -768,9 +762,8 @@ mod tests {
         );
         for k in 0..steps - 1 {
             feed(&mut node, k as u64).expect("answered");
-            assert!(node.on_reward(&reward(0, k)).unwrap().is_none());
         }
-        assert!(node.on_reward(&reward(0, steps - 1)).unwrap().is_none());
+        assert!(node.on_summary(&summary(0, steps)).unwrap().is_none());
         assert!(
             node.on_event(&event(EpisodeEvent::PHASE_END, 0, steps))
                 .unwrap()
@@ -840,23 +833,30 @@ mod tests {
     }
 
     #[test]
-    fn decides_once_all_rewards_are_in_and_checkpoints() {
+    fn decides_once_a_usable_summary_is_in_and_checkpoints() {
         let dir = tempfile::tempdir().unwrap();
         let (mut node, _) = start(dir.path());
         node.on_event(&event(EpisodeEvent::PHASE_START, 0, 0)).unwrap();
         for k in 0..3 {
             feed(&mut node, k).unwrap();
         }
-        // Out of order, duplicated, another episode's: each step counts once, in order.
-        for r in [reward(0, 2), reward(0, 0), reward(0, 0), reward(7, 1), reward(0, 2)] {
-            assert!(node.on_reward(&r).unwrap().is_none());
+        // Another episode's, one with a reward short, one with a NaN: ignored.
+        let short = EpisodeSummary {
+            rewards: vec![0.5, 0.6],
+            ..summary(0, 3)
+        };
+        let mut nan = summary(0, 3);
+        nan.rewards[1] = f64::NAN;
+        for s in [summary(7, 3), short, nan] {
+            assert!(node.on_summary(&s).unwrap().is_none());
         }
+        assert_eq!(node.stats().summaries_ignored, 3);
         assert!(
             node.on_event(&event(EpisodeEvent::PHASE_END, 0, 3)).unwrap().is_none(),
-            "reward of step 1 missing"
+            "no usable summary yet"
         );
         assert!(!checkpoint::path(dir.path()).exists());
-        let p = node.on_reward(&reward(0, 1)).unwrap().expect("decided");
+        let p = node.on_summary(&summary(0, 3)).unwrap().expect("decided");
         assert_eq!(
             (p.episode, p.header.stamp),
             (0, Time::from_nanos(2 * MS10)),
@@ -868,11 +868,66 @@ mod tests {
         assert_eq!(p.theta, LearnerConfig::default().actor.initial_theta.to_vec());
         assert!(checkpoint::path(dir.path()).exists());
         assert_eq!(node.stats().rewards, 3);
-        // Late copies change nothing; the last sample is still answered from cache.
-        assert!(node.on_reward(&reward(0, 1)).unwrap().is_none());
+        // A late copy changes nothing; the last sample is still answered from cache.
+        assert!(node.on_summary(&summary(0, 3)).unwrap().is_none());
+        assert_eq!(node.stats().rewards, 3);
         assert!(feed(&mut node, 2).is_some());
         assert!(feed(&mut node, 3).is_none(), "beyond the episode's steps");
         assert!(node.learner().theta() == &LearnerConfig::default().actor.initial_theta);
+    }
+
+    /// The same return as from per-step rewards: the learner's discounted
+    /// sum over the summary's rewards in step order, bit for bit.
+    #[test]
+    fn the_summary_gives_the_return_of_its_rewards_in_step_order() {
+        let dir = tempfile::tempdir().unwrap();
+        // Discounted (the default, γ = 1, would not see the order).
+        let mut learner = LearnerConfig::default();
+        learner.learning.gamma = 0.5;
+        let (mut node, _) = LearnerNode::start(NodeConfig {
+            learner: learner.clone(),
+            ..cfg(dir.path())
+        })
+        .unwrap();
+        let p = episode(&mut node, 0, 4);
+        let direct = |rewards: Vec<f64>| {
+            let mut reference = Learner::new(learner.clone(), SEED).unwrap();
+            reference.begin_episode(0);
+            reference.plan_episode_length(0);
+            for k in 0..4 {
+                reference.on_sensors(&sample(k).3);
+            }
+            for r in rewards {
+                reference.on_reward(r);
+            }
+            let d = reference.end_episode();
+            (reference, d)
+        };
+        let (reference, d) = direct(summary(0, 4).rewards);
+        assert_eq!(bytes(&p), bytes(&policy_msg(&d, Time::from_nanos(3 * MS10))));
+        assert!(node.learner().statistics() == reference.statistics(), "the same return");
+        let (reversed, _) = direct(summary(0, 4).rewards.into_iter().rev().collect());
+        assert!(
+            reversed.statistics() != reference.statistics(),
+            "the order counts (discounting), so the comparison above can fail"
+        );
+    }
+
+    #[test]
+    fn a_summary_that_disagrees_with_the_end_is_not_learned_from() {
+        let dir = tempfile::tempdir().unwrap();
+        let (mut node, _) = start(dir.path());
+        node.on_event(&event(EpisodeEvent::PHASE_START, 0, 0)).unwrap();
+        feed(&mut node, 0).unwrap();
+        feed(&mut node, 1).unwrap();
+        assert!(node.on_event(&event(EpisodeEvent::PHASE_END, 0, 2)).unwrap().is_none());
+        assert!(node.on_summary(&summary(0, 1)).unwrap().is_none());
+        assert!(node.poll_decision().unwrap().is_none());
+        assert!(!checkpoint::path(dir.path()).exists());
+        assert_eq!(node.stats().rewards, 0);
+        // The supervisor gives up on it; the retry learns.
+        node.on_event(&event(EpisodeEvent::PHASE_ABORT, 0, 0)).unwrap();
+        assert_eq!(episode(&mut node, 0, 2).episode, 0);
     }
 
     #[test]
@@ -901,7 +956,7 @@ mod tests {
             .unwrap()
             .expect("decision repeated");
         assert_eq!(bytes(&again), bytes(&p1));
-        assert!(node.on_reward(&reward(1, 0)).unwrap().is_none());
+        assert!(node.on_summary(&summary(1, 5)).unwrap().is_none());
         assert_eq!(fs_read(dir.path()), file, "checkpoint untouched");
         assert_eq!(node.stats().replayed_events, 4);
         assert!(feed(&mut node, 0).is_none(), "no episode open");
@@ -927,7 +982,7 @@ mod tests {
         let a = feed(&mut node, 0).expect("the re-run can step");
         assert_eq!((a.1.episode, a.1.step), (0, 0));
         assert_eq!(a.1.u_posture, [0.0, 0.0], "mean policy: θp = 0, no exploration");
-        assert!(node.on_reward(&reward(0, 0)).unwrap().is_none());
+        assert!(node.on_summary(&summary(0, 1)).unwrap().is_none());
         assert!(node.on_event(&event(EpisodeEvent::PHASE_END, 0, 1)).unwrap().is_some());
         assert!(feed(&mut node, 1).is_none(), "stream closed");
         assert_eq!(fs_read(dir.path()), file, "nothing learned twice");
@@ -939,7 +994,7 @@ mod tests {
         let (mut node, _) = start(dir.path());
         node.on_event(&event(EpisodeEvent::PHASE_START, 0, 0)).unwrap();
         feed(&mut node, 0).unwrap();
-        node.on_reward(&reward(0, 0)).unwrap();
+        assert!(node.on_summary(&summary(0, 1)).unwrap().is_none());
         assert!(
             node.on_event(&event(EpisodeEvent::PHASE_ABORT, 0, 0))
                 .unwrap()
@@ -971,9 +1026,9 @@ mod tests {
             "one begin_episode"
         );
         node.on_event(&event(EpisodeEvent::PHASE_START, 1, 0)).unwrap();
-        assert!(node.on_reward(&reward(0, 0)).unwrap().is_none());
+        assert!(node.on_summary(&summary(0, 1)).unwrap().is_none());
         assert!(feed(&mut node, 0).is_some(), "episode 1 from its step 0");
-        assert!(node.on_reward(&reward(1, 0)).unwrap().is_none());
+        assert!(node.on_summary(&summary(1, 1)).unwrap().is_none());
         let p = node.on_event(&event(EpisodeEvent::PHASE_END, 1, 1)).unwrap().unwrap();
         assert_eq!(p.episode, 1);
     }

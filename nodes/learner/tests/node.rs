@@ -23,7 +23,7 @@ use toddler_learner::JOINT_NAMES;
 use toddler_learner::checkpoint;
 use toddler_msgs::cdr::to_cdr;
 use toddler_msgs::ros::{Header, Imu, JointState, Quaternion, Time};
-use toddler_msgs::{CpgState, EpisodeEvent, FootPressure, PolicyUpdate, StepReward};
+use toddler_msgs::{CpgState, EpisodeEvent, EpisodeSummary, FootPressure, PolicyUpdate};
 
 const LEARNER: &str = env!("CARGO_BIN_EXE_learner");
 /// Bound on any single wait (discovery included); only a hang reaches it.
@@ -111,7 +111,7 @@ struct Peers {
     joints: Publisher<JointState>,
     imu: Publisher<Imu>,
     feet: Publisher<FootPressure>,
-    rewards: Publisher<StepReward>,
+    summaries: Publisher<EpisodeSummary>,
     events: Publisher<EpisodeEvent>,
     commands: Subscription<JointState>,
     cpg: Subscription<CpgState>,
@@ -135,7 +135,7 @@ impl Peers {
             joints: kit.publisher("joint_states", qos::sensor()).unwrap(),
             imu: kit.publisher("imu", qos::sensor()).unwrap(),
             feet: kit.publisher("foot_pressure", qos::sensor()).unwrap(),
-            rewards: kit.publisher("reward", qos::command()).unwrap(),
+            summaries: kit.publisher("episode_summary", qos::event()).unwrap(),
             events: kit.publisher("episode", qos::event()).unwrap(),
             commands: kit.subscription("joint_commands", qos::command()).unwrap(),
             cpg: kit.subscription("cpg_state", qos::sensor()).unwrap(),
@@ -203,15 +203,16 @@ impl Peers {
         self.feet.publish(feet).unwrap();
     }
 
-    fn reward(&self, episode: u32, step: u32) {
-        let r = StepReward {
-            header: Header::new(Time::from_nanos(step as u64 * MS10), ""),
+    /// The indicator's summary of an episode of `steps` steps: r = 0.4 + 0.01 k.
+    fn summary(&self, episode: u32, steps: u32) {
+        let s = EpisodeSummary {
+            header: Header::new(Time::from_nanos(steps.saturating_sub(1) as u64 * MS10), ""),
             episode,
-            step,
-            r: 0.4 + 0.01 * step as f64,
+            steps,
+            rewards: (0..steps).map(|k| 0.4 + 0.01 * k as f64).collect(),
             ..Default::default()
         };
-        self.rewards.publish(r).unwrap();
+        self.summaries.publish(s).unwrap();
     }
 
     /// Lockstep: (re-)sends sample k until a command *and* a CPG state stamped k
@@ -292,12 +293,11 @@ fn one_episode_over_dds_then_restart_republishes_the_decision() {
             let (again, n) = peers.step(k, &learner, 2);
             assert_eq!((again, n >= 2), (first, true));
         }
-        peers.reward(0, k as u32);
     }
     peers.event(EpisodeEvent::PHASE_END, 0, STEPS);
-    // Rewards re-sent while waiting must not count twice (the AR below says so).
-    let resend_rewards = || (0..STEPS).for_each(|k| peers.reward(0, k));
-    let p = peers.policy(0, &learner, resend_rewards);
+    peers.summary(0, STEPS);
+    // Summaries re-sent while waiting must not count twice (the AR below says so).
+    let p = peers.policy(0, &learner, || peers.summary(0, STEPS));
     assert_eq!(
         p.header.stamp,
         Time::from_nanos((STEPS as u64 - 1) * MS10),

@@ -41,6 +41,8 @@ pub struct StabilityIndicator {
     discount: f64,
     distance: f64,
     fell: Option<fall::FallReason>,
+    /// r of every step so far, for the summary.
+    rewards: Vec<f64>,
 }
 
 impl StabilityIndicator {
@@ -65,6 +67,7 @@ impl StabilityIndicator {
             discount: 1.0,
             distance: 0.0,
             fell: None,
+            rewards: Vec::new(),
         }
     }
 
@@ -108,6 +111,7 @@ impl StabilityIndicator {
         self.discount *= self.cfg.gamma;
         self.distance = s.distance;
         self.fell = fell;
+        self.rewards.push(total);
         let msg = StepReward {
             header: Header::new(s.stamp, ""),
             episode: self.episode,
@@ -141,6 +145,7 @@ impl StabilityIndicator {
             distance: self.distance,
             fell: self.fell.is_some(),
             fall_reason: self.fell.map(|f| f.as_str()).unwrap_or("").to_string(),
+            rewards: self.rewards.clone(),
         }
     }
 }

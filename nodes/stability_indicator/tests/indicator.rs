@@ -122,6 +122,32 @@ fn discounted_return_uses_gamma() {
 }
 
 #[test]
+fn the_summary_carries_each_steps_reward_as_sent_and_a_new_episode_starts_empty() {
+    let mut ind = StabilityIndicator::new(IndicatorConfig::default());
+    let sent: Vec<f64> = (0..4)
+        .map(|k| {
+            ind.on_sample(&sample(
+                k,
+                0.3 * k as f64,
+                0.0,
+                0.27 - 0.01 * k as f64,
+                0.1 * k as f64,
+                0.0,
+            ))
+            .r
+        })
+        .collect();
+    let s = ind.summary(Time::default());
+    assert_eq!(s.rewards, sent, "bit for bit, in step order");
+    assert!(
+        sent.windows(2).any(|w| w[0] != w[1]),
+        "the steps' rewards differ: {sent:?}"
+    );
+    ind.begin_episode(1);
+    assert!(ind.summary(Time::default()).rewards.is_empty());
+}
+
+#[test]
 fn a_raw_reading_beyond_the_thresholds_the_filter_absorbs_is_scored_as_chosen() {
     let spike = 63.0 * 9.8 / 70.0; // 63 NAO units for one sample: 2cos(6.3) ≈ 2
     let run = |cfg: IndicatorConfig| {
