@@ -20,7 +20,11 @@
 //!   needs them only at the end, and a per-step `reward` sample would cost the
 //!   lockstep's CPU a datagram and two wake-ups every control step. A summary
 //!   of another episode, a repeat, or one whose rewards do not match its
-//!   `steps` or are not finite is ignored (counted, never learned from).
+//!   `steps` or are not finite is ignored (counted, never learned from). A
+//!   learner restarted after an episode's END may get that attempt's summary
+//!   from the transient-local history and take it for the retry's: a retry
+//!   is the same episode (seed, θ and exploration state from the
+//!   checkpoint), so its rewards are the same.
 //! - `PHASE_END` with `steps`: once the summary with the rewards of all `steps`
 //!   steps is in, the learner's eNAC update runs, the checkpoint is written (atomically, with the
 //!   decision inside it) and the `PolicyUpdate` is returned for publishing. Its
