@@ -19,4 +19,5 @@ bool fell
 string fall_reason
 # The immediate reward r of every step, in step order (steps entries): the
 # learner's return comes from here, so it needs no per-step reward sample.
+# 8 bytes a step: 24 KB for a 30 s episode, 2.9 MB for the longest (3600 s).
 float64[] rewards

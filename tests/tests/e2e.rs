@@ -327,7 +327,9 @@ fn assert_learning_consistent(run_dir: &Path, rows: &[Value]) -> (usize, usize) 
         );
         let summaries = bag.payloads("/episode_summary");
         let s: toddler_msgs::EpisodeSummary = from_cdr(&summaries[0]).expect("decode /episode_summary");
-        // The learner's rewards are the summary's: each step's `reward`, in order.
+        // The summary, which the learner learns from, holds each step's
+        // `reward` as sent, in order (that the learner's decisions match the
+        // in-process loop's is the determinism test's).
         let per_step: Vec<f64> = bag
             .payloads("/reward")
             .iter()

@@ -3,13 +3,13 @@
 //!
 //! | profile | reliability | durability | history | used for |
 //! |---|---|---|---|---|
-//! | [`sensor`] | reliable | volatile | keep last 10 | `joint_states`, `imu`, `foot_pressure`, `ground_truth`, `reward`, `cpg_state`, `tf` |
-//! | [`command`] | reliable | volatile | keep last 10 | `joint_commands`, lockstep answers |
+//! | [`sensor`] | reliable | volatile | keep last 10 | `joint_states`, `imu`, `foot_pressure`, `ground_truth`, `cpg_state`, `tf` |
+//! | [`command`] | reliable | volatile | keep last 10 | the lockstep's answers: `joint_commands`, `reward` |
 //! | [`clock`] | reliable | volatile | keep last 1 | `clock` publisher and the recorder (only the newest time matters) |
 //! | [`lockstep_input`] | best effort | volatile | keep last 10 | the readers of the lockstep: learner and indicator of the samples they answer, nao_sim of the answers (ROS's `SensorDataQoS`) |
 //! | [`clock_subscription`] | best effort | volatile | keep last 1 | a `use_sim_time` node's `/clock` subscription (rclcpp's `ClockQoS`) |
 //! | [`latched`] | reliable | transient local | keep last 1 | `robot_description`, `tf_static` |
-//! | [`event`] | reliable | transient local | keep last 10 | `episode`, `policy` |
+//! | [`event`] | reliable | transient local | keep last 10 | `episode`, `episode_summary`, `policy` |
 //! | [`service`] | reliable | volatile | keep last 10 | request/reply topics of services (the rmw default) |
 //!
 //! Why these choices:
@@ -59,7 +59,6 @@ pub const fn clock() -> QosProfile {
 /// `SensorDataQoS`; they match the reliable writers. The lockstep re-sends
 /// an unanswered sample itself (docs/protocol.md), so an acknowledgement per
 /// sample would only add a datagram per reader and step on the critical path.
-/// Not for the learner's `reward` reader: every reward enters the return.
 pub const fn lockstep_input() -> QosProfile {
     QosProfile::publisher_default()
         .reliability_best_effort()

@@ -19,8 +19,10 @@
 //!   `EpisodeSummary` (one r per step, in step order), not per step: eNAC
 //!   needs them only at the end, and a per-step `reward` sample would cost the
 //!   lockstep's CPU a datagram and two wake-ups every control step. A summary
-//!   of another episode, a repeat, or one whose rewards do not match its
-//!   `steps` or are not finite is ignored (counted, never learned from). A
+//!   of another episode, a repeat, one whose rewards do not match its `steps`
+//!   or are not finite, or one whose `steps` is not its END's is ignored
+//!   (counted, never learned from); one taken before an END that disagrees
+//!   with it is dropped at the END, so a right one can still come. A
 //!   learner restarted after an episode's END may get that attempt's summary
 //!   from the transient-local history and take it for the retry's: a retry
 //!   is the same episode (seed, θ and exploration state from the
@@ -160,7 +162,6 @@ struct Open {
     end: Option<(u32, Time)>,
     /// r of each step, from the indicator's summary.
     rewards: Option<Vec<f64>>,
-    warned: bool,
 }
 
 struct Decided {
@@ -361,13 +362,19 @@ impl LearnerNode {
             return Ok(None);
         };
         let rewards = &summary.rewards;
-        if rewards.len() != summary.steps as usize || !rewards.iter().all(|r| r.is_finite()) {
+        let end_steps = open.end.map(|(steps, _)| steps);
+        if rewards.len() != summary.steps as usize
+            || !rewards.iter().all(|r| r.is_finite())
+            || end_steps.is_some_and(|steps| steps != summary.steps)
+        {
             tracing::error!(
-                "episode {}: summary with {} rewards for {} steps, {} of them not finite; not learned from",
+                "episode {}: summary of {} steps with {} rewards, {} of them not finite, END's steps {:?}; \
+                 not learned from",
                 open.episode,
-                rewards.len(),
                 summary.steps,
-                rewards.iter().filter(|r| !r.is_finite()).count()
+                rewards.len(),
+                rewards.iter().filter(|r| !r.is_finite()).count(),
+                end_steps
             );
             self.stats.summaries_ignored += 1;
             return Ok(None);
@@ -440,7 +447,6 @@ impl LearnerNode {
                     episode: e,
                     end: None,
                     rewards: None,
-                    warned: false,
                 });
                 self.open_stream(e, Mode::Learning, ev.header.stamp.as_nanos());
                 tracing::debug!("episode {e} started");
@@ -453,6 +459,15 @@ impl LearnerNode {
                 };
                 if open.end.is_none() {
                     open.end = Some((ev.steps, ev.header.stamp));
+                    if open.rewards.as_ref().is_some_and(|r| r.len() != ev.steps as usize) {
+                        tracing::error!(
+                            "episode {e}: END says {} steps, the summary taken before it had {}; dropped",
+                            ev.steps,
+                            open.rewards.as_ref().map_or(0, Vec::len)
+                        );
+                        open.rewards = None;
+                        self.stats.summaries_ignored += 1;
+                    }
                 }
                 self.try_finish()
             }
@@ -505,17 +520,7 @@ impl LearnerNode {
         let (Some((steps, end_stamp)), Some(rewards)) = (open.end, &open.rewards) else {
             return Ok(None);
         };
-        if rewards.len() != steps as usize {
-            if !open.warned {
-                tracing::error!(
-                    "episode {}: END says {steps} steps, the summary has {} rewards; not learned from",
-                    open.episode,
-                    rewards.len()
-                );
-                open.warned = true;
-            }
-            return Ok(None);
-        }
+        debug_assert_eq!(rewards.len(), steps as usize, "checked on arrival");
         if self
             .stream
             .as_ref()
@@ -898,10 +903,9 @@ mod tests {
             let mut reference = Learner::new(learner.clone(), SEED).unwrap();
             reference.begin_episode(0);
             reference.plan_episode_length(0);
-            for k in 0..4 {
-                reference.on_sensors(&sample(k).3);
-            }
-            for r in rewards {
+            // As the per-step `reward` reader did: each step's r after its sample.
+            for (k, r) in rewards.into_iter().enumerate() {
+                reference.on_sensors(&sample(k as u64).3);
                 reference.on_reward(r);
             }
             let d = reference.end_episode();
@@ -917,21 +921,34 @@ mod tests {
         );
     }
 
+    /// A summary whose steps are not the END's (e.g. from an indicator that
+    /// restarted and did not score the episode) is not learned from, and
+    /// does not keep out the right one, whichever comes first.
     #[test]
     fn a_summary_that_disagrees_with_the_end_is_not_learned_from() {
-        let dir = tempfile::tempdir().unwrap();
-        let (mut node, _) = start(dir.path());
-        node.on_event(&event(EpisodeEvent::PHASE_START, 0, 0)).unwrap();
-        feed(&mut node, 0).unwrap();
-        feed(&mut node, 1).unwrap();
-        assert!(node.on_event(&event(EpisodeEvent::PHASE_END, 0, 2)).unwrap().is_none());
-        assert!(node.on_summary(&summary(0, 1)).unwrap().is_none());
-        assert!(node.poll_decision().unwrap().is_none());
-        assert!(!checkpoint::path(dir.path()).exists());
-        assert_eq!(node.stats().rewards, 0);
-        // The supervisor gives up on it; the retry learns.
-        node.on_event(&event(EpisodeEvent::PHASE_ABORT, 0, 0)).unwrap();
-        assert_eq!(episode(&mut node, 0, 2).episode, 0);
+        for end_first in [true, false] {
+            let dir = tempfile::tempdir().unwrap();
+            let (mut node, _) = start(dir.path());
+            node.on_event(&event(EpisodeEvent::PHASE_START, 0, 0)).unwrap();
+            feed(&mut node, 0).unwrap();
+            feed(&mut node, 1).unwrap();
+            let end = event(EpisodeEvent::PHASE_END, 0, 2);
+            if end_first {
+                assert!(node.on_event(&end).unwrap().is_none());
+                assert!(node.on_summary(&summary(0, 0)).unwrap().is_none());
+            } else {
+                assert!(node.on_summary(&summary(0, 0)).unwrap().is_none());
+                assert!(node.on_event(&end).unwrap().is_none());
+            }
+            assert!(node.poll_decision().unwrap().is_none());
+            assert!(!checkpoint::path(dir.path()).exists());
+            assert_eq!((node.stats().rewards, node.stats().summaries_ignored), (0, 1));
+            let p = node
+                .on_summary(&summary(0, 2))
+                .unwrap()
+                .expect("the right summary decides");
+            assert!((p.ar - 0.55).abs() < 1e-12, "its rewards: {}", p.ar);
+        }
     }
 
     #[test]

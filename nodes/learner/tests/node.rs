@@ -30,6 +30,9 @@ const LEARNER: &str = env!("CARGO_BIN_EXE_learner");
 const PATIENCE: Duration = Duration::from_secs(60);
 const RESEND: Duration = Duration::from_millis(250);
 const MS10: u64 = 10_000_000;
+/// The episode length the START announces (`max_steps`), longer than the 20
+/// steps run: the default `ar_horizon` (planned) averages over it.
+const PLANNED: u32 = 50;
 
 fn domain(index: u32) -> u16 {
     (100 + (std::process::id().wrapping_mul(7).wrapping_add(index * 31)) % 100) as u16
@@ -151,7 +154,7 @@ impl Peers {
             run_id: "test".into(),
             episode,
             phase,
-            max_steps: 20,
+            max_steps: PLANNED,
             steps,
             end_reason: if phase == EpisodeEvent::PHASE_END {
                 "time_limit".into()
@@ -295,8 +298,10 @@ fn one_episode_over_dds_then_restart_republishes_the_decision() {
         }
     }
     peers.event(EpisodeEvent::PHASE_END, 0, STEPS);
+    // A repeated summary must not count twice: AR averages over the planned
+    // 50 steps (ar_horizon planned), so a doubled return would show in it.
     peers.summary(0, STEPS);
-    // Summaries re-sent while waiting must not count twice (the AR below says so).
+    peers.summary(0, STEPS);
     let p = peers.policy(0, &learner, || peers.summary(0, STEPS));
     assert_eq!(
         p.header.stamp,
@@ -306,7 +311,7 @@ fn one_episode_over_dds_then_restart_republishes_the_decision() {
     assert_eq!(p.reason, "too_few_episodes");
     assert_eq!((p.theta.len(), p.w.len(), p.delta.len()), (9, 9, 9));
     assert_eq!(p.theta, vec![0.0, 0.0, 0.0, 0.0, 3.0, 3.0, 0.0, 0.0, 0.0]);
-    let mean = (0..STEPS).map(|k| 0.4 + 0.01 * k as f64).sum::<f64>() / STEPS as f64;
+    let mean = (0..STEPS).map(|k| 0.4 + 0.01 * k as f64).sum::<f64>() / PLANNED as f64;
     assert!((p.ar - mean).abs() < 1e-12, "AR {} vs {mean}", p.ar);
 
     let status = learner.terminate();

@@ -80,6 +80,11 @@ impl StabilityIndicator {
         self.episode
     }
 
+    /// Steps scored so far in this episode.
+    pub fn steps(&self) -> u32 {
+        self.step
+    }
+
     /// The episode has ended by a fall; later samples are not scored.
     pub fn fallen(&self) -> bool {
         self.fell.is_some()

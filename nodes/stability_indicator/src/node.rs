@@ -1,7 +1,11 @@
 //! The indicator's side of the lockstep protocol (docs/protocol.md), without
 //! DDS: join `imu` and `ground_truth` by stamp, answer each stamp once (a
 //! re-sent sample gets the cached reward again), score only inside an
-//! episode, and summarise it when the supervisor ends it.
+//! episode and from its first sample on, and summarise it when the
+//! supervisor ends it, if every one of its steps was scored here: the
+//! learner learns from the summary's rewards. An indicator restarted during
+//! an episode (or after its END) answers nothing of it, so the supervisor
+//! aborts and retries it.
 
 use toddler_kit::lockstep::{Reply, Responder};
 use toddler_kit::sync::ExactSync;
@@ -28,7 +32,6 @@ pub struct IndicatorNode {
     responder: Responder<Time, StepReward>,
     /// The episode being scored and the stamp of its first sample.
     active: Option<(u32, Time)>,
-    summarised: Option<u32>,
 }
 
 impl IndicatorNode {
@@ -38,7 +41,6 @@ impl IndicatorNode {
             sync: ExactSync::new(2, MAX_PENDING),
             responder: Responder::new(),
             active: None,
-            summarised: None,
         }
     }
 
@@ -65,7 +67,7 @@ impl IndicatorNode {
         let (Some(Part::Truth(truth)), Some(Part::Imu(imu))) = (parts.pop(), parts.pop()) else {
             unreachable!("ExactSync returns the slots in order")
         };
-        if self.indicator.fallen() {
+        if self.indicator.fallen() || (self.indicator.steps() == 0 && stamp != start) {
             return None;
         }
         let sample = Sample {
@@ -94,7 +96,15 @@ impl IndicatorNode {
             }
             EpisodeEvent::PHASE_END if self.active.map(|(e, _)| e) == Some(ev.episode) => {
                 self.active = None;
-                self.summarised = Some(ev.episode);
+                if self.indicator.steps() != ev.steps {
+                    tracing::warn!(
+                        "END of episode {} with {} steps, of which this indicator scored {}: no summary",
+                        ev.episode,
+                        ev.steps,
+                        self.indicator.steps()
+                    );
+                    return None;
+                }
                 Some(self.indicator.summary(ev.header.stamp))
             }
             EpisodeEvent::PHASE_ABORT if self.active.map(|(e, _)| e) == Some(ev.episode) => {
@@ -110,11 +120,5 @@ impl IndicatorNode {
         self.sync.reset();
         self.responder.reset();
         self.active = Some((episode, start));
-    }
-
-    /// The episode whose summary was published last (a replayed END of it
-    /// from the transient-local history is not summarised again).
-    pub fn summarised(&self) -> Option<u32> {
-        self.summarised
     }
 }

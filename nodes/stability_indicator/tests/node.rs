@@ -32,6 +32,14 @@ fn event(episode: u32, phase: u8, stamp_k: u64) -> EpisodeEvent {
     }
 }
 
+/// The supervisor's END after `steps` steps (stamped with the last one).
+fn end(episode: u32, steps: u32) -> EpisodeEvent {
+    EpisodeEvent {
+        steps,
+        ..event(episode, EpisodeEvent::PHASE_END, steps.saturating_sub(1) as u64)
+    }
+}
+
 #[test]
 fn samples_before_the_episode_starts_are_not_answered() {
     let mut n = IndicatorNode::new(IndicatorConfig::default());
@@ -55,13 +63,12 @@ fn a_resent_step_gets_the_cached_answer_and_is_not_counted_twice() {
     n.on_part(imu(1, 0.0));
     let r1 = n.on_part(truth(1, 0.5)).unwrap();
     assert_eq!((r1.step, r1.r_distance), (1, 1.0));
-    let summary = n
-        .on_event(&event(3, EpisodeEvent::PHASE_END, 1))
-        .expect("summary at the end");
+    let summary = n.on_event(&end(3, 2)).expect("summary at the end");
     assert_eq!((summary.episode, summary.steps), (3, 2));
     assert!((summary.ar - 5.5).abs() < 1e-12);
+    assert_eq!(summary.rewards, vec![first.r, r1.r], "each step once");
     assert!(
-        n.on_event(&event(3, EpisodeEvent::PHASE_END, 1)).is_none(),
+        n.on_event(&end(3, 2)).is_none(),
         "a replayed END is not summarised twice"
     );
 }
@@ -77,11 +84,28 @@ fn a_fall_ends_scoring_and_an_abort_discards_the_episode() {
     n.on_part(imu(1, 0.0));
     assert!(n.on_part(truth(1, 0.0)).is_none(), "nothing after the fall");
     n.on_event(&event(0, EpisodeEvent::PHASE_ABORT, 0));
-    assert!(
-        n.on_event(&event(0, EpisodeEvent::PHASE_END, 0)).is_none(),
-        "aborted: no summary"
-    );
+    assert!(n.on_event(&end(0, 1)).is_none(), "aborted: no summary");
     n.on_event(&event(1, EpisodeEvent::PHASE_START, 0));
     n.on_part(imu(0, 0.0));
     assert_eq!(n.on_part(truth(0, 0.0)).unwrap().episode, 1);
+}
+
+/// A restarted indicator gets the episode's START (and maybe its END) from
+/// the transient-local history: it must neither score the episode from the
+/// middle (its reference height would be wrong) nor summarise what it did
+/// not score, since the learner learns from the summary.
+#[test]
+fn an_indicator_that_joins_an_episode_under_way_neither_scores_nor_summarises_it() {
+    let mut n = IndicatorNode::new(IndicatorConfig::default());
+    n.on_event(&event(2, EpisodeEvent::PHASE_START, 0));
+    n.on_part(imu(5, 0.0));
+    assert!(n.on_part(truth(5, 0.0)).is_none(), "step 5 first: not answered");
+    assert!(n.on_event(&end(2, 40)).is_none(), "scored 0 of 40 steps: no summary");
+    // The supervisor's retry of the episode is scored from its first sample.
+    n.on_event(&event(2, EpisodeEvent::PHASE_START, 0));
+    n.on_part(imu(0, 0.0));
+    assert_eq!(n.on_part(truth(0, 0.0)).map(|r| r.step), Some(0));
+    n.on_part(imu(1, 0.0));
+    assert!(n.on_part(truth(1, 0.0)).is_some());
+    assert!(n.on_event(&end(2, 3)).is_none(), "2 of 3 steps scored: no summary");
 }
