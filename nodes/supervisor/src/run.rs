@@ -314,10 +314,11 @@ impl Run {
                 return Ok(self.interrupted(episode));
             }
             if wait_from.elapsed().as_secs_f64() > self.cfg.episode_timeout {
-                let missing = if seen.policy.is_none() {
-                    "the learner's policy update"
-                } else {
-                    "the episode summary"
+                // The learner decides only once it holds the summary.
+                let missing = match (seen.policy.is_none(), seen.summary.is_none()) {
+                    (true, true) => "the episode summary (the indicator's) and so the learner's policy update",
+                    (true, false) => "the learner's policy update",
+                    _ => "the episode summary",
                 };
                 let why = format!("no answer with {missing} within {:.1} s", self.cfg.episode_timeout);
                 let abort = self.cfg.event(
