@@ -514,7 +514,7 @@ impl LearnerNode {
     }
 
     fn try_finish(&mut self) -> Result<Option<PolicyUpdate>, String> {
-        let Some(open) = self.open.as_mut() else {
+        let Some(open) = &self.open else {
             return Ok(None);
         };
         let (Some((steps, end_stamp)), Some(rewards)) = (open.end, &open.rewards) else {

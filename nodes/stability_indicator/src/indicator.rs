@@ -28,7 +28,6 @@ pub struct Sample {
 pub struct StabilityIndicator {
     cfg: IndicatorConfig,
     episode: u32,
-    step: u32,
     h_init: Option<f64>,
     last_t: Option<f64>,
     filt_x: LowPass,
@@ -41,7 +40,7 @@ pub struct StabilityIndicator {
     discount: f64,
     distance: f64,
     fell: Option<fall::FallReason>,
-    /// r of every step so far, for the summary.
+    /// r of every step so far (their count is the step), for the summary.
     rewards: Vec<f64>,
 }
 
@@ -54,7 +53,6 @@ impl StabilityIndicator {
         StabilityIndicator {
             cfg,
             episode,
-            step: 0,
             h_init: None,
             last_t: None,
             filt_x: LowPass::default(),
@@ -82,7 +80,7 @@ impl StabilityIndicator {
 
     /// Steps scored so far in this episode.
     pub fn steps(&self) -> u32 {
-        self.step
+        self.rewards.len() as u32
     }
 
     /// The episode has ended by a fall; later samples are not scored.
@@ -116,11 +114,10 @@ impl StabilityIndicator {
         self.discount *= self.cfg.gamma;
         self.distance = s.distance;
         self.fell = fell;
-        self.rewards.push(total);
         let msg = StepReward {
             header: Header::new(s.stamp, ""),
             episode: self.episode,
-            step: self.step,
+            step: self.steps(),
             r_height: r.r_height,
             r_acc: r.r_acc,
             r_distance: r.r_distance,
@@ -130,18 +127,18 @@ impl StabilityIndicator {
             fell: fell.is_some(),
             fall_reason: fell.map(|f| f.as_str()).unwrap_or("").to_string(),
         };
-        self.step += 1;
+        self.rewards.push(total);
         msg
     }
 
     /// The episode's summary: AR = mean reward per step, as the paper's
     /// 4.3–4.6 band implies (SPEC 10.7).
     pub fn summary(&self, stamp: Time) -> EpisodeSummary {
-        let n = self.step.max(1) as f64;
+        let n = self.steps().max(1) as f64;
         EpisodeSummary {
             header: Header::new(stamp, ""),
             episode: self.episode,
-            steps: self.step,
+            steps: self.steps(),
             ar: self.sum_r / n,
             discounted_return: self.discounted,
             mean_stability: self.sum_acc / n,
