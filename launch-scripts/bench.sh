@@ -13,7 +13,10 @@
 #   load_avg_1m_start / load_avg_1m_end       machine load around the run (2 cores)
 #   sim_step_us_p50 / _p99, sim_rtf           target/release/sim_bench (physics only, standing)
 #   controller_step_us_p50 / _p99             target/release/controller_bench (CPG + actor)
-#   lockstep_rtt_*                            target/release/lockstep_peer bench (two processes, DDS)
+#   lockstep_rtt_*                            target/release/lockstep_peer bench (two processes, DDS),
+#                                             placement left to the kernel (they land on both CPUs)
+#   lockstep_rtt_1cpu_*                       the same, both processes on the first CPU (taskset), as
+#                                             learn.sh places the lockstep's three nodes
 #   episode_rtf_dds                           learn.sh --release, N × 30 s flat episodes, seed 1:
 #                                             median over episodes of simulated s / wall_secs
 #   episode_rtf_dds_norecord                  the same with --no-record
@@ -96,6 +99,11 @@ fi
 if want lockstep; then
   log "lockstep_peer bench (two processes, 2 × 20000 round trips, ROS_DOMAIN_ID=$BASE)"
   ROS_DOMAIN_ID="$BASE" "$BIN/lockstep_peer" bench 2>&2 | figures
+  if command -v taskset >/dev/null && (($(nproc) > 1)); then
+    first_cpu="$(taskset -pc $$ | sed 's/.*: *//; s/[-,].*//')"
+    log "lockstep_peer bench, both processes on CPU $first_cpu"
+    ROS_DOMAIN_ID="$BASE" taskset -c "$first_cpu" "$BIN/lockstep_peer" bench 2>&2 | figures | sed 's/^lockstep_rtt_/lockstep_rtt_1cpu_/'
+  fi
 fi
 
 if want episodes; then
