@@ -12,6 +12,7 @@ pub mod definition;
 mod message;
 pub mod ros;
 mod toddler;
+pub mod type_hash;
 
 pub use message::{RosMessage, RosType};
 pub use toddler::*;

@@ -115,6 +115,8 @@ must_fail "run.sh on a directory with one bad bag" "$here/run.sh" "$tmp/good" "$
 echo "== negative controls: bags written with one fault each (nodes/bag/examples/negative_bags.rs)"
 must_fail "empty first chunk: validate_py" "${V_PY[@]}" "$tmp/neg/empty_first_chunk.mcap"
 must_fail "empty first chunk: validate.mjs" "${V_JS[@]}" "$tmp/neg/empty_first_chunk.mcap"
+must_pass "the wrong-hash bag is otherwise sound: validate.mjs" "${V_JS[@]}" "$tmp/neg/wrong_type_hash.mcap"
+must_fail "topic_type_hash of another type: validate_py" "${V_PY[@]}" "$tmp/neg/wrong_type_hash.mcap"
 must_fail "8 trailing bytes: validate_py" "${V_PY[@]}" "$tmp/neg/trailing_bytes.mcap"
 must_fail "8 trailing bytes: validate_rosbags" "${V_RB[@]}" "$tmp/neg/trailing_bytes.mcap"
 must_fail "8 trailing bytes: validate.mjs" "${V_JS[@]}" "$tmp/neg/trailing_bytes.mcap"

@@ -10,7 +10,9 @@ For every bag:
   channel, schema, chunk and metadata counts, start/end times and per-channel
   counts equal what the file holds;
 - every schema `ros2msg` named pkg/msg/Type, every channel `cdr` with
-  `offered_qos_profiles` metadata;
+  `offered_qos_profiles` metadata and a `topic_type_hash` equal to the
+  REP-2011 hash that rosbags (`Typestore.hash_rihs01`) computes from the
+  schema text in the file;
 - **no chunk index starts before the first message** (an empty first chunk
   makes Lichtblick/Foxglove play from 1970 and leave plots empty), nor ends
   after the last;
@@ -44,6 +46,7 @@ from mcap.records import Channel, Chunk, ChunkIndex, DataEnd, Footer, Header, Me
 from mcap.stream_reader import StreamReader, breakup_chunk  # noqa: E402
 from mcap_ros2._dynamic import serialize_dynamic  # noqa: E402  (the encoder mcap_ros2.writer uses)
 from mcap_ros2.decoder import DecoderFactory  # noqa: E402
+from rosbags.typesys import Stores, get_types_from_msg, get_typestore  # noqa: E402  (the REP-2011 hash peer)
 
 CDR_LE = b"\x00\x01\x00\x00"
 MAGIC_LEN = 8
@@ -72,6 +75,13 @@ def stamps(v: Any, path: str = ""):
             yield f"{path}.header.stamp", x.stamp.sec * 1_000_000_000 + x.stamp.nanosec
         elif hasattr(x, "__slots__") or isinstance(x, (list, tuple)):
             yield from stamps(x, f"{path}.{k}")
+
+
+def type_hash(schema: Any) -> str:
+    """rosbags' REP-2011 hash of a schema's type, from the schema text only."""
+    store = get_typestore(Stores.EMPTY)
+    store.register(get_types_from_msg(schema.data.decode(), schema.name))
+    return store.hash_rihs01(schema.name)
 
 
 def structure(bag: Path) -> dict[str, Any]:
@@ -161,6 +171,10 @@ def validate(bag: Path, args: Any) -> str:
                 raise Failure(f"{ch.topic}: schema id {ch.schema_id} not in the summary")
             if "offered_qos_profiles" not in ch.metadata:
                 raise Failure(f"{ch.topic}: no offered_qos_profiles channel metadata")
+            schema = summary.schemas[ch.schema_id]
+            want = type_hash(schema)
+            if ch.metadata.get("topic_type_hash") != want:
+                raise Failure(f"{ch.topic}: topic_type_hash {ch.metadata.get('topic_type_hash')!r}, rosbags says {want}")
         if set(summary.channels) != set(info["channels"]) or set(summary.schemas) != set(info["schemas"]):
             raise Failure("summary channels/schemas differ from those in the data section")
 

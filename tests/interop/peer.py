@@ -5,7 +5,11 @@
 (b) publishes a JointState to the Rust subscriber, which reports its verdict;
 (c) calls the Rust Reset service over rq/.../resetRequest, rr/.../resetReply
     with the rmw_cyclonedds framing (u64 client guid, i64 sequence number);
-(d) decodes ros_discovery_info and finds the node's name.
+(d) decodes ros_discovery_info and finds the node's name;
+(e) reads every endpoint's USER_DATA from Cyclone's built-in discovery topics
+    and compares it with the REP-2011 type hash rosbags computes for its type
+    (standard types from rosbags' own Jazzy definitions, toddler_msgs from the
+    .msg files): `typehash=RIHS01_<sha256>;`, as rmw_dds_common writes it.
 Prints one PASS/FAIL line per check, then "N passed, M failed".
 """
 
@@ -14,6 +18,7 @@ import os
 import sys
 import time
 
+from cyclonedds.builtin import BuiltinDataReader, BuiltinTopicDcpsPublication, BuiltinTopicDcpsSubscription
 from cyclonedds.core import Qos, Policy
 from cyclonedds.domain import DomainParticipant
 from cyclonedds.idl import IdlStruct
@@ -21,6 +26,8 @@ from cyclonedds.idl import types as t
 from cyclonedds.pub import DataWriter
 from cyclonedds.sub import DataReader
 from cyclonedds.topic import Topic
+
+from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
 from rosidl import ROOT, Registry, diff
 
@@ -138,6 +145,38 @@ def main():
         n = next(n for n in info.node_entities_info_seq if n.node_name == NODE)
         check("ros_discovery_info lists our node", len(n.writer_gid_seq) >= len(readers),
               f"ns={n.node_namespace} name={n.node_name} readers={len(n.reader_gid_seq)} writers={len(n.writer_gid_seq)}")
+
+    # (e) type hashes in USER_DATA
+    store = get_typestore(Stores.ROS2_JAZZY)
+    for p in sorted((ROOT / "msg").glob("*.msg")):
+        store.register(get_types_from_msg(p.read_text(), f"toddler_msgs/msg/{p.stem}"))
+
+    def endpoints(kind, wanted):
+        found, end = {}, time.monotonic() + TIMEOUT
+        reader = BuiltinDataReader(dp, kind)
+        while len(found) < len(wanted) and time.monotonic() < end:
+            for e in reader.take(N=256):
+                if e.topic_name in wanted:
+                    found[e.topic_name] = e
+            time.sleep(0.05)
+        return found
+
+    def check_hash(what, endpoint, ros_type):
+        want = f"typehash={store.hash_rihs01(ros_type)};".encode()
+        if endpoint is None:
+            check(f"type hash of {what}", False, "endpoint not discovered")
+            return
+        got = endpoint.qos[Policy.Userdata].data if Policy.Userdata in endpoint.qos else None
+        check(f"type hash of {what}", got == want, got.decode(errors="replace") if got else "no USER_DATA")
+
+    pub_topics = {topic(NS, f"interop/{f.replace('/', '_')}"): f for f in message_types()}
+    pubs = endpoints(BuiltinTopicDcpsPublication, pub_topics)
+    for name, full in pub_topics.items():
+        pkg, ty = full.split("/")
+        check_hash(f"writer {name} ({pkg}/msg/{ty})", pubs.get(name), f"{pkg}/msg/{ty}")
+    cmd = topic(NS, "interop/py_cmd")
+    subs = endpoints(BuiltinTopicDcpsSubscription, {cmd})
+    check_hash(f"reader {cmd} (sensor_msgs/msg/JointState)", subs.get(cmd), "sensor_msgs/msg/JointState")
 
     passed = sum(results)
     print(f"{passed} passed, {len(results) - passed} failed")

@@ -9,6 +9,8 @@
 //!   first message (mcap-rust closes the chunk), so the first chunk holds no
 //!   message and its index says 0..0: Lichtblick/Foxglove then play from 1970.
 //!   Written with the `mcap` crate directly, since `EpisodeBag` prevents it.
+//! - `wrong_type_hash.mcap`: the same /clock channel without that fault, but
+//!   its `topic_type_hash` is `std_msgs/msg/Header`'s.
 //! - `trailing_bytes.mcap`: one StepReward payload with 8 bytes too many.
 //! - `stamp_mismatch.mcap`: one JointState whose header stamp is 1 ns off its log time.
 //! - `missing_tf_joint.mcap`: the URDF, but /tf lacks the `LHand` joint.
@@ -34,22 +36,37 @@ fn meta() -> BTreeMap<String, String> {
     BTreeMap::from([("episode".to_string(), "0".to_string())])
 }
 
-fn empty_first_chunk(path: &Path) {
+/// A /clock bag written with the `mcap` crate directly; `empty_chunk` puts
+/// the `episode` metadata record between the channel and the first message,
+/// and the channel's `topic_type_hash` is that of `hash_of`.
+fn clock_bag(path: &Path, empty_chunk: bool, hash_of: &str) {
     let mut w = mcap::WriteOptions::new()
         .profile("ros2")
         .compression(Some(mcap::Compression::Zstd))
         .create(BufWriter::new(File::create(path).unwrap()))
         .unwrap();
-    let text = toddler_msgs::definition::schema_text(Clock::TYPE_NAME).unwrap();
-    let sid = w.add_schema(Clock::TYPE_NAME, "ros2msg", text.as_bytes()).unwrap();
-    let md = BTreeMap::from([("offered_qos_profiles".to_string(), OfferedQos::SENSOR.to_yaml())]);
-    let ch = w.add_channel(sid, "/clock", "cdr", &md).unwrap();
-    // The fault: a metadata record after the channel and before any message.
-    w.write_metadata(&mcap::records::Metadata {
+    let episode = mcap::records::Metadata {
         name: "episode".into(),
         metadata: meta(),
-    })
-    .unwrap();
+    };
+    if !empty_chunk {
+        // Before any other record: a metadata record closes the open chunk.
+        w.write_metadata(&episode).unwrap();
+    }
+    let text = toddler_msgs::definition::schema_text(Clock::TYPE_NAME).unwrap();
+    let sid = w.add_schema(Clock::TYPE_NAME, "ros2msg", text.as_bytes()).unwrap();
+    let md = BTreeMap::from([
+        ("offered_qos_profiles".to_string(), OfferedQos::SENSOR.to_yaml()),
+        (
+            "topic_type_hash".to_string(),
+            toddler_msgs::type_hash::rihs01(hash_of).unwrap(),
+        ),
+    ]);
+    let ch = w.add_channel(sid, "/clock", "cdr", &md).unwrap();
+    if empty_chunk {
+        // A metadata record after the channel and before any message.
+        w.write_metadata(&episode).unwrap();
+    }
     for k in 0..100u64 {
         let t = T0 + k * DT;
         let header = mcap::records::MessageHeader {
@@ -201,7 +218,8 @@ fn main() {
     let out = out.expect("usage: negative_bags OUT_DIR [--urdf PATH]");
     std::fs::create_dir_all(&out).unwrap();
     let urdf = std::fs::read_to_string(&urdf_path).unwrap();
-    empty_first_chunk(&out.join("empty_first_chunk.mcap"));
+    clock_bag(&out.join("empty_first_chunk.mcap"), true, Clock::TYPE_NAME);
+    clock_bag(&out.join("wrong_type_hash.mcap"), false, Header::TYPE_NAME);
     trailing_bytes(&out.join("trailing_bytes.mcap"));
     stamp_mismatch(&out.join("stamp_mismatch.mcap"));
     robot_bag(&out.join("missing_tf_joint.mcap"), &urdf, "LHand");
@@ -215,6 +233,7 @@ fn main() {
     robot_bag(&out.join("mesh_urdf.mcap"), &mesh, "");
     for f in [
         "empty_first_chunk",
+        "wrong_type_hash",
         "trailing_bytes",
         "stamp_mismatch",
         "missing_tf_joint",

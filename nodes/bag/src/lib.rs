@@ -4,7 +4,8 @@
 //! - profile `ros2`, messages `cdr` exactly as received, schemas `ros2msg`
 //!   generated from the `.msg` files ([`toddler_msgs::definition`]);
 //! - `offered_qos_profiles` on every channel, in rosbag2's integer form
-//!   (readable by Humble and later);
+//!   (readable by Humble and later), and `topic_type_hash` (REP-2011, as
+//!   Jazzy's rosbag2 writes it);
 //! - log time = publish time = header stamp = simulated time;
 //! - zstd chunks, compressed on the writing thread;
 //! - metadata records only before the first schema and after the last

@@ -170,7 +170,16 @@ impl EpisodeBag {
                 id
             }
         };
-        let meta = BTreeMap::from([("offered_qos_profiles".to_string(), qos.to_yaml())]);
+        // rosbag2 (Jazzy and later) writes the REP-2011 type hash beside the QoS.
+        let hash = toddler_msgs::type_hash::rihs01(type_name).map_err(|source| BagError::Schema {
+            path: self.part.clone(),
+            topic: topic.into(),
+            source,
+        })?;
+        let meta = BTreeMap::from([
+            ("offered_qos_profiles".to_string(), qos.to_yaml()),
+            ("topic_type_hash".to_string(), hash),
+        ]);
         let id = self.writer.add_channel(schema, topic, "cdr", &meta).map_err(mcap_err)?;
         self.channels.insert(topic.into(), (id, type_name.into()));
         Ok(id)

@@ -77,6 +77,11 @@ fn episode_reads_back_with_summary_schemas_qos_and_metadata() {
         .unwrap();
     assert!(rd.metadata["offered_qos_profiles"].contains("durability: 1"));
     assert!(js.metadata["offered_qos_profiles"].contains("durability: 2"));
+    // The hash ROS 2 Jazzy itself reports for sensor_msgs/msg/JointState.
+    assert_eq!(
+        js.metadata["topic_type_hash"],
+        "RIHS01_a13ee3a330e346c9d87b5aa18d24e11690752bd33a0350f11c5882bc9179260e"
+    );
     assert_eq!(
         summary
             .metadata_indexes

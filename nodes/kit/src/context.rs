@@ -104,6 +104,15 @@ impl ContextConfig {
                 self.domain_id
             ))
         })?;
+        // Every endpoint carries its REP-2011 type hash, as the rmw of Iron and
+        // later does (Humble's has none).
+        if crate::ROS_DISTRO != "humble" {
+            participant.set_endpoint_user_data(|dds_type| {
+                toddler_msgs::type_hash::user_data_for_dds_type(dds_type)
+                    .map(String::into_bytes)
+                    .unwrap_or_default()
+            });
+        }
         Context::from_domain_participant(participant)
             .map_err(|e| KitError::Dds(format!("cannot create ROS 2 context: {e}")))
     }
