@@ -89,7 +89,8 @@ pub fn text(type_name: &str) -> Result<&'static str, DefinitionError> {
 fn qualify(ty: &str, pkg: &str) -> String {
     let base_end = ty.find('[').unwrap_or(ty.len());
     let (base, suffix) = ty.split_at(base_end);
-    if PRIMITIVES.contains(&base) || base.contains('/') {
+    // `string<=N` is a (bounded) primitive too.
+    if PRIMITIVES.contains(&base.split("<=").next().unwrap_or(base)) || base.contains('/') {
         ty.to_string()
     } else if base == "Header" {
         format!("std_msgs/Header{suffix}")
@@ -98,9 +99,14 @@ fn qualify(ty: &str, pkg: &str) -> String {
     }
 }
 
-/// Parses a definition into its fields (in order) and constants.
+/// Parses an embedded definition into its fields (in order) and constants.
 pub fn parse(type_name: &str) -> Result<(Vec<Field>, Vec<Constant>), DefinitionError> {
-    let text = text(type_name)?;
+    parse_text(type_name, text(type_name)?)
+}
+
+/// Parses the definition `text` of `type_name` (field types qualified
+/// relative to its package).
+pub fn parse_text(type_name: &str, text: &str) -> Result<(Vec<Field>, Vec<Constant>), DefinitionError> {
     let pkg = split_name(type_name).map(|(p, ..)| p).unwrap_or_default();
     let mut fields = Vec::new();
     let mut constants = Vec::new();

@@ -6,8 +6,9 @@
 //! The hash is the SHA-256 of the type description: the type's fields and
 //! those of every type it refers to (sorted by name), without default values
 //! or constants, written as Python's `json.dumps` writes it
-//! (`rosidl_generator_type_description`). `tests/bags/check_type_hashes.py`
-//! checks every type here against rosbags' independent implementation.
+//! (`rosidl_generator_type_description`). The Cyclone DDS interop peer
+//! (`tests/interop/peer.py`) checks every topic type's hash against rosbags'
+//! independent implementation, and the bag validator every recorded one.
 
 use sha2::{Digest, Sha256};
 
@@ -26,7 +27,9 @@ fn primitive_id(base: &str) -> Option<u8> {
         "uint64" => 9,
         "float32" => 10,
         "float64" => 11,
-        "char" => 13,
+        // rosidl turns a .msg `char` into an IDL uint8 before describing it
+        // (Jazzy's std_msgs/msg/Char hashes as `uint8 data`; rosbags says 13).
+        "char" => 3,
         "bool" => 15,
         "byte" => 16,
         "string" => 17,
@@ -89,10 +92,13 @@ fn describe_field(type_name: &str, name: &str, ty: &str) -> Result<FieldDescript
     Ok((name.to_string(), id + offset, capacity, string_capacity, nested))
 }
 
+/// The fields of a type, in order, for its definition's name.
+type Definitions<'a> = &'a dyn Fn(&str) -> Result<Vec<definition::Field>, DefinitionError>;
+
 /// The fields of `type_name` (ROS 2 gives a message without fields one
 /// `uint8 structure_needs_at_least_one_member`).
-fn describe(type_name: &str) -> Result<Vec<FieldDescription>, DefinitionError> {
-    let (fields, _constants) = definition::parse(type_name)?;
+fn describe(type_name: &str, definitions: Definitions) -> Result<Vec<FieldDescription>, DefinitionError> {
+    let fields = definitions(type_name)?;
     if fields.is_empty() {
         return Ok(vec![(
             "structure_needs_at_least_one_member".into(),
@@ -128,15 +134,21 @@ fn individual_json(type_name: &str, fields: &[FieldDescription]) -> String {
 /// The REP-2011 hash of message type `type_name` (`pkg/msg/Type`), e.g.
 /// `RIHS01_df668c74…` for `std_msgs/msg/String`.
 pub fn rihs01(type_name: &str) -> Result<String, DefinitionError> {
+    rihs01_of(type_name, &|name| {
+        definition::parse(name).map(|(fields, _constants)| fields)
+    })
+}
+
+fn rihs01_of(type_name: &str, definitions: Definitions) -> Result<String, DefinitionError> {
     let top = full_name(type_name);
-    let fields = describe(&top)?;
+    let fields = describe(&top, definitions)?;
     let mut referenced = std::collections::BTreeMap::new();
     let mut pending: Vec<String> = fields.iter().map(|f| f.4.clone()).filter(|n| !n.is_empty()).collect();
     while let Some(name) = pending.pop() {
         if name == top || referenced.contains_key(&name) {
             continue;
         }
-        let nested = describe(&name)?;
+        let nested = describe(&name, definitions)?;
         pending.extend(nested.iter().map(|f| f.4.clone()).filter(|n| !n.is_empty()));
         referenced.insert(name, nested);
     }
@@ -194,6 +206,40 @@ mod tests {
         ] {
             assert_eq!(rihs01(ty).unwrap(), hash, "{ty}");
         }
+    }
+
+    /// Every kind of field, through the parser: the expected hash is what
+    /// rosbags 0.11.9 (`Typestore.hash_rihs01`) gives for these definitions,
+    /// with geometry_msgs/Point from its own Jazzy store.
+    #[test]
+    fn every_field_kind_hashes_as_rosbags_does() {
+        let kinds = "string<=10 name\nint32[<=4] small\ngeometry_msgs/Point[2] corners\nbyte b\n\
+                     Empty e\nfloat64[] xs\nbool flag\nstring<=5[3] tags  # bounded strings, fixed array\n";
+        let definitions = |name: &str| -> Result<Vec<definition::Field>, DefinitionError> {
+            match name {
+                "test_msgs/msg/Kinds" => definition::parse_text(name, kinds).map(|(f, _)| f),
+                "test_msgs/msg/Empty" => Ok(Vec::new()),
+                other => definition::parse(other).map(|(f, _)| f),
+            }
+        };
+        assert_eq!(
+            rihs01_of("test_msgs/msg/Kinds", &definitions).unwrap(),
+            "RIHS01_48ee380a1fee256b24e3299814daebc8c4093d80e9ced073451d5ca2541fd98a"
+        );
+        assert_eq!(
+            rihs01_of("test_msgs/msg/Empty", &definitions).unwrap(),
+            "RIHS01_6587ceacfdb97a895b60774d021011c64f8c7299f53322404af4036dec6142dc"
+        );
+    }
+
+    /// Jazzy's std_msgs/msg/Char (`char data`) hashes as `uint8 data`.
+    #[test]
+    fn char_is_described_as_uint8() {
+        let definitions = |name: &str| definition::parse_text(name, "char data").map(|(f, _)| f);
+        assert_eq!(
+            rihs01_of("std_msgs/msg/Char", &definitions).unwrap(),
+            "RIHS01_3ad2d04dd29ba19d04b16659afa3ccaedd691914b02a64e82e252f2fa6a586a9"
+        );
     }
 
     #[test]

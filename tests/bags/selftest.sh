@@ -117,6 +117,7 @@ must_fail "empty first chunk: validate_py" "${V_PY[@]}" "$tmp/neg/empty_first_ch
 must_fail "empty first chunk: validate.mjs" "${V_JS[@]}" "$tmp/neg/empty_first_chunk.mcap"
 must_pass "the wrong-hash bag is otherwise sound: validate.mjs" "${V_JS[@]}" "$tmp/neg/wrong_type_hash.mcap"
 must_fail "topic_type_hash of another type: validate_py" "${V_PY[@]}" "$tmp/neg/wrong_type_hash.mcap"
+if grep -m1 FAIL "$tmp/last.log" | grep -q "topic_type_hash"; then ok "... and it fails for the hash"; else ko "... and it fails for the hash"; fi
 must_fail "8 trailing bytes: validate_py" "${V_PY[@]}" "$tmp/neg/trailing_bytes.mcap"
 must_fail "8 trailing bytes: validate_rosbags" "${V_RB[@]}" "$tmp/neg/trailing_bytes.mcap"
 must_fail "8 trailing bytes: validate.mjs" "${V_JS[@]}" "$tmp/neg/trailing_bytes.mcap"
