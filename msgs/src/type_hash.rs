@@ -169,12 +169,31 @@ pub fn user_data(type_name: &str) -> Result<String, DefinitionError> {
     Ok(format!("typehash={};", rihs01(type_name)?))
 }
 
+/// Hashes of the types ros2-client publishes for every node (`/rosout`,
+/// `/parameter_events`) whose definitions toddler does not embed, as ROS 2
+/// Jazzy has them; the interop test checks both against rosbags.
+const ROS2_CLIENT_TYPES: [(&str, &str); 2] = [
+    (
+        "rcl_interfaces/msg/Log",
+        "RIHS01_e28ce254ca8abc06abf92773b74602cdbf116ed34fbaf294fb9f81da9f318eac",
+    ),
+    (
+        "rcl_interfaces/msg/ParameterEvent",
+        "RIHS01_043e627780fcad87a22d225bc2a037361dba713fca6a6b9f4b869a5aa0393204",
+    ),
+];
+
 /// [`user_data`] for a DDS topic type name as ROS 2 writes it
-/// (`sensor_msgs::msg::dds_::JointState_`); `None` for anything that is not
-/// an embedded message type (services, other packages' types).
+/// (`sensor_msgs::msg::dds_::JointState_`): embedded message types and
+/// ros2-client's `/rosout` and `/parameter_events` types; `None` for anything
+/// else (services, `ros_discovery_info`).
 pub fn user_data_for_dds_type(dds_type_name: &str) -> Option<String> {
     let (pkg, rest) = dds_type_name.split_once("::msg::dds_::")?;
-    user_data(&format!("{pkg}/msg/{}", rest.strip_suffix('_')?)).ok()
+    let name = format!("{pkg}/msg/{}", rest.strip_suffix('_')?);
+    match ROS2_CLIENT_TYPES.iter().find(|(ty, _)| *ty == name) {
+        Some((_, hash)) => Some(format!("typehash={hash};")),
+        None => user_data(&name).ok(),
+    }
 }
 
 #[cfg(test)]
@@ -273,6 +292,10 @@ mod tests {
             user_data("sensor_msgs/msg/JointState").ok()
         );
         assert!(user_data_for_dds_type("toddler_msgs::msg::dds_::StepReward_").is_some());
+        assert_eq!(
+            user_data_for_dds_type("rcl_interfaces::msg::dds_::Log_").unwrap(),
+            "typehash=RIHS01_e28ce254ca8abc06abf92773b74602cdbf116ed34fbaf294fb9f81da9f318eac;"
+        );
         assert_eq!(user_data_for_dds_type("toddler_msgs::srv::dds_::Reset_Request_"), None);
         assert_eq!(
             user_data_for_dds_type("rmw_dds_common::msg::dds_::ParticipantEntitiesInfo_"),

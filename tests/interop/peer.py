@@ -170,6 +170,8 @@ def main():
         check(f"type hash of {what}", got == want, got.decode(errors="replace") if got else "no USER_DATA")
 
     pub_topics = {topic(NS, f"interop/{f.replace('/', '_')}"): f for f in message_types()}
+    # the writers ros2-client creates for every node
+    pub_topics.update({"rt/rosout": "rcl_interfaces/Log", "rt/parameter_events": "rcl_interfaces/ParameterEvent"})
     pubs = endpoints(BuiltinTopicDcpsPublication, pub_topics)
     for name, full in pub_topics.items():
         pkg, ty = full.split("/")
