@@ -8,6 +8,8 @@ uint8 PHASE_ABORT = 2
 
 string run_id
 uint32 episode
+# Counts the runs of this episode: a retry after an abort is the next attempt.
+uint32 attempt
 uint64 seed
 uint8 phase
 # Ground slope (rad, positive = uphill) and friction coefficient.

@@ -2,6 +2,8 @@
 std_msgs/Header header
 
 uint32 episode
+# The attempt of the episode (EpisodeEvent.attempt) this summarises.
+uint32 attempt
 uint32 steps
 # Mean immediate reward per control step over the steps the episode lasted
 # (the paper's AR). The learner's AR (PolicyUpdate.ar) averages over the

@@ -53,6 +53,7 @@ ros_message! {
     "toddler_msgs/msg/EpisodeSummary" => pub struct EpisodeSummary {
         pub header: Header,
         pub episode: u32,
+        pub attempt: u32,
         pub steps: u32,
         pub ar: f64,
         pub discounted_return: f64,
@@ -87,6 +88,7 @@ ros_message! {
         pub header: Header,
         pub run_id: String,
         pub episode: u32,
+        pub attempt: u32,
         pub seed: u64,
         pub phase: u8,
         pub slope: f64,

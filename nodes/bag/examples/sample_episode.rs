@@ -41,6 +41,8 @@ const T0_NS: u64 = 1_767_225_600_000_000_000;
 const DT_NS: u64 = 10_000_000;
 const RUN_ID: &str = "sample-run";
 const EPISODE: u32 = 7;
+/// A retry, so the field is not its default in the bag.
+const ATTEMPT: u32 = 1;
 /// Larger than 2^53 on purpose: u64 must survive every decoder exactly.
 const SEED: u64 = 12_345_678_901_234_567_890;
 const SLOPE: f64 = 0.05235987755982989;
@@ -251,6 +253,7 @@ fn main() {
             header: Header::new(stamp0, ""),
             run_id: RUN_ID.into(),
             episode: EPISODE,
+            attempt: ATTEMPT,
             seed: SEED,
             phase: EpisodeEvent::PHASE_START,
             slope: SLOPE,
@@ -520,6 +523,7 @@ fn main() {
             header: Header::new(stamp_end, ""),
             run_id: RUN_ID.into(),
             episode: EPISODE,
+            attempt: ATTEMPT,
             seed: SEED,
             phase: EpisodeEvent::PHASE_END,
             slope: SLOPE,
@@ -536,6 +540,7 @@ fn main() {
         &EpisodeSummary {
             header: Header::new(stamp_end, ""),
             episode: EPISODE,
+            attempt: ATTEMPT,
             steps: steps as u32,
             ar,
             discounted_return: discounted,

@@ -58,6 +58,9 @@ use toddler_supervisor::summary::EpisodeRow;
 
 use crate::node::{LearnerNode, Sensor};
 
+/// Nothing aborts in one process, so every episode runs once.
+const ATTEMPT: u32 = 0;
+
 const USAGE: &str = "usage: episodes_inprocess [--episodes N] [--episode-secs S] [--seed N] [--slope RAD] \
 [--slopes a:b:step|LIST] [--episodes-per-slope N] [--summary FILE] [--record DIR] [--run-dir DIR] [--profile] [--learner-param name:=value ...]";
 
@@ -271,13 +274,13 @@ fn main() {
 
         // Supervisor: announce, then reset the simulator.
         let start_time = sup.episode_start(episode);
-        let start = sup.event(episode, slope, EpisodeEvent::PHASE_START, start_time, 0, "");
+        let start = sup.event(episode, ATTEMPT, slope, EpisodeEvent::PHASE_START, start_time, 0, "");
         if let Some(r) = &mut rec {
             r.write("episode", start_time.as_nanos(), &start);
         }
         assert!(indicator.on_event(&start).is_none());
         assert!(learner.on_event(&start).expect("learner").is_none());
-        let req = sup.reset_request(episode, 0, slope);
+        let req = sup.reset_request(episode, ATTEMPT, slope);
         let t0 = Instant::now();
         let (resp, fresh) = stepper.reset(&req);
         assert!(resp.success && fresh, "{}", resp.message);
@@ -346,7 +349,7 @@ fn main() {
                 break (reward, distance);
             }
         };
-        let end = sup.end_event(episode, slope, &last);
+        let end = sup.end_event(episode, ATTEMPT, slope, &last);
         let steps = end.steps;
         let summary = indicator.on_event(&end).expect("episode summary");
         let t0 = Instant::now();

@@ -19,14 +19,14 @@
 //!   `EpisodeSummary` (one r per step, in step order), not per step: eNAC
 //!   needs them only at the end, and a per-step `reward` sample would cost the
 //!   lockstep's CPU a datagram and two wake-ups every control step. A summary
-//!   of another episode, a repeat, one whose rewards do not match its `steps`
-//!   or are not finite, or one whose `steps` is not its END's is ignored
-//!   (counted, never learned from); one taken before an END that disagrees
-//!   with it is dropped at the END, so a right one can still come. A
-//!   learner restarted after an episode's END may get that attempt's summary
-//!   from the transient-local history and take it for the retry's: a retry
-//!   is the same episode (seed, θ and exploration state from the
-//!   checkpoint), so its rewards are the same.
+//!   of another episode or another attempt of it, a repeat, one whose rewards
+//!   do not match its `steps` or are not finite, or one whose `steps` is not
+//!   its END's is ignored (counted, never learned from); one taken before an
+//!   END that disagrees with it is dropped at the END, so a right one can
+//!   still come. Events and summaries name the attempt (the supervisor counts
+//!   the runs of an episode, the indicator copies START's), so a learner
+//!   restarted after an episode's END never takes that attempt's summary,
+//!   still in the transient-local history, for the retry's.
 //! - `PHASE_END` with `steps`: once the summary with the rewards of all `steps`
 //!   steps is in, the learner's eNAC update runs, the checkpoint is written (atomically, with the
 //!   decision inside it) and the `PolicyUpdate` is returned for publishing. Its
@@ -158,6 +158,8 @@ impl Stream {
 /// The learner's open episode: its END and its rewards.
 struct Open {
     episode: u32,
+    /// Which run of the episode (a retry after an abort is the next).
+    attempt: u32,
     /// `(steps, stamp)` of its PHASE_END.
     end: Option<(u32, Time)>,
     /// r of each step, from the indicator's summary.
@@ -356,7 +358,7 @@ impl LearnerNode {
         let Some(open) = self
             .open
             .as_mut()
-            .filter(|o| o.episode == summary.episode && o.rewards.is_none())
+            .filter(|o| (o.episode, o.attempt) == (summary.episode, summary.attempt) && o.rewards.is_none())
         else {
             self.stats.summaries_ignored += 1;
             return Ok(None);
@@ -427,11 +429,14 @@ impl LearnerNode {
             EpisodeEvent::PHASE_START => {
                 if let Some(open) = &self.open {
                     let untouched = open.rewards.is_none() && self.stream.as_ref().is_some_and(|s| s.answered == 0);
-                    if open.episode == e && untouched {
+                    if (open.episode, open.attempt) == (e, ev.attempt) && untouched {
                         return Ok(None); // the same START twice
                     }
                     tracing::warn!(
-                        "START of episode {e} while episode {} is open: dropping that one (nothing of it is learned)",
+                        "START of episode {e} attempt {} while attempt {} of episode {} is open: dropping that one \
+                         (nothing of it is learned)",
+                        ev.attempt,
+                        open.attempt,
                         open.episode
                     );
                 }
@@ -445,6 +450,7 @@ impl LearnerNode {
                 self.learner.plan_episode_length(ev.max_steps);
                 self.open = Some(Open {
                     episode: e,
+                    attempt: ev.attempt,
                     end: None,
                     rewards: None,
                 });
@@ -453,8 +459,11 @@ impl LearnerNode {
                 Ok(None)
             }
             EpisodeEvent::PHASE_END => {
-                let Some(open) = self.open.as_mut().filter(|o| o.episode == e) else {
-                    tracing::warn!("END of episode {e}, which this learner did not start: ignored");
+                let Some(open) = self.open.as_mut().filter(|o| (o.episode, o.attempt) == (e, ev.attempt)) else {
+                    tracing::warn!(
+                        "END of episode {e} attempt {}, which this learner did not start: ignored",
+                        ev.attempt
+                    );
                     return Ok(None);
                 };
                 if open.end.is_none() {
@@ -472,7 +481,11 @@ impl LearnerNode {
                 self.try_finish()
             }
             EpisodeEvent::PHASE_ABORT => {
-                if self.open.as_ref().is_some_and(|o| o.episode == e) {
+                if self
+                    .open
+                    .as_ref()
+                    .is_some_and(|o| (o.episode, o.attempt) == (e, ev.attempt))
+                {
                     self.learner.abort_episode();
                     self.open = None;
                     self.close_stream();
@@ -1007,6 +1020,42 @@ mod tests {
         assert!(node.on_event(&event(EpisodeEvent::PHASE_END, 0, 1)).unwrap().is_some());
         assert!(feed(&mut node, 1).is_none(), "stream closed");
         assert_eq!(fs_read(dir.path()), file, "nothing learned twice");
+    }
+
+    /// A learner restarted after END of attempt 0 joins the retry (attempt
+    /// 1): the summary of attempt 0, still in the transient-local history,
+    /// reaches it first and must not be taken for the retry's.
+    #[test]
+    fn a_summary_of_another_attempt_is_not_this_ones() {
+        let dir = tempfile::tempdir().unwrap();
+        let (mut node, _) = start(dir.path());
+        let retry = |ev: EpisodeEvent| EpisodeEvent { attempt: 1, ..ev };
+        node.on_event(&retry(event(EpisodeEvent::PHASE_START, 0, 0))).unwrap();
+        let stale = EpisodeSummary {
+            rewards: vec![9.0; 2],
+            ..summary(0, 2)
+        };
+        assert!(node.on_summary(&stale).unwrap().is_none());
+        assert_eq!(node.stats().summaries_ignored, 1, "attempt 0's summary ignored");
+        feed(&mut node, 0).expect("answered");
+        feed(&mut node, 1).expect("answered");
+        assert!(
+            node.on_event(&event(EpisodeEvent::PHASE_END, 0, 2)).unwrap().is_none(),
+            "END of attempt 0: not the open attempt"
+        );
+        assert!(
+            node.on_event(&retry(event(EpisodeEvent::PHASE_END, 0, 2)))
+                .unwrap()
+                .is_none()
+        );
+        let p = node
+            .on_summary(&EpisodeSummary {
+                attempt: 1,
+                ..summary(0, 2)
+            })
+            .unwrap()
+            .expect("decided on the retry's own summary");
+        assert!((p.ar - 0.55).abs() < 1e-12, "the retry's rewards (0.5, 0.6): {}", p.ar);
     }
 
     #[test]

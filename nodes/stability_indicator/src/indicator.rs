@@ -28,6 +28,7 @@ pub struct Sample {
 pub struct StabilityIndicator {
     cfg: IndicatorConfig,
     episode: u32,
+    attempt: u32,
     h_init: Option<f64>,
     last_t: Option<f64>,
     filt_x: LowPass,
@@ -46,13 +47,14 @@ pub struct StabilityIndicator {
 
 impl StabilityIndicator {
     pub fn new(cfg: IndicatorConfig) -> Self {
-        Self::fresh(cfg, 0)
+        Self::fresh(cfg, 0, 0)
     }
 
-    fn fresh(cfg: IndicatorConfig, episode: u32) -> Self {
+    fn fresh(cfg: IndicatorConfig, episode: u32, attempt: u32) -> Self {
         StabilityIndicator {
             cfg,
             episode,
+            attempt,
             h_init: None,
             last_t: None,
             filt_x: LowPass::default(),
@@ -69,13 +71,15 @@ impl StabilityIndicator {
         }
     }
 
-    /// Starts a new episode: H_init is taken from its first sample.
-    pub fn begin_episode(&mut self, episode: u32) {
-        *self = Self::fresh(self.cfg.clone(), episode);
+    /// Starts attempt `attempt` of episode `episode`: H_init is taken from
+    /// its first sample.
+    pub fn begin_episode(&mut self, episode: u32, attempt: u32) {
+        *self = Self::fresh(self.cfg.clone(), episode, attempt);
     }
 
-    pub fn episode(&self) -> u32 {
-        self.episode
+    /// `(episode, attempt)` being scored.
+    pub fn episode(&self) -> (u32, u32) {
+        (self.episode, self.attempt)
     }
 
     /// Steps scored so far in this episode.
@@ -138,6 +142,7 @@ impl StabilityIndicator {
         EpisodeSummary {
             header: Header::new(stamp, ""),
             episode: self.episode,
+            attempt: self.attempt,
             steps: self.steps(),
             ar: self.sum_r / n,
             discounted_return: self.discounted,

@@ -30,8 +30,8 @@ pub struct IndicatorNode {
     indicator: StabilityIndicator,
     sync: ExactSync<Time, Part>,
     responder: Responder<Time, StepReward>,
-    /// The episode being scored and the stamp of its first sample.
-    active: Option<(u32, Time)>,
+    /// The `(episode, attempt)` being scored and the stamp of its first sample.
+    active: Option<((u32, u32), Time)>,
 }
 
 impl IndicatorNode {
@@ -87,14 +87,16 @@ impl IndicatorNode {
 
     /// An episode event; returns the summary to publish at the episode's end.
     pub fn on_event(&mut self, ev: &EpisodeEvent) -> Option<EpisodeSummary> {
+        let id = (ev.episode, ev.attempt);
+        let ours = self.active.map(|(a, _)| a) == Some(id);
         match ev.phase {
             EpisodeEvent::PHASE_START => {
-                if self.active.map(|(e, _)| e) != Some(ev.episode) || self.indicator.episode() != ev.episode {
-                    self.begin(ev.episode, ev.header.stamp);
+                if !ours || self.indicator.episode() != id {
+                    self.begin(id, ev.header.stamp);
                 }
                 None
             }
-            EpisodeEvent::PHASE_END if self.active.map(|(e, _)| e) == Some(ev.episode) => {
+            EpisodeEvent::PHASE_END if ours => {
                 self.active = None;
                 if self.indicator.steps() != ev.steps {
                     tracing::warn!(
@@ -107,7 +109,7 @@ impl IndicatorNode {
                 }
                 Some(self.indicator.summary(ev.header.stamp))
             }
-            EpisodeEvent::PHASE_ABORT if self.active.map(|(e, _)| e) == Some(ev.episode) => {
+            EpisodeEvent::PHASE_ABORT if ours => {
                 self.active = None;
                 None
             }
@@ -115,10 +117,10 @@ impl IndicatorNode {
         }
     }
 
-    fn begin(&mut self, episode: u32, start: Time) {
-        self.indicator.begin_episode(episode);
+    fn begin(&mut self, (episode, attempt): (u32, u32), start: Time) {
+        self.indicator.begin_episode(episode, attempt);
         self.sync.reset();
         self.responder.reset();
-        self.active = Some((episode, start));
+        self.active = Some(((episode, attempt), start));
     }
 }

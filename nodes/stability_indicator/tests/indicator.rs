@@ -101,7 +101,7 @@ fn h_init_is_the_first_sample_of_each_episode_and_distance_pays() {
         (r.r_height, r.r_acc, r.r_distance, r.r, r.step),
         (1.0, 4.0, 0.5, 5.5, 1)
     );
-    ind.begin_episode(7);
+    ind.begin_episode(7, 0);
     let r = ind.on_sample(&sample(0, 0.0, 0.0, 0.26, 0.0, 0.0));
     assert_eq!((r.episode, r.step, r.r_height), (7, 0, 1.0));
 }
@@ -143,7 +143,7 @@ fn the_summary_carries_each_steps_reward_as_sent_and_a_new_episode_starts_empty(
         sent.windows(2).any(|w| w[0] != w[1]),
         "the steps' rewards differ: {sent:?}"
     );
-    ind.begin_episode(1);
+    ind.begin_episode(1, 0);
     assert!(ind.summary(Time::default()).rewards.is_empty());
 }
 

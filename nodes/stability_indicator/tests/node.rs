@@ -109,3 +109,23 @@ fn an_indicator_that_joins_an_episode_under_way_neither_scores_nor_summarises_it
     assert!(n.on_part(truth(1, 0.0)).is_some());
     assert!(n.on_event(&end(2, 3)).is_none(), "2 of 3 steps scored: no summary");
 }
+
+/// A retry is the next attempt: its START begins the scoring again even if
+/// the ABORT of the earlier attempt was missed, END of the earlier attempt is
+/// not the retry's, and the summary names the attempt it scored.
+#[test]
+fn a_retry_is_scored_and_summarised_as_its_own_attempt() {
+    let attempt = |a: u32, ev: EpisodeEvent| EpisodeEvent { attempt: a, ..ev };
+    let mut n = IndicatorNode::new(IndicatorConfig::default());
+    n.on_event(&attempt(0, event(4, EpisodeEvent::PHASE_START, 0)));
+    for k in 0..2 {
+        n.on_part(imu(k, 0.0));
+        assert!(n.on_part(truth(k, 0.0)).is_some());
+    }
+    n.on_event(&attempt(1, event(4, EpisodeEvent::PHASE_START, 0)));
+    n.on_part(imu(0, 0.0));
+    assert_eq!(n.on_part(truth(0, 0.0)).map(|r| r.step), Some(0), "scored anew");
+    assert!(n.on_event(&attempt(0, end(4, 1))).is_none(), "attempt 0's END");
+    let s = n.on_event(&attempt(1, end(4, 1))).expect("the retry's summary");
+    assert_eq!((s.episode, s.attempt, s.steps, s.rewards.len()), (4, 1, 1, 1));
+}

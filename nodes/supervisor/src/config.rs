@@ -135,10 +135,13 @@ impl SupervisorConfig {
         self.seed.wrapping_mul(1_000_003).wrapping_add(episode as u64)
     }
 
-    /// The `episode` event of `phase` for episode `episode` on `slope`.
+    /// The `episode` event of `phase` for attempt `attempt` of episode
+    /// `episode` on `slope`.
+    #[allow(clippy::too_many_arguments)]
     pub fn event(
         &self,
         episode: u32,
+        attempt: u32,
         slope: f64,
         phase: u8,
         stamp: Time,
@@ -149,6 +152,7 @@ impl SupervisorConfig {
             header: Header::new(stamp, ""),
             run_id: self.run_id.clone(),
             episode,
+            attempt,
             seed: self.episode_seed(episode),
             phase,
             slope,
@@ -161,7 +165,7 @@ impl SupervisorConfig {
 
     /// The END event of an episode whose last reward is `last`: its steps, and
     /// its end reason (`fell:<reason>` or `time_limit`).
-    pub fn end_event(&self, episode: u32, slope: f64, last: &StepReward) -> EpisodeEvent {
+    pub fn end_event(&self, episode: u32, attempt: u32, slope: f64, last: &StepReward) -> EpisodeEvent {
         let reason = if last.fell {
             format!("fell:{}", last.fall_reason)
         } else {
@@ -169,6 +173,7 @@ impl SupervisorConfig {
         };
         self.event(
             episode,
+            attempt,
             slope,
             EpisodeEvent::PHASE_END,
             last.header.stamp,

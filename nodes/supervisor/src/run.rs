@@ -251,7 +251,7 @@ impl Run {
         }
         let start = self
             .cfg
-            .event(episode, slope, EpisodeEvent::PHASE_START, start_time, 0, "");
+            .event(episode, attempt, slope, EpisodeEvent::PHASE_START, start_time, 0, "");
         self.publish_event(start)?;
 
         let request = self.cfg.reset_request(episode, attempt, slope);
@@ -289,7 +289,7 @@ impl Run {
                 let stamp = seen.last_reward.as_ref().map_or(start_time, |r| r.header.stamp);
                 let abort = self
                     .cfg
-                    .event(episode, slope, EpisodeEvent::PHASE_ABORT, stamp, 0, &why);
+                    .event(episode, attempt, slope, EpisodeEvent::PHASE_ABORT, stamp, 0, &why);
                 self.publish_event(abort)?;
                 self.close_aborted(episode, attempt, &why)?;
                 return Ok(Outcome::Aborted(why));
@@ -297,7 +297,7 @@ impl Run {
             self.waiter.wait(WATCH_POLL)?;
         };
 
-        let end = self.cfg.end_event(episode, slope, &last);
+        let end = self.cfg.end_event(episode, attempt, slope, &last);
         let steps = end.steps;
         self.publish_event(end.clone())?;
 
@@ -306,7 +306,7 @@ impl Run {
         loop {
             // Checked right after draining: a wait after both are in would
             // cost every episode that wait.
-            self.drain_for(episode, &mut seen)?;
+            self.drain_for(episode, attempt, &mut seen)?;
             if seen.policy.is_some() && seen.summary.is_some() {
                 break;
             }
@@ -323,6 +323,7 @@ impl Run {
                 let why = format!("no answer with {missing} within {:.1} s", self.cfg.episode_timeout);
                 let abort = self.cfg.event(
                     episode,
+                    attempt,
                     slope,
                     EpisodeEvent::PHASE_ABORT,
                     last.header.stamp,
@@ -494,14 +495,17 @@ impl Run {
         }
     }
 
-    /// Takes everything that has arrived: recorder samples and the typed
-    /// topics the lifecycle watches.
-    /// Takes everything that has arrived (`episode`: the one being run; a
-    /// summary or policy of another episode, e.g. a restarted learner's
-    /// re-published last decision, is not this episode's).
-    fn drain_for(&mut self, episode: u32, seen: &mut Seen) -> Result<(), KitError> {
+    /// Takes everything that has arrived (`episode`, `attempt`: the run
+    /// under way; a summary of another attempt, or a policy of another
+    /// episode, e.g. a restarted learner's re-published last decision, is
+    /// not this one's).
+    fn drain_for(&mut self, episode: u32, attempt: u32, seen: &mut Seen) -> Result<(), KitError> {
         self.drain(seen)?;
-        if seen.summary.as_ref().is_some_and(|s| s.episode != episode) {
+        if seen
+            .summary
+            .as_ref()
+            .is_some_and(|s| (s.episode, s.attempt) != (episode, attempt))
+        {
             seen.summary = None;
         }
         if seen.policy.as_ref().is_some_and(|p| p.episode != episode) {
@@ -510,6 +514,8 @@ impl Run {
         Ok(())
     }
 
+    /// Takes everything that has arrived: recorder samples and the typed
+    /// topics the lifecycle watches.
     fn drain(&mut self, seen: &mut Seen) -> Result<(), KitError> {
         self.kit.serve_parameters()?;
         let dds = |e: &dyn std::fmt::Display| KitError::Dds(e.to_string());
