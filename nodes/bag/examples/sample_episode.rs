@@ -210,6 +210,7 @@ fn main() {
     let metadata = BTreeMap::from([
         ("run_id".to_string(), RUN_ID.to_string()),
         ("episode".to_string(), EPISODE.to_string()),
+        ("attempt".to_string(), ATTEMPT.to_string()),
         ("seed".to_string(), SEED.to_string()),
         ("slope".to_string(), SLOPE.to_string()),
         ("friction".to_string(), "1".to_string()),

@@ -490,7 +490,9 @@ impl LearnerNode {
                     self.open = None;
                     self.close_stream();
                     tracing::info!("episode {e} aborted ({}): discarded", ev.end_reason);
-                } else if self.stream.as_ref().is_some_and(|s| s.episode == e) {
+                } else if self.open.is_none() && self.stream.as_ref().is_some_and(|s| s.episode == e) {
+                    // An answer-only stream; an ABORT of another attempt
+                    // than the open one must not close that one's stream.
                     self.close_stream();
                 }
                 Ok(None)
@@ -1038,11 +1040,19 @@ mod tests {
         assert!(node.on_summary(&stale).unwrap().is_none());
         assert_eq!(node.stats().summaries_ignored, 1, "attempt 0's summary ignored");
         feed(&mut node, 0).expect("answered");
-        feed(&mut node, 1).expect("answered");
+        // Attempt 0 ended after 1 step: taken for the retry's END, it would
+        // make the retry's 2-step summary disagree.
         assert!(
-            node.on_event(&event(EpisodeEvent::PHASE_END, 0, 2)).unwrap().is_none(),
+            node.on_event(&event(EpisodeEvent::PHASE_END, 0, 1)).unwrap().is_none(),
             "END of attempt 0: not the open attempt"
         );
+        assert!(
+            node.on_event(&event(EpisodeEvent::PHASE_ABORT, 0, 0))
+                .unwrap()
+                .is_none(),
+            "ABORT of attempt 0: the retry goes on"
+        );
+        feed(&mut node, 1).expect("the retry is still answered");
         assert!(
             node.on_event(&retry(event(EpisodeEvent::PHASE_END, 0, 2)))
                 .unwrap()

@@ -664,10 +664,14 @@ fn watch(spec: &TopicSpec, bytes: &[u8], seen: &mut Seen) {
     let decoded = match spec.name {
         "reward" => from_cdr::<StepReward>(bytes).map(|r| seen.last_reward = Some(r)),
         "ground_truth" => from_cdr::<GroundTruth>(bytes).map(|t| seen.distance = t.distance),
-        // Keep the newest episode's; a late copy of an older one must not
+        // Keep the newest attempt's; a late copy of an older one must not
         // displace it.
         "episode_summary" => from_cdr::<EpisodeSummary>(bytes).map(|s| {
-            if seen.summary.as_ref().is_none_or(|old| s.episode >= old.episode) {
+            if seen
+                .summary
+                .as_ref()
+                .is_none_or(|old| (s.episode, s.attempt) >= (old.episode, old.attempt))
+            {
                 seen.summary = Some(s);
             }
         }),
