@@ -100,13 +100,7 @@ type Definitions<'a> = &'a dyn Fn(&str) -> Result<Vec<definition::Field>, Defini
 fn describe(type_name: &str, definitions: Definitions) -> Result<Vec<FieldDescription>, DefinitionError> {
     let fields = definitions(type_name)?;
     if fields.is_empty() {
-        return Ok(vec![(
-            "structure_needs_at_least_one_member".into(),
-            3,
-            0,
-            0,
-            String::new(),
-        )]);
+        return describe_field(type_name, "structure_needs_at_least_one_member", "uint8").map(|f| vec![f]);
     }
     fields
         .iter()

@@ -154,14 +154,15 @@ impl EpisodeBag {
             path: self.part.clone(),
             source,
         };
+        let schema_err = |source| BagError::Schema {
+            path: self.part.clone(),
+            topic: topic.into(),
+            source,
+        };
         let schema = match self.schemas.get(type_name) {
             Some(id) => *id,
             None => {
-                let text = toddler_msgs::definition::schema_text(type_name).map_err(|source| BagError::Schema {
-                    path: self.part.clone(),
-                    topic: topic.into(),
-                    source,
-                })?;
+                let text = toddler_msgs::definition::schema_text(type_name).map_err(schema_err)?;
                 let id = self
                     .writer
                     .add_schema(type_name, "ros2msg", text.as_bytes())
@@ -171,11 +172,7 @@ impl EpisodeBag {
             }
         };
         // rosbag2 (Jazzy and later) writes the REP-2011 type hash beside the QoS.
-        let hash = toddler_msgs::type_hash::rihs01(type_name).map_err(|source| BagError::Schema {
-            path: self.part.clone(),
-            topic: topic.into(),
-            source,
-        })?;
+        let hash = toddler_msgs::type_hash::rihs01(type_name).map_err(schema_err)?;
         let meta = BTreeMap::from([
             ("offered_qos_profiles".to_string(), qos.to_yaml()),
             ("topic_type_hash".to_string(), hash),

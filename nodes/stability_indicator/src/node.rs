@@ -30,8 +30,9 @@ pub struct IndicatorNode {
     indicator: StabilityIndicator,
     sync: ExactSync<Time, Part>,
     responder: Responder<Time, StepReward>,
-    /// The `(episode, attempt)` being scored and the stamp of its first sample.
-    active: Option<((u32, u32), Time)>,
+    /// The stamp of the first sample of the episode being scored (the
+    /// indicator holds its `(episode, attempt)`); `None` outside one.
+    active: Option<Time>,
 }
 
 impl IndicatorNode {
@@ -51,7 +52,7 @@ impl IndicatorNode {
             Part::Imu(m) => (IMU, m.header.stamp),
             Part::Truth(m) => (TRUTH, m.header.stamp),
         };
-        let (_, start) = self.active?;
+        let start = self.active?;
         if stamp < start {
             return None;
         }
@@ -88,10 +89,10 @@ impl IndicatorNode {
     /// An episode event; returns the summary to publish at the episode's end.
     pub fn on_event(&mut self, ev: &EpisodeEvent) -> Option<EpisodeSummary> {
         let id = (ev.episode, ev.attempt);
-        let ours = self.active.map(|(a, _)| a) == Some(id);
+        let ours = self.active.is_some() && self.indicator.episode() == id;
         match ev.phase {
             EpisodeEvent::PHASE_START => {
-                if !ours || self.indicator.episode() != id {
+                if !ours {
                     self.begin(id, ev.header.stamp);
                 }
                 None
@@ -121,6 +122,6 @@ impl IndicatorNode {
         self.indicator.begin_episode(episode, attempt);
         self.sync.reset();
         self.responder.reset();
-        self.active = Some(((episode, attempt), start));
+        self.active = Some(start);
     }
 }
