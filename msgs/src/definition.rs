@@ -26,11 +26,13 @@ pub enum DefinitionError {
 }
 
 /// One field of a message definition; `ty` is fully qualified (`pkg/Type`
-/// for messages, with any array suffix kept).
+/// for messages, with any array suffix kept); `line` is its line in the
+/// definition (from 1), for errors.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Field {
     pub ty: String,
     pub name: String,
+    pub line: usize,
 }
 
 /// One constant (`uint8 PHASE_END = 1`).
@@ -133,6 +135,7 @@ pub fn parse_text(type_name: &str, text: &str) -> Result<(Vec<Field>, Vec<Consta
             fields.push(Field {
                 ty: qualify(ty, pkg),
                 name: name.to_string(),
+                line: i + 1,
             });
         }
     }

@@ -57,10 +57,11 @@ fn full_name(name: &str) -> String {
 /// string_capacity, nested_type_name)`.
 type FieldDescription = (String, u8, u64, u64, String);
 
-fn describe_field(type_name: &str, name: &str, ty: &str) -> Result<FieldDescription, DefinitionError> {
+fn describe_field(type_name: &str, field: &definition::Field) -> Result<FieldDescription, DefinitionError> {
+    let (name, ty) = (field.name.as_str(), field.ty.as_str());
     let syntax = || DefinitionError::Syntax {
         type_name: type_name.to_string(),
-        line: 0,
+        line: field.line,
         text: format!("{ty} {name}"),
     };
     let number = |s: &str| s.trim().parse::<u64>().map_err(|_| syntax());
@@ -100,12 +101,14 @@ type Definitions<'a> = &'a dyn Fn(&str) -> Result<Vec<definition::Field>, Defini
 fn describe(type_name: &str, definitions: Definitions) -> Result<Vec<FieldDescription>, DefinitionError> {
     let fields = definitions(type_name)?;
     if fields.is_empty() {
-        return describe_field(type_name, "structure_needs_at_least_one_member", "uint8").map(|f| vec![f]);
+        let placeholder = definition::Field {
+            ty: "uint8".to_string(),
+            name: "structure_needs_at_least_one_member".to_string(),
+            line: 0,
+        };
+        return describe_field(type_name, &placeholder).map(|f| vec![f]);
     }
-    fields
-        .iter()
-        .map(|f| describe_field(type_name, &f.name, &f.ty))
-        .collect()
+    fields.iter().map(|f| describe_field(type_name, f)).collect()
 }
 
 /// `{"type_name": …, "fields": […]}` with Python's default separators.
@@ -257,7 +260,12 @@ mod tests {
 
     #[test]
     fn field_types_map_to_rep_2011_ids() {
-        let f = |ty: &str| describe_field("t/msg/T", "x", ty).unwrap();
+        let field = |ty: &str| definition::Field {
+            ty: ty.to_string(),
+            name: "x".to_string(),
+            line: 3,
+        };
+        let f = |ty: &str| describe_field("t/msg/T", &field(ty)).unwrap();
         assert_eq!(f("float64"), ("x".into(), 11, 0, 0, String::new()));
         assert_eq!(f("float64[9]"), ("x".into(), 11 + 48, 9, 0, String::new()));
         assert_eq!(f("string[]"), ("x".into(), 17 + 144, 0, 0, String::new()));
@@ -267,8 +275,18 @@ mod tests {
             f("geometry_msgs/Point[]"),
             ("x".into(), 1 + 144, 0, 0, "geometry_msgs/msg/Point".into())
         );
-        assert!(describe_field("t/msg/T", "x", "float64[").is_err());
-        assert!(describe_field("t/msg/T", "x", "Unqualified").is_err());
+        assert!(describe_field("t/msg/T", &field("float64[")).is_err());
+        assert!(describe_field("t/msg/T", &field("Unqualified")).is_err());
+    }
+
+    /// A field the hash cannot describe is reported at its line.
+    #[test]
+    fn a_malformed_field_is_reported_at_its_line() {
+        let definitions =
+            |name: &str| definition::parse_text(name, "# header\nfloat64 ok\nint32[<=x] bad\n").map(|(f, _)| f);
+        let err = rihs01_of("t/msg/T", &definitions).unwrap_err();
+        assert!(matches!(err, DefinitionError::Syntax { line: 3, .. }), "{err:?}");
+        assert!(err.to_string().contains("line 3"), "{err}");
     }
 
     #[test]
