@@ -17,9 +17,14 @@
 #                                             placement left to the kernel (they land on both CPUs)
 #   lockstep_rtt_1cpu_*                       the same, both processes on the first CPU (taskset), as
 #                                             learn.sh places the lockstep's three nodes
+#   lockstep_rtt_idlepoll_*                   the first again (both CPUs) while idle CPUs poll (a 0 us
+#                                             request on /dev/cpu_dma_latency, as learn.sh holds by default)
+#   idle_poll_available                       1 if that request could be held (root), else 0: the
+#                                             idle-poll figures then equal the others
 #   episode_rtf_dds                           learn.sh --release, N × 30 s flat episodes, seed 1:
 #                                             median over episodes of simulated s / wall_secs
 #   episode_rtf_dds_norecord                  the same with --no-record
+#   episode_rtf_dds_noidlepoll                the same with --no-idle-poll (idle CPUs may halt)
 #   episode_rtf_inprocess                     episodes_inprocess, the same episodes, no DDS
 #   episode_rtf_inprocess_record              episodes_inprocess --record (CDR + MCAP in process)
 #   dds_overhead_ratio                        median wall per episode DDS / in-process
@@ -31,12 +36,15 @@
 #   episode_step_us_p50_dds / _p99_dds        a control step's wall time as nao_sim lives it (physics,
 #                                             publishing, the wait for both answers), all steps of the run
 #   episode_step_us_p50_dds_norecord          the same with --no-record
+#   episode_step_us_p50_dds_noidlepoll        the same with --no-idle-poll
 #   episode_step_us_p50_inprocess / _p99_...  the same Stepper in process (episodes_inprocess)
 #   dds_cost_per_step_us_p50                  episode_step_us_p50_dds − episode_step_us_p50_inprocess
+#   dds_cost_per_step_us_p50_noidlepoll       the same for the --no-idle-poll run
 #   bag_bytes_per_episode                     mean size of the DDS run's MCAP files
 #   recording_overhead_pct                    (median wall DDS / median wall DDS --no-record − 1) · 100
 #   inprocess_dds_identical_episodes          episodes whose episode, AR, GAR, accepted, θ, distance, steps
-#                                             and fell are bit-equal in DDS, DDS --no-record and in-process
+#                                             and fell are bit-equal in DDS, DDS --no-record, DDS
+#                                             --no-idle-poll and in-process
 #   runs_j2_episode_rtf                       runs.sh -j 2 --seeds 1,2 (each run pinned to a CPU of its own),
 #                                             the same episodes: median over both runs' episodes
 #   runs_j2_sim_s_per_wall_s                  that runs.sh: simulated s of both runs / its wall time (with start-up)
@@ -87,6 +95,8 @@ done
 WORK="$(mktemp -d /tmp/toddler-bench.XXXXXX)"
 trap 'rm -rf "$WORK"' EXIT
 emit load_avg_1m_start "$(load1)" load
+source "$ROOT/launch-scripts/lib/idle_poll.sh"
+if idle_poll_start; then idle_poll_stop; emit idle_poll_available 1 bool; else emit idle_poll_available 0 bool; fi
 
 if want sim; then
   log "sim_bench (30 s standing episode, physics only)"
@@ -104,6 +114,10 @@ if want lockstep; then
     log "lockstep_peer bench, both processes on CPU $first_cpu"
     ROS_DOMAIN_ID="$BASE" taskset -c "$first_cpu" "$BIN/lockstep_peer" bench 2>&2 | figures | sed 's/^lockstep_rtt_/lockstep_rtt_1cpu_/'
   fi
+  log "lockstep_peer bench while idle CPUs poll"
+  idle_poll_start
+  ROS_DOMAIN_ID="$BASE" "$BIN/lockstep_peer" bench 2>&2 | figures | sed 's/^lockstep_rtt_/lockstep_rtt_idlepoll_/'
+  idle_poll_stop
 fi
 
 if want episodes; then
@@ -116,6 +130,7 @@ if want episodes; then
   }
   run_dds dds $((BASE + 1))
   run_dds dds_norecord $((BASE + 2)) --no-record
+  run_dds dds_noidlepoll $((BASE + 3)) --no-idle-poll
   log "in-process runs: $EPISODES × $SECS s, seed 1 (with and without recording)"
   "$BIN/episodes_inprocess" --episodes "$EPISODES" --episode-secs "$SECS" --seed 1 \
     --summary "$WORK/inproc.jsonl" > "$WORK/inproc.out"
@@ -129,7 +144,7 @@ if want episodes; then
 import json, os, re, statistics, sys
 w = sys.argv[1]
 rows = lambda f: [json.loads(l) for l in open(os.path.join(w, f)) if l.strip()]
-dds, dnr = rows("dds/summary.jsonl"), rows("dds_norecord/summary.jsonl")
+dds, dnr, dnp = rows("dds/summary.jsonl"), rows("dds_norecord/summary.jsonl"), rows("dds_noidlepoll/summary.jsonl")
 inp, inr = rows("inproc.jsonl"), rows("inproc_record.jsonl")
 P = 0.01  # control period, s
 med = statistics.median
@@ -138,6 +153,7 @@ wall = lambda rs: med(r["wall_secs"] for r in rs)
 out = []
 out.append(("episode_rtf_dds", rtf(dds), "x"))
 out.append(("episode_rtf_dds_norecord", rtf(dnr), "x"))
+out.append(("episode_rtf_dds_noidlepoll", rtf(dnp), "x"))
 out.append(("episode_rtf_inprocess", rtf(inp), "x"))
 out.append(("episode_rtf_inprocess_record", rtf(inr), "x"))
 out.append(("episode_wall_s_dds", wall(dds), "s"))
@@ -160,19 +176,23 @@ def step_wall(f):
         print(f"[bench] no 'step wall time' line in {f}: its step figures are left out", file=sys.stderr)
         return None
     return tuple(map(float, m[-1]))
-sd, sn, si = step_wall("dds.log"), step_wall("dds_norecord.log"), step_wall("inproc.out")
+sd, sn, sp, si = (step_wall(f) for f in ("dds.log", "dds_norecord.log", "dds_noidlepoll.log", "inproc.out"))
 if sd:
     out.append(("episode_step_us_p50_dds", sd[0], "us"))
     out.append(("episode_step_us_p99_dds", sd[1], "us"))
 if sn:
     out.append(("episode_step_us_p50_dds_norecord", sn[0], "us"))
+if sp:
+    out.append(("episode_step_us_p50_dds_noidlepoll", sp[0], "us"))
 if si:
     out.append(("episode_step_us_p50_inprocess", si[0], "us"))
     out.append(("episode_step_us_p99_inprocess", si[1], "us"))
 if sd and si:
     out.append(("dds_cost_per_step_us_p50", sd[0] - si[0], "us"))
+if sp and si:
+    out.append(("dds_cost_per_step_us_p50_noidlepoll", sp[0] - si[0], "us"))
 key = lambda r: (r["episode"], r["steps"], r["ar"], r["gar"] if r["gar"] == r["gar"] else None, r["accepted"], r["theta"], r["distance"], r["fell"])
-same = sum(key(a) == key(b) == key(c) for a, b, c in zip(dds, dnr, inp))
+same = sum(key(a) == key(b) == key(c) == key(d) for a, b, c, d in zip(dds, dnr, dnp, inp))
 out.append(("inprocess_dds_identical_episodes", same, f"of_{len(dds)}"))
 for name, v, unit in out:
     print(f"{name}: {v:.6g} {unit}" if isinstance(v, float) else f"{name}: {v} {unit}")

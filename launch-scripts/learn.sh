@@ -33,6 +33,12 @@
 #                          stability_indicator share the first CPU and the supervisor
 #                          gets the second: ~18 % faster on the 2-core machine the
 #                          figures come from, docs/results/benchmarks.md)
+#   --no-idle-poll         let idle CPUs halt. By default, where /dev/cpu_dma_latency is
+#                          writable (root), the run holds a 0 us CPU latency request, as
+#                          real-time setups do: idle CPUs poll instead of halting, so a
+#                          node woken on another CPU costs its sender no interrupt
+#                          (~30 % more episodes per wall second on that machine; idle
+#                          CPUs stay busy while the run lasts)
 # The run directory <bags>/<run-id>/ receives one MCAP file per episode,
 # summary.jsonl (one row per episode) and the learner's checkpoint; running
 # the same command again resumes the run where it stopped.
@@ -71,7 +77,7 @@ is_slopes() {
 }
 
 SEED=1 EPISODES=100 SECS=30 SLOPES=0 PER_SLOPE=0 THETA="" BAGS="bags" RUN_ID="" DOMAIN="${ROS_DOMAIN_ID:-0}"
-PARAMS_FILE="" RECORD=true RESPAWN=1 PROFILE=debug CHECK_ONLY=0 NAMESPACE="" PIN=1
+PARAMS_FILE="" RECORD=true RESPAWN=1 PROFILE=debug CHECK_ONLY=0 NAMESPACE="" PIN=1 IDLE_POLL=1
 declare -A SET   # the parameters given as options here (they override a --params-file)
 while (($#)); do
   opt="$1"; val="${2-}"
@@ -96,6 +102,7 @@ while (($#)); do
     --no-respawn) RESPAWN=0 ;;
     --release) PROFILE=release ;;
     --no-pin) PIN=0 ;;
+    --no-idle-poll) IDLE_POLL=0 ;;
     --check-only) CHECK_ONLY=1 ;;
     -h|--help) sed -n '2,/^[^#]/{/^#/s/^# \{0,1\}//p}' "$0"; exit 0 ;;
     *) die "unknown option '$opt' (see --help)" ;;
@@ -131,7 +138,8 @@ export ROS_DOMAIN_ID="$DOMAIN"
 # then where the run lives (the learner and the supervisor must agree on it:
 # always this script's).
 DEFAULTS="$(mktemp "${TMPDIR:-/tmp}/toddler-launch.XXXXXX.yaml")" || die "cannot create a temp file"
-trap 'rm -f "$DEFAULTS"' EXIT
+source "$ROOT/launch-scripts/lib/idle_poll.sh"
+trap 'idle_poll_stop; rm -f "$DEFAULTS"' EXIT
 declare -A VAL=([learner.seed]="$SEED" [learner.theta_init]="$THETA" [supervisor.seed]="$SEED"
   [supervisor.episodes]="$EPISODES" [supervisor.episode_secs]="$SECS" [supervisor.slopes]="\"$SLOPES\""
   [supervisor.episodes_per_slope]="$PER_SLOPE" [supervisor.record]="$RECORD")
@@ -206,12 +214,21 @@ stop_all() {
       kill -KILL "${PID[$n]}" 2>/dev/null
     fi
   done
+  idle_poll_stop
   wait 2>/dev/null
 }
 on_signal() { echo "[launch] stopping (signal)"; stop_all; exit 130; }
 trap on_signal INT TERM
 
-echo "[launch] run $RUN_ID: seed $SEED, $EPISODES episodes of $SECS s, slopes $SLOPES${PARAMS_FILE:+ (where $PARAMS_FILE does not set them otherwise)}, ROS_DOMAIN_ID=$DOMAIN${NAMESPACE:+, namespace $NAMESPACE}, bags in $RUN_DIR$PLACEMENT"
+IDLE=""
+if ((IDLE_POLL)); then
+  if idle_poll_start; then
+    IDLE=", idle CPUs poll (a 0 us request on /dev/cpu_dma_latency; --no-idle-poll lets them halt)"
+  else
+    echo "[launch] idle CPUs may halt between steps: /dev/cpu_dma_latency is not writable (it needs root); see --help, --no-idle-poll" >&2
+  fi
+fi
+echo "[launch] run $RUN_ID: seed $SEED, $EPISODES episodes of $SECS s, slopes $SLOPES${PARAMS_FILE:+ (where $PARAMS_FILE does not set them otherwise)}, ROS_DOMAIN_ID=$DOMAIN${NAMESPACE:+, namespace $NAMESPACE}, bags in $RUN_DIR$PLACEMENT$IDLE"
 for n in "${NODES[@]}"; do start "$n"; done
 
 while :; do

@@ -1534,6 +1534,96 @@ fn learn_sh_places_the_lockstep_nodes_on_one_cpu_and_the_supervisor_on_another()
     assert_eq!(pinned_rows, free_rows, "placement changed the run");
 }
 
+/// learn.sh holds a 0 us CPU latency request on `/dev/cpu_dma_latency`
+/// (idle CPUs poll) while its run lasts, from a helper in its own process
+/// group that is gone when it exits; with `--no-idle-poll` nothing holds it.
+/// Where the device is not writable (not root) the run says so and holds
+/// nothing. ROS_DOMAIN_ID 213 (the two runs one after the other).
+#[test]
+fn learn_sh_holds_idle_poll_while_its_run_lasts_and_no_idle_poll_holds_none() {
+    let _serial = serial();
+    require_binaries();
+    let dir = tmp("idle-poll");
+    let bags = dir.path().join("bags");
+    const DEVICE: &str = "/dev/cpu_dma_latency";
+    let writable = std::fs::OpenOptions::new().write(true).open(DEVICE).is_ok();
+    // The group's processes with the device open.
+    let holders = |run: &Launch| -> Vec<(i32, String)> {
+        run.group_processes()
+            .into_iter()
+            .filter(|(pid, _)| {
+                std::fs::read_dir(format!("/proc/{pid}/fd")).is_ok_and(|fds| {
+                    fds.flatten()
+                        .any(|fd| std::fs::read_link(fd.path()).is_ok_and(|l| l == Path::new(DEVICE)))
+                })
+            })
+            .collect()
+    };
+    // The latency the kernel holds CPUs to: the least of all requests.
+    let effective = || {
+        let b = std::fs::read(DEVICE).expect("read the CPU latency target");
+        i32::from_ne_bytes(b[..4].try_into().unwrap())
+    };
+    // Runs learn.sh, watching it from its nodes' start to its exit: the
+    // holders seen (with the latency target each time) and the log.
+    let watched = |extra: &[&str], run_id: &str| {
+        let mut all = vec![
+            "--bags",
+            bags.to_str().unwrap(),
+            "--episodes",
+            "2",
+            "--episode-secs",
+            "4",
+            "--domain",
+            "213",
+            "--run-id",
+            run_id,
+        ];
+        all.extend_from_slice(extra);
+        let mut run = Launch::start(&all, &dir.path().join(format!("{run_id}.log")));
+        let mut seen = Vec::new();
+        let since = Instant::now();
+        while run.try_wait().is_none() && since.elapsed() < RUN_LIMIT {
+            if run.node_pids().len() == 4 {
+                let h = holders(&run);
+                let target = (writable && !h.is_empty()).then(effective);
+                seen.push((h, target));
+            }
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        let code = run.finish(Duration::from_secs(1));
+        assert_eq!(code, 0, "learn.sh {all:?} exited {code}\n{}", run.log_text());
+        assert!(
+            !seen.is_empty(),
+            "the nodes were never seen running\n{}",
+            run.log_text()
+        );
+        let after = holders(&run);
+        assert!(after.is_empty(), "still holding {DEVICE} after the run: {after:?}");
+        (seen, run.log_text())
+    };
+
+    let (seen, log) = watched(&[], "poll");
+    if writable {
+        for (h, target) in &seen {
+            assert_eq!(h.len(), 1, "one holder while the nodes run: {seen:?}");
+            assert_eq!(h[0].1, "tail", "the holder is the helper, not a node: {h:?}");
+            assert_eq!(*target, Some(0), "CPUs held to 0 us while the run lasts");
+        }
+        assert!(log.contains("idle CPUs poll"), "{log}");
+    } else {
+        assert!(seen.iter().all(|(h, _)| h.is_empty()), "{seen:?}");
+        assert!(log.contains(&format!("{DEVICE} is not writable")), "{log}");
+    }
+
+    let (seen, log) = watched(&["--no-idle-poll"], "halt");
+    assert!(
+        seen.iter().all(|(h, _)| h.is_empty()),
+        "--no-idle-poll holds nothing: {seen:?}"
+    );
+    assert!(!log.contains("idle CPUs"), "{log}");
+}
+
 /// (9) SIGTERM to `runs.sh` alone, while two runs are each mid-episode
 /// (ROS_DOMAIN_ID 215, 216): runs.sh stops both learn.sh runs, every process
 /// is gone within 5 s, runs.sh exits 130, and both open bags are finished

@@ -1,0 +1,27 @@
+# Sourced by learn.sh and bench.sh (not run on its own).
+# idle_poll_start: while the calling script lives, idle CPUs poll instead of
+# halting: a 0 us CPU latency request on /dev/cpu_dma_latency, the kernel's
+# PM QoS interface that cyclictest and tuned's latency-performance profile
+# use. A datagram to a node asleep on another CPU then needs no
+# inter-processor interrupt, which costs the sender ~15 us on the VM the
+# figures come from (docs/results/benchmarks.md, "Ninth look"). The request
+# lasts while its file is open: a helper holds it and exits with the calling
+# script (tail --pid), so it cannot outlive the run. Returns 1 (and holds
+# nothing) when the device is not writable, which needs root.
+# Sets IDLE_POLL_PID; idle_poll_stop drops the request.
+idle_poll_start() {
+  IDLE_POLL_PID=""
+  # One write of "0": a hex string. (A write of exactly 4 bytes is read as
+  # a binary s32.) This first write opens and drops a request at once: it
+  # only proves the device takes one.
+  [ -w /dev/cpu_dma_latency ] && (printf 0 > /dev/cpu_dma_latency) 2> /dev/null || return 1
+  (printf 0 >&9 && exec tail --pid="$$" -f /dev/null) 9> /dev/cpu_dma_latency &
+  IDLE_POLL_PID=$!
+}
+idle_poll_stop() {
+  if [ -n "${IDLE_POLL_PID:-}" ]; then
+    kill "$IDLE_POLL_PID" 2> /dev/null
+    wait "$IDLE_POLL_PID" 2> /dev/null
+  fi
+  IDLE_POLL_PID=""
+}
