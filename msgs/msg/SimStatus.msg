@@ -6,4 +6,5 @@ uint64 commands_applied
 uint64 rejected_non_finite
 uint64 rejected_unknown_joint
 uint64 rejected_length_mismatch
-uint64 clamped_to_limits
+uint64 rejected_duplicate_joint
+uint64 rejected_out_of_range

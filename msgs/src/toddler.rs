@@ -133,7 +133,8 @@ ros_message! {
         pub rejected_non_finite: u64,
         pub rejected_unknown_joint: u64,
         pub rejected_length_mismatch: u64,
-        pub clamped_to_limits: u64,
+        pub rejected_duplicate_joint: u64,
+        pub rejected_out_of_range: u64,
     }
 }
 

@@ -2,20 +2,21 @@
 //!
 //! A command is a list of joint names with one target each (a `JointState` with positions).
 //! It is rejected whole, and the previous targets hold, if the lists differ in length, a name is
-//! not one of the simulator's joints, or a position is NaN or infinite. Targets outside the URDF
-//! limits are clamped to them. Every case is counted; the node logs the first of each kind and
-//! publishes the counters.
+//! not one of the simulator's joints or comes twice, a position is NaN or infinite, or a position
+//! lies outside the joint's URDF limits (a controller saturates its commands; the simulator does
+//! not guess what an out-of-range one meant). Every case is counted; the node logs the first of
+//! each kind and publishes the counters.
 
-/// How many commands were accepted or rejected (by reason) and how many targets were clamped,
-/// since the simulator was built (resets do not clear them).
+/// How many commands were accepted or rejected (by reason), since the simulator was built
+/// (resets do not clear them).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct CommandCounters {
     pub accepted: u64,
     pub rejected_length_mismatch: u64,
     pub rejected_unknown_joint: u64,
+    pub rejected_duplicate_joint: u64,
     pub rejected_non_finite: u64,
-    /// Individual target values clamped to a joint limit (in accepted commands).
-    pub clamped_targets: u64,
+    pub rejected_out_of_range: u64,
 }
 
 /// Why a command was rejected (the first problem found, checked in this order).
@@ -25,17 +26,17 @@ pub enum Rejection {
     LengthMismatch { names: usize, positions: usize },
     #[error("unknown joint name {0:?}")]
     UnknownJoint(String),
+    #[error("joint {0:?} named twice")]
+    DuplicateJoint(String),
     #[error("non-finite target {value} for {joint}")]
     NonFinite { joint: String, value: f64 },
-}
-
-/// What an accepted command did.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct CommandOutcome {
-    /// Targets set.
-    pub set: usize,
-    /// Of those, clamped to a limit.
-    pub clamped: usize,
+    #[error("target {value} for {joint} outside its limits [{lower}, {upper}]")]
+    OutOfRange {
+        joint: String,
+        value: f64,
+        lower: f64,
+        upper: f64,
+    },
 }
 
 pub struct CommandFilter {
@@ -58,35 +59,29 @@ impl CommandFilter {
         &self.counters
     }
 
-    /// Checks the whole command, then writes the (clamped) targets; on rejection `targets` is
-    /// untouched.
+    /// Checks the whole command, then writes its targets and returns how many; on rejection
+    /// `targets` is untouched.
     pub fn apply<S: AsRef<str>>(
         &mut self,
         names: &[S],
         positions: &[f64],
         targets: &mut [f64],
-    ) -> Result<CommandOutcome, Rejection> {
+    ) -> Result<usize, Rejection> {
         let indices = self.validate(names, positions).inspect_err(|r| {
             let c = &mut self.counters;
             match r {
                 Rejection::LengthMismatch { .. } => c.rejected_length_mismatch += 1,
                 Rejection::UnknownJoint(_) => c.rejected_unknown_joint += 1,
+                Rejection::DuplicateJoint(_) => c.rejected_duplicate_joint += 1,
                 Rejection::NonFinite { .. } => c.rejected_non_finite += 1,
+                Rejection::OutOfRange { .. } => c.rejected_out_of_range += 1,
             }
         })?;
-        let mut clamped = 0;
-        for (i, &p) in indices.into_iter().zip(positions) {
-            let (lo, hi) = self.limits[i];
-            let t = p.clamp(lo, hi);
-            clamped += usize::from(t != p);
-            targets[i] = t;
+        for (&i, &p) in indices.iter().zip(positions) {
+            targets[i] = p;
         }
         self.counters.accepted += 1;
-        self.counters.clamped_targets += clamped as u64;
-        Ok(CommandOutcome {
-            set: positions.len(),
-            clamped,
-        })
+        Ok(indices.len())
     }
 
     fn validate<S: AsRef<str>>(&self, names: &[S], positions: &[f64]) -> Result<Vec<usize>, Rejection> {
@@ -106,11 +101,29 @@ impl CommandFilter {
                     .ok_or_else(|| Rejection::UnknownJoint(n.to_string()))
             })
             .collect::<Result<Vec<_>, _>>()?;
-        match names.iter().zip(positions).find(|(_, p)| !p.is_finite()) {
-            Some((n, &value)) => Err(Rejection::NonFinite {
+        if let Some(k) = (1..indices.len()).find(|&k| indices[..k].contains(&indices[k])) {
+            return Err(Rejection::DuplicateJoint(names[k].as_ref().to_string()));
+        }
+        if let Some((n, &value)) = names.iter().zip(positions).find(|(_, p)| !p.is_finite()) {
+            return Err(Rejection::NonFinite {
                 joint: n.as_ref().to_string(),
                 value,
-            }),
+            });
+        }
+        let outside = indices.iter().zip(positions).find(|&(&i, &p)| {
+            let (lower, upper) = self.limits[i];
+            !(lower..=upper).contains(&p)
+        });
+        match outside {
+            Some((&i, &value)) => {
+                let (lower, upper) = self.limits[i];
+                Err(Rejection::OutOfRange {
+                    joint: self.names[i].clone(),
+                    value,
+                    lower,
+                    upper,
+                })
+            }
             None => Ok(indices),
         }
     }

@@ -19,7 +19,7 @@ mod sim;
 mod transforms;
 mod world;
 
-pub use command::{CommandCounters, CommandOutcome, Rejection};
+pub use command::{CommandCounters, Rejection};
 pub use config::SimConfig;
 pub use error::SimError;
 pub use pose::STAND_INIT;

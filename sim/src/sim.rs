@@ -1,6 +1,6 @@
 //! `NaoSim`: the simulator facade the `nao_sim` node (and the tests) drive.
 
-use crate::command::{CommandCounters, CommandFilter, CommandOutcome, Rejection};
+use crate::command::{CommandCounters, CommandFilter, Rejection};
 use crate::config::SimConfig;
 use crate::error::SimError;
 use crate::layout::Layout;
@@ -119,10 +119,11 @@ impl NaoSim {
         &self.names
     }
 
-    /// Sets targets for the named joints (others keep theirs). Rejected whole, previous targets
-    /// holding, on length mismatch, unknown name or non-finite value; out-of-range values are
-    /// clamped to the URDF limits. Targets of welded joints are accepted and have no effect.
-    pub fn command<S: AsRef<str>>(&mut self, names: &[S], positions: &[f64]) -> Result<CommandOutcome, Rejection> {
+    /// Sets targets for the named joints (others keep theirs) and returns how many. Rejected
+    /// whole, previous targets holding, on length mismatch, unknown or repeated name, non-finite
+    /// value or a value outside the joint's URDF limits. Targets of welded joints are accepted
+    /// and have no effect.
+    pub fn command<S: AsRef<str>>(&mut self, names: &[S], positions: &[f64]) -> Result<usize, Rejection> {
         self.filter.apply(names, positions, &mut self.servos.targets)
     }
 

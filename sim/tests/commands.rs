@@ -1,13 +1,13 @@
-//! Issue 3: bad commands never reach the physics. NaN/inf, unknown names and length mismatches
-//! are rejected whole (the last valid targets hold) and counted per kind; out-of-range targets
-//! are clamped to the URDF limits and counted; the robot keeps standing when fed garbage.
+//! Issue 3: bad commands never reach the physics. NaN/inf, unknown or repeated names, length
+//! mismatches and targets outside the URDF limits are rejected whole (the last valid targets
+//! hold) and counted per kind; the robot keeps standing when fed garbage.
 
 mod common;
 use common::*;
 use toddler_sim::{CommandCounters, Rejection};
 
 #[test]
-fn rejects_and_clamps_and_counts() {
+fn rejects_and_counts() {
     let mut sim = sim();
     let names = sim.joint_names().to_vec();
     let held = sim.targets().to_vec();
@@ -25,22 +25,36 @@ fn rejects_and_clamps_and_counts() {
     assert!(matches!(sim.command(&names, &bad), Err(Rejection::NonFinite { .. })));
     bad[joint(&sim, "LKneePitch")] = f64::INFINITY;
     assert!(sim.command(&names, &bad).is_err());
+    assert!(matches!(
+        sim.command(&["LHipRoll", "LHipRoll"], &[0.1, 0.2]),
+        Err(Rejection::DuplicateJoint(n)) if n == "LHipRoll"
+    ));
+    // Just past the knee's URDF limits [-0.0923279, 2.11255], on either side.
+    for value in [2.11256, -0.0923280] {
+        assert!(matches!(
+            sim.command(&["LKneePitch", "LHipRoll"], &[value, 0.1]),
+            Err(Rejection::OutOfRange { joint, upper: 2.11255, lower: -0.0923279, .. }) if joint == "LKneePitch"
+        ));
+    }
     assert_eq!(sim.targets(), &held[..], "rejected commands leave the targets alone");
 
-    let out = sim
-        .command(&["LKneePitch", "RKneePitch", "LHipRoll"], &[5.0, -5.0, 0.1])
+    // The limits themselves are in range.
+    let set = sim
+        .command(&["LKneePitch", "RKneePitch", "LHipRoll"], &[2.11255, -0.0923279, 0.1])
         .unwrap();
-    assert_eq!(out.clamped, 2);
+    assert_eq!(set, 3);
     assert_eq!(sim.targets()[joint(&sim, "LKneePitch")], 2.11255);
     assert_eq!(sim.targets()[joint(&sim, "RKneePitch")], -0.0923279);
+    assert_eq!(sim.targets()[joint(&sim, "LHipRoll")], 0.1);
     assert_eq!(
         *sim.counters(),
         CommandCounters {
             accepted: 1,
             rejected_length_mismatch: 1,
             rejected_unknown_joint: 1,
+            rejected_duplicate_joint: 1,
             rejected_non_finite: 2,
-            clamped_targets: 2
+            rejected_out_of_range: 2,
         }
     );
 }

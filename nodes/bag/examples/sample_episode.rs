@@ -506,7 +506,8 @@ fn main() {
                 rejected_non_finite: 0,
                 rejected_unknown_joint: 0,
                 rejected_length_mismatch: 0,
-                clamped_to_limits: k / 7,
+                rejected_duplicate_joint: 0,
+                rejected_out_of_range: k / 7,
             },
         );
     }

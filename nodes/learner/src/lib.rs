@@ -6,7 +6,8 @@
 //! One file per concept: [`hopf`] (Eq. 1–3), [`motorneuron`] (Eq. 5–8),
 //! [`sensor_neuron`] (Eq. 10, App. A), [`roll`], [`cpg`] (Eq. 9), [`actor`]
 //! (Eq. 13–16, A1–A4), [`enac`] (Schema 1, Eq. 21–29), [`update_rule`] (AR > GAR),
-//! [`checkpoint`], [`config`], and the façade [`learner::Learner`].
+//! [`checkpoint`], [`config`], [`limits`] (the URDF's joint limits the commands are
+//! kept within), and the façade [`learner::Learner`].
 
 pub mod actor;
 pub mod checkpoint;
@@ -15,6 +16,7 @@ pub mod cpg;
 pub mod enac;
 pub mod hopf;
 pub mod learner;
+pub mod limits;
 pub mod motorneuron;
 pub mod roll;
 pub mod sensor_neuron;

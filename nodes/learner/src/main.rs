@@ -105,12 +105,13 @@ fn main() -> ExitCode {
         let s = node.stats();
         tracing::info!(
             "stopping: answered {} samples ({} repeated from cache, {} refused, {} stale, {} outside an episode), \
-             {} rewards learned from ({} summaries ignored), {} replayed events",
+             {} targets saturated to joint limits, {} rewards learned from ({} summaries ignored), {} replayed events",
             s.answered,
             s.repeated,
             s.refused,
             s.stale,
             s.outside_episode,
+            s.saturated,
             s.rewards,
             s.summaries_ignored,
             s.replayed_events

@@ -45,6 +45,7 @@ use std::path::PathBuf;
 use serde::{Deserialize, Serialize};
 use toddler_kit::lockstep::Responder;
 use toddler_kit::sync::ExactSync;
+use toddler_learner::limits::JointLimits;
 use toddler_learner::{Command, CpgSnapshot, Learner, PolicyDecision, checkpoint};
 use toddler_msgs::cdr::{from_cdr, to_cdr};
 use toddler_msgs::ros::{Header, Imu, JointState, Time};
@@ -88,6 +89,8 @@ pub struct NodeStats {
     pub refused: u64,
     /// Rewards learned from.
     pub rewards: u64,
+    /// Command targets saturated to their joint's limits.
+    pub saturated: u64,
     pub summaries_ignored: u64,
     /// Events of episodes already decided.
     pub replayed_events: u64,
@@ -173,6 +176,7 @@ struct Decided {
 
 pub struct LearnerNode {
     learner: Learner,
+    limits: JointLimits,
     run_dir: PathBuf,
     period_ns: u64,
     sync: ExactSync<u64, Sensor>,
@@ -221,6 +225,7 @@ impl LearnerNode {
         let republish = decided.as_ref().map(|d| d.policy.clone());
         let node = LearnerNode {
             learner,
+            limits: cfg.limits,
             run_dir: cfg.run_dir,
             period_ns,
             sync: ExactSync::new(3, 8),
@@ -337,7 +342,8 @@ impl LearnerNode {
                 return None;
             }
         };
-        let (cmd, mut snap) = self.learner.on_sensors(&input);
+        let (mut cmd, mut snap) = self.learner.on_sensors(&input);
+        self.stats.saturated += self.limits.saturate(&mut cmd.positions) as u64;
         if st.mode == Mode::Replay || self.open.is_none() {
             // Outside the learner's episode the library reports episode 0, step 0.
             snap.episode = st.episode;
@@ -648,6 +654,7 @@ mod tests {
             learner: LearnerConfig::default(),
             seed: SEED,
             run_dir: dir.to_path_buf(),
+            limits: JointLimits::builtin(),
         }
     }
 
@@ -1142,6 +1149,55 @@ mod tests {
         let b: Vec<u8> = (0..=255).collect();
         assert_eq!(unhex(&hex(&b)).unwrap(), b);
         assert!(unhex("abc").is_none() && unhex("zz").is_none());
+    }
+
+    /// Commands leave saturated to the URDF's limits, and are counted: with
+    /// every leg joint limited to [0, 0.1] rad, each target is the built-in
+    /// model's target clamped to that range (the same seed explores alike).
+    #[test]
+    fn commands_are_saturated_to_the_joint_limits() {
+        let joints: String = JOINT_NAMES
+            .iter()
+            .map(|n| {
+                format!(
+                    r#"<joint name="{n}" type="revolute"><parent link="base"/><child link="{n}_link"/>
+                    <limit lower="0" upper="0.1" effort="1" velocity="1"/></joint><link name="{n}_link"/>"#
+                )
+            })
+            .collect();
+        let urdf = format!(r#"<robot name="narrow"><link name="base"/>{joints}</robot>"#);
+        let (d1, d2) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
+        let (mut narrow, _) = LearnerNode::start(NodeConfig {
+            limits: JointLimits::from_urdf(&urdf).unwrap(),
+            ..cfg(d1.path())
+        })
+        .unwrap();
+        let (mut wide, _) = start(d2.path());
+        let mut outside = 0;
+        for node in [&mut narrow, &mut wide] {
+            node.on_event(&event(EpisodeEvent::PHASE_START, 0, 0)).unwrap();
+        }
+        for k in 0..5 {
+            let (cmd, _) = feed(&mut narrow, k).expect("answered");
+            let (reference, _) = feed(&mut wide, k).expect("answered");
+            for (p, r) in cmd.position.iter().zip(&reference.position) {
+                assert_eq!(
+                    *p,
+                    r.clamp(0.0, 0.1),
+                    "{:?} from {:?}",
+                    cmd.position,
+                    reference.position
+                );
+                outside += u64::from(!(0.0..=0.1).contains(r));
+            }
+        }
+        assert_eq!(
+            wide.stats().saturated,
+            0,
+            "StandInit and its offsets are within the NAO's limits"
+        );
+        assert!(outside >= 5 * 4, "hips and knees leave [0, 0.1] every step");
+        assert_eq!(narrow.stats().saturated, outside);
     }
 
     fn fs_read(dir: &Path) -> Vec<u8> {

@@ -22,6 +22,7 @@ use toddler_learner::actor::N_THETA;
 use toddler_learner::config::{
     ArHorizon, Directions, FastHalf, KneeChannel, ReturnKind, RollMode, SlopeChange, StepRule,
 };
+use toddler_learner::limits::JointLimits;
 
 /// What the node runs with.
 #[derive(Clone, Debug, PartialEq)]
@@ -29,6 +30,8 @@ pub struct NodeConfig {
     pub learner: LearnerConfig,
     pub seed: u64,
     pub run_dir: PathBuf,
+    /// The limits the commands are saturated to (`urdf_file`'s).
+    pub limits: JointLimits,
 }
 
 /// Every parameter of the node, with its description (what `ros2 param describe`
@@ -49,6 +52,12 @@ pub fn decls() -> Vec<ParamDecl> {
             "Run directory. learner_checkpoint.json is written there (atomically) after every episode and \
              resumed from at start; a corrupt or mismatched checkpoint stops the node. Empty: bags/seed<seed>, \
              the supervisor's default run directory.",
+        ),
+        ParamDecl::string(
+            "urdf_file",
+            "",
+            "Robot model whose joint limits the commands are saturated to (nao_sim rejects a command outside \
+             them); empty = the built-in sim/urdf/nao.urdf. Give nao_sim the same file (a /** section).",
         ),
         ParamDecl::string(
             "preset",
@@ -394,10 +403,18 @@ pub fn node_config(p: &Params) -> Result<NodeConfig, KitError> {
         "" => PathBuf::from("bags").join(format!("seed{seed}")),
         dir => PathBuf::from(dir),
     };
+    let limits = match p.string("urdf_file") {
+        "" => JointLimits::builtin(),
+        path => std::fs::read_to_string(path)
+            .map_err(|e| format!("cannot read {path:?}: {e}"))
+            .and_then(|text| JointLimits::from_urdf(&text))
+            .map_err(|e| param_err("urdf_file", e))?,
+    };
     Ok(NodeConfig {
         learner: c,
         seed,
         run_dir,
+        limits,
     })
 }
 

@@ -89,7 +89,7 @@ pub struct Stepper {
     rejected_stale: u64,
     settle_periods: u32,
     status_every: u32,
-    logged: [bool; 3],
+    logged: [bool; 5],
     /// When the current step started (see [`StepWall`]).
     step_from: Option<Instant>,
     step_wall: Histogram<u64>,
@@ -119,7 +119,7 @@ impl Stepper {
             rejected_stale: 0,
             settle_periods,
             status_every: status_every.max(1),
-            logged: [false; 3],
+            logged: [false; 5],
             step_from: None,
             // 1 µs to an hour, 3 significant digits.
             step_wall: Histogram::new_with_bounds(1, 3_600_000_000, 3).map_err(|e| e.to_string())?,
@@ -311,7 +311,9 @@ impl Stepper {
         let kind = match why {
             Rejection::LengthMismatch { .. } => 0,
             Rejection::UnknownJoint(_) => 1,
-            Rejection::NonFinite { .. } => 2,
+            Rejection::DuplicateJoint(_) => 2,
+            Rejection::NonFinite { .. } => 3,
+            Rejection::OutOfRange { .. } => 4,
         };
         if !self.logged[kind] {
             self.logged[kind] = true;
@@ -354,7 +356,8 @@ impl Stepper {
             rejected_non_finite: c.rejected_non_finite,
             rejected_unknown_joint: c.rejected_unknown_joint,
             rejected_length_mismatch: c.rejected_length_mismatch,
-            clamped_to_limits: c.clamped_targets,
+            rejected_duplicate_joint: c.rejected_duplicate_joint,
+            rejected_out_of_range: c.rejected_out_of_range,
         }
     }
 }

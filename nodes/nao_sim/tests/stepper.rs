@@ -162,6 +162,8 @@ fn a_fall_ends_the_episode_and_garbage_commands_are_counted_not_applied() {
         cmd(sent[0].clock.clock, &["LHipPitch"], &[f64::NAN]),
         cmd(sent[0].clock.clock, &["NoSuchJoint"], &[0.0]),
         cmd(sent[0].clock.clock, &["LHipPitch", "RHipPitch"], &[0.0]),
+        cmd(sent[0].clock.clock, &["LHipPitch", "LHipPitch"], &[0.1, 0.2]),
+        cmd(sent[0].clock.clock, &["LHipPitch"], &[9.0]),
     ];
     for (k, g) in garbage.into_iter().enumerate() {
         let stamp = sent[k].clock.clock;
@@ -172,8 +174,8 @@ fn a_fall_ends_the_episode_and_garbage_commands_are_counted_not_applied() {
         st.on_command(g, t, sink(&mut sent)).unwrap();
         st.on_reward(reward(stamp, false), t, sink(&mut sent)).unwrap();
     }
-    let stamp = sent[3].clock.clock;
-    st.on_command(cmd(stamp, &["LHipPitch"], &[9.0]), t, sink(&mut sent))
+    let stamp = sent[5].clock.clock;
+    st.on_command(cmd(stamp, &["LHipPitch"], &[0.1]), t, sink(&mut sent))
         .unwrap();
     let status = match st.on_reward(reward(stamp, true), t, sink(&mut sent)).unwrap() {
         Progress::Ended(s) => s,
@@ -183,15 +185,14 @@ fn a_fall_ends_the_episode_and_garbage_commands_are_counted_not_applied() {
         (
             status.rejected_non_finite,
             status.rejected_unknown_joint,
-            status.rejected_length_mismatch
+            status.rejected_length_mismatch,
+            status.rejected_duplicate_joint,
+            status.rejected_out_of_range
         ),
-        (1, 1, 1)
+        (1, 1, 1, 1, 1),
+        "9 rad is outside LHipPitch's limits: rejected, not clamped"
     );
-    assert_eq!(
-        (status.commands_applied, status.clamped_to_limits),
-        (1, 1),
-        "9 rad is clamped to the limit"
-    );
+    assert_eq!(status.commands_applied, 1, "only the valid command is applied");
     // The robot still stands on its StandInit targets after the garbage.
     let last = sent.last().unwrap();
     assert!(last.ground_truth.tilt < 0.15);
