@@ -47,33 +47,28 @@ set -uo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 
 die() { echo "learn.sh: $*" >&2; exit 2; }
-is_uint() { [[ "$1" =~ ^[0-9]+$ ]]; }
-# An integer of at most max (both without sign; max of up to 19 digits, as
-# the nodes' int64 parameters are).
-uint_le() {
-  is_uint "$1" || return 1
-  local v="${1#"${1%%[!0]*}"}"
-  v="${v:-0}"
-  ((${#v} < ${#2})) || { ((${#v} == ${#2})) && [[ ! "$v" > "$2" ]]; }
-}
-is_num() { [[ "$1" =~ ^[+-]?([0-9]+\.?[0-9]*|\.[0-9]+)([eE][+-]?[0-9]+)?$ ]]; }
+source "$ROOT/launch-scripts/lib/args.sh"
 # The supervisor's slope-schedule rules (a:b:step with step != 0 heading from a
-# to b, or a comma list; every slope within [-0.5, 0.5] rad), checked here so a
-# bad schedule is refused before any node starts.
+# to b, or a comma list; every slope within [-0.5, 0.5] rad; at most 10000
+# slopes, its MAX_SLOPES), checked here so a bad schedule is refused before any
+# node starts.
 is_slopes() {
-  awk -v s="$1" 'BEGIN {
-    num = "^[+-]?([0-9]+\\.?[0-9]*|\\.[0-9]+)([eE][+-]?[0-9]+)?$"
+  # Through the environment: awk -v would read the regex's backslashes as escapes.
+  s="$1" num="$NUM_RE" awk 'BEGIN {
+    s = ENVIRON["s"]; num = ENVIRON["num"]
     n = split(s, p, ":")
     if (n == 3) {
       for (i = 1; i <= 3; i++) if (p[i] !~ num) exit 1
       a = p[1] + 0; b = p[2] + 0; st = p[3] + 0
-      exit !(st != 0 && (b - a) * st >= 0 && a >= -0.5 && a <= 0.5 && b >= -0.5 && b <= 0.5)
+      if (!(st != 0 && (b - a) * st >= 0 && a >= -0.5 && a <= 0.5 && b >= -0.5 && b <= 0.5)) exit 1
+      exit !(int((b - a) / st + 1e-9) + 1 <= 10000)
     }
     if (n != 1) exit 1
     m = split(s, q, ",")
+    if (m > 10000) exit 1
     for (i = 1; i <= m; i++) if (q[i] !~ num || q[i] + 0 < -0.5 || q[i] + 0 > 0.5) exit 1
     exit 0
-  }'
+  }' 2> /dev/null
 }
 
 SEED=1 EPISODES=100 SECS=30 SLOPES=0 PER_SLOPE=0 THETA="" BAGS="bags" RUN_ID="" DOMAIN="${ROS_DOMAIN_ID:-0}"
@@ -83,19 +78,21 @@ while (($#)); do
   opt="$1"; val="${2-}"
   case "$opt" in
     --seed) uint_le "$val" 9223372036854775807 || die "--seed needs an integer in [0, 2^63-1], got '$val'"; SEED=$((10#$val)); SET[seed]=1; shift ;;
-    --episodes) uint_le "$val" 1000000 && ((val > 0)) || die "--episodes needs an integer in [1, 1000000], got '$val'"; EPISODES=$((10#$val)); SET[episodes]=1; shift ;;
-    --episode-secs) is_num "$val" && awk "BEGIN{exit !($val >= 0.01 && $val <= 3600)}" || die "--episode-secs needs a number in [0.01, 3600], got '$val'"; SECS="$val"; SET[episode_secs]=1; shift ;;
-    --slope) is_num "$val" && awk "BEGIN{exit !($val >= -0.5 && $val <= 0.5)}" || die "--slope needs a number of radians in [-0.5, 0.5], got '$val'"; SLOPES="$val"; SET[slopes]=1; shift ;;
-    --slopes) is_slopes "$val" || die "--slopes needs a comma list or a:b:step (step != 0, towards b) of radians in [-0.5, 0.5], got '$val'"; SLOPES="$val"; SET[slopes]=1; shift ;;
+    --episodes) uint_le "$val" 1000000 && ((10#$val > 0)) || die "--episodes needs an integer in [1, 1000000], got '$val'"; EPISODES=$((10#$val)); SET[episodes]=1; shift ;;
+    --episode-secs) num_in "$val" 0.01 3600 || die "--episode-secs needs a number in [0.01, 3600] (no leading zeros), got '$val'"; SECS="$val"; SET[episode_secs]=1; shift ;;
+    --slope) num_in "$val" -0.5 0.5 || die "--slope needs a number of radians in [-0.5, 0.5] (no leading zeros), got '$val'"; SLOPES="$val"; SET[slopes]=1; shift ;;
+    --slopes) is_slopes "$val" || die "--slopes needs a comma list or a:b:step (step != 0, towards b) of at most 10000 slopes in [-0.5, 0.5] rad (no leading zeros), got '$val'"; SLOPES="$val"; SET[slopes]=1; shift ;;
     --episodes-per-slope) uint_le "$val" 1000000 || die "--episodes-per-slope needs an integer in [0, 1000000], got '$val'"; PER_SLOPE=$((10#$val)); SET[episodes_per_slope]=1; shift ;;
     --theta)
       IFS=',' read -ra T <<< "$val"
       ((${#T[@]} == 9)) || die "--theta needs 9 comma-separated numbers, got ${#T[@]} in '$val'"
-      for x in "${T[@]}"; do is_num "$x" || die "--theta: '$x' is not a number"; done
+      for x in "${T[@]}"; do
+        num_in "$x" -100 100 || die "--theta: '$x' is not a number in [-100, 100] (no leading zeros)"
+      done
       THETA="[$val]"; SET[theta_init]=1; shift ;;
-    --bags) [ -n "$val" ] || die "--bags needs a directory"; BAGS="$val"; shift ;;
+    --bags) [ -n "$val" ] && [[ "$val" != *$'\n'* ]] || die "--bags needs a directory (one line)"; BAGS="$val"; shift ;;
     --run-id) [[ "$val" =~ ^[A-Za-z0-9_.-]+$ && "$val" != .* ]] || die "--run-id needs a plain name ([A-Za-z0-9_.-]), got '$val'"; RUN_ID="$val"; shift ;;
-    --domain) is_uint "$val" && ((val <= 232)) || die "--domain needs a ROS domain id 0..232, got '$val'"; DOMAIN="$val"; shift ;;
+    --domain) uint_le "$val" 232 || die "--domain needs a ROS domain id 0..232, got '$val'"; DOMAIN=$((10#$val)); shift ;;
     --namespace) [[ "$val" =~ ^(/[A-Za-z_][A-Za-z0-9_]*)+$ ]] || die "--namespace needs a ROS namespace such as /run7, got '$val'"; NAMESPACE="$val"; shift ;;
     --params-file) [ -f "$val" ] || die "--params-file: no such file '$val'"; PARAMS_FILE="$(cd "$(dirname "$val")" && pwd)/$(basename "$val")"; shift ;;
     --no-record) RECORD=false; SET[record]=1 ;;
@@ -109,7 +106,8 @@ while (($#)); do
   esac
   shift
 done
-is_uint "$DOMAIN" && ((DOMAIN <= 232)) || die "ROS_DOMAIN_ID must be 0..232, got '$DOMAIN'"
+uint_le "$DOMAIN" 232 || die "ROS_DOMAIN_ID must be 0..232, got '$DOMAIN'"
+DOMAIN=$((10#$DOMAIN))
 [ -n "$RUN_ID" ] || RUN_ID="seed$SEED"
 ((CHECK_ONLY)) && exit 0
 BIN="${TODDLER_BIN:-$ROOT/target/$PROFILE}"
@@ -162,8 +160,8 @@ args_for() {
     [ "${k%%.*}" = "$1" ] && [ -n "${SET[${k#*.}]:-}" ] && ARGS+=(-p "${k#*.}:=${VAL[$k]}")
   done
   case "$1" in
-    learner) ARGS+=(-p "run_dir:=$RUN_DIR") ;;
-    supervisor) ARGS+=(-p "run_id:=$RUN_ID" -p "bags_dir:=$BAGS") ;;
+    learner) ARGS+=(-p "run_dir:=$(yaml_str "$RUN_DIR")") ;;
+    supervisor) ARGS+=(-p "run_id:=$(yaml_str "$RUN_ID")" -p "bags_dir:=$(yaml_str "$BAGS")") ;;
   esac
 }
 

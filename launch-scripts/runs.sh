@@ -20,15 +20,16 @@
 set -uo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 die() { echo "runs.sh: $*" >&2; exit 2; }
+source "$ROOT/launch-scripts/lib/args.sh"
 
 JOBS=1 SEEDS=1 SLOPE_RUNS="" BASE=10 BAGS=bags PIN=1 PASS=()
 while (($#)); do
   case "$1" in
-    -j) [[ "${2-}" =~ ^[1-9][0-9]*$ ]] || die "-j needs a positive integer"; JOBS="$2"; shift ;;
+    -j) uint_le "${2-}" 1024 && ((10#$2 > 0)) || die "-j needs an integer in [1, 1024], got '${2-}'"; JOBS=$((10#$2)); shift ;;
     --seeds) [[ "${2-}" =~ ^[0-9]+(,[0-9]+)*$ ]] || die "--seeds needs a comma list of integers"; SEEDS="$2"; shift ;;
     --slope-runs) [[ "${2-}" =~ ^[-+0-9.eE]+(,[-+0-9.eE]+)*$ ]] || die "--slope-runs needs a comma list of slopes"; SLOPE_RUNS="$2"; shift ;;
     --no-pin) PIN=0 ;;
-    --domain-base) [[ "${2-}" =~ ^[0-9]+$ ]] || die "--domain-base needs an integer"; BASE="$2"; shift ;;
+    --domain-base) uint_le "${2-}" 232 || die "--domain-base needs a ROS domain id 0..232, got '${2-}'"; BASE=$((10#$2)); shift ;;
     --bags) BAGS="${2-}"; PASS+=(--bags "$BAGS"); shift ;;
     --seed|--run-id|--domain|--slope) die "$1 is set per run by runs.sh; use --seeds / --slope-runs" ;;
     -h|--help) sed -n '2,/^[^#]/{/^#/s/^# \{0,1\}//p}' "$0"; exit 0 ;;

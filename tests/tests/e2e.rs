@@ -1235,6 +1235,16 @@ fn invalid_launch_arguments_are_refused_before_anything_starts() {
         &["--seed", "9223372036854775808"],
         &["--namespace", "run7"],
         &["--namespace", "/run7/"],
+        // What YAML would read as another type, or a node would refuse after
+        // all four started: a leading zero, the learner's θ range [-100, 100],
+        // a schedule of more than 10000 slopes, a domain id that overflows.
+        &["--episode-secs", "030"],
+        &["--theta", "101,0,0,0,3,3,0,0,0"],
+        &["--theta", "1e999,0,0,0,3,3,0,0,0"],
+        &["--slopes", "0:0.5:1e-300"],
+        &["--slopes", "0,NaN"],
+        &["--domain", "18446744073709551616"],
+        &["--domain", "0300"],
     ];
     for (i, case) in cases.iter().enumerate() {
         let bags = dir.path().join(format!("bags{i}"));
@@ -1262,6 +1272,8 @@ fn invalid_launch_arguments_are_refused_before_anything_starts() {
         &["--slope-runs", "0.02,0.02"],
         &["--slope-runs", "0.02,0.9"],
         &["--seeds", "1,99999999999999999999"],
+        &["-j", "18446744073709551616"],
+        &["--domain-base", "18446744073709551615"],
     ]
     .iter()
     .enumerate()
@@ -1289,7 +1301,11 @@ fn invalid_launch_arguments_are_refused_before_anything_starts() {
             "--slopes",
             "0.01:0.08:0.01",
             "--theta",
-            "1,2,3,4,5,6,7,8,9",
+            "1,2,3,4,5,6,7,8,-.5",
+            "--episodes",
+            "08",
+            "--domain",
+            "0200",
             "--check-only",
         ],
         &dir.path().join("valid.log"),
@@ -1301,8 +1317,9 @@ fn invalid_launch_arguments_are_refused_before_anything_starts() {
 /// (7b) What a run's parameters come from, in rcl's order: learn.sh's
 /// defaults, overridden by a `--params-file`, overridden by learn.sh's own
 /// options. A wildcard section (`/**`) sets a parameter on the nodes that
-/// declare it and no other. The bags directory may contain a space.
-/// ROS_DOMAIN_ID 221.
+/// declare it and no other. The bags directory may contain a space, " #"
+/// and ": " (which YAML would cut or split), the run id may look like a
+/// YAML boolean. ROS_DOMAIN_ID 221.
 #[test]
 fn a_params_file_overrides_the_defaults_and_options_override_the_file() {
     let _serial = serial();
@@ -1313,11 +1330,13 @@ fn a_params_file_overrides_the_defaults_and_options_override_the_file() {
         "/**:\n  ros__parameters:\n    episodes: 2\n    theta_init: [0, 0, 0, 0, 3, 3, 0, 0, 0.25]\n\
          supervisor:\n  ros__parameters:\n    episode_secs: 2.0\n",
     );
-    let bags = dir.path().join("my bags");
+    let bags = dir.path().join("my bags #1: it's");
     let mut run = Launch::start(
         &[
             "--bags",
             bags.to_str().unwrap(),
+            "--run-id",
+            "true",
             "--params-file",
             params.to_str().unwrap(),
             "--episode-secs",
@@ -1328,7 +1347,17 @@ fn a_params_file_overrides_the_defaults_and_options_override_the_file() {
         &dir.path().join("launch.log"),
     );
     assert_eq!(run.finish(RUN_LIMIT), 0, "{}", run.log_text());
-    let rows = read_summary(&bags.join("seed1"));
+    assert_eq!(
+        file_names(&bags.join("true")),
+        [
+            "episode_0000.mcap",
+            "episode_0001.mcap",
+            "learner_checkpoint.json",
+            "summary.jsonl"
+        ],
+        "the run, bags and checkpoint in <bags>/<run id>"
+    );
+    let rows = read_summary(&bags.join("true"));
     assert_eq!(rows.len(), 2, "episodes: the file's 2, not learn.sh's default 100");
     for r in &rows {
         assert_eq!(

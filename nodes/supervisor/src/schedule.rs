@@ -2,6 +2,9 @@
 //! θ (experiment 1), and a slope run that starts from a given θ and makes the
 //! ground steeper step by step (experiment 2).
 
+/// The most slopes a schedule may list (learn.sh refuses more before anything starts).
+pub const MAX_SLOPES: usize = 10_000;
+
 /// Which slope each episode is run on.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Schedule {
@@ -54,7 +57,9 @@ impl Schedule {
         let num = |s: &str| {
             s.trim()
                 .parse::<f64>()
-                .map_err(|_| format!("slope schedule {text:?}: {s:?} is not a number"))
+                .ok()
+                .filter(|v| v.is_finite())
+                .ok_or_else(|| format!("slope schedule {text:?}: {s:?} is not a finite number"))
         };
         let parts: Vec<&str> = text.split(':').collect();
         let slopes = match parts[..] {
@@ -63,10 +68,19 @@ impl Schedule {
                 if step == 0.0 || (b - a) * step < 0.0 {
                     return Err(format!("slope schedule {text:?}: step {step} never reaches {b}"));
                 }
-                let n = ((b - a) / step + 1e-9).floor() as usize;
-                (0..=n).map(|i| ((a + step * i as f64) * 1e9).round() / 1e9).collect()
+                let n = ((b - a) / step + 1e-9).floor();
+                if n >= MAX_SLOPES as f64 {
+                    return Err(format!(
+                        "slope schedule {text:?}: {} slopes, more than {MAX_SLOPES}",
+                        n + 1.0
+                    ));
+                }
+                (0..=n as usize)
+                    .map(|i| ((a + step * i as f64) * 1e9).round() / 1e9)
+                    .collect()
             }
-            [_] => text.split(',').map(num).collect::<Result<Vec<_>, _>>()?,
+            [_] if text.split(',').count() <= MAX_SLOPES => text.split(',').map(num).collect::<Result<Vec<_>, _>>()?,
+            [_] => return Err(format!("slope schedule: more than {MAX_SLOPES} slopes")),
             _ => return Err(format!("slope schedule {text:?}: use a:b:step or a comma list")),
         };
         if let Some(s) = slopes.iter().find(|s| s.abs() > 0.5) {

@@ -20,8 +20,28 @@ fn slope_schedules_parse_ranges_and_lists() {
             .unwrap_err()
             .contains("never reaches")
     );
-    assert!(Schedule::parse_slopes("abc").unwrap_err().contains("not a number"));
+    assert!(
+        Schedule::parse_slopes("abc")
+            .unwrap_err()
+            .contains("not a finite number")
+    );
     assert!(Schedule::parse_slopes("0.9").unwrap_err().contains("outside"));
+    for non_finite in ["nan", "0,NaN", "0:inf:0.1", "0:0.5:nan"] {
+        assert!(
+            Schedule::parse_slopes(non_finite)
+                .unwrap_err()
+                .contains("not a finite number"),
+            "{non_finite}"
+        );
+    }
+    // A step that would list billions of slopes is refused, not allocated.
+    for tiny in ["0:0.5:1e-300", "0:0.5:1e-13"] {
+        assert!(
+            Schedule::parse_slopes(tiny).unwrap_err().contains("more than 10000"),
+            "{tiny}"
+        );
+    }
+    assert_eq!(Schedule::parse_slopes("0:0.5:0.0001").unwrap().len(), 5001);
 }
 
 #[test]
