@@ -1317,7 +1317,7 @@ fn invalid_launch_arguments_are_refused_before_anything_starts() {
 /// (7b) What a run's parameters come from, in rcl's order: learn.sh's
 /// defaults, overridden by a `--params-file`, overridden by learn.sh's own
 /// options. A wildcard section (`/**`) sets a parameter on the nodes that
-/// declare it and no other. The bags directory may contain a space, " #"
+/// declare it and no other (`control_period` on the three that step). The bags directory may contain a space, " #"
 /// and ": " (which YAML would cut or split), the run id may look like a
 /// YAML boolean. ROS_DOMAIN_ID 221.
 #[test]
@@ -1327,7 +1327,7 @@ fn a_params_file_overrides_the_defaults_and_options_override_the_file() {
     let dir = tmp("params");
     let params = params_file(
         dir.path(),
-        "/**:\n  ros__parameters:\n    episodes: 2\n    theta_init: [0, 0, 0, 0, 3, 3, 0, 0, 0.25]\n\
+        "/**:\n  ros__parameters:\n    episodes: 2\n    control_period: 0.02\n    theta_init: [0, 0, 0, 0, 3, 3, 0, 0, 0.25]\n\
          supervisor:\n  ros__parameters:\n    episode_secs: 2.0\n",
     );
     let bags = dir.path().join("my bags #1: it's");
@@ -1361,8 +1361,9 @@ fn a_params_file_overrides_the_defaults_and_options_override_the_file() {
     assert_eq!(rows.len(), 2, "episodes: the file's 2, not learn.sh's default 100");
     for r in &rows {
         assert_eq!(
-            r["steps"], 50,
-            "episode_secs: the option's 0.5 s, not the file's 2 s: {r}"
+            r["steps"], 25,
+            "episode_secs: the option's 0.5 s, not the file's 2 s, in steps of the wildcard's \
+             control_period 0.02 s (nao_sim, learner and supervisor all declare it): {r}"
         );
     }
     assert_eq!(

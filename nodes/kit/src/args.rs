@@ -87,7 +87,7 @@ impl RosArgs {
                     out.params.push((name.to_owned(), value));
                 }
                 "--params-file" => out.params_files.push(PathBuf::from(value_of(&arg)?)),
-                "--log-level" | "--log-levels" => out.log_level = Some(value_of(&arg)?),
+                "--log-level" | "--log-levels" => out.log_level = Some(log_filter(&value_of(&arg)?)?),
                 other => {
                     return Err(KitError::Args(format!(
                         "--ros-args: unknown argument {other:?} (supported: -r from:=to, -p name:=value, \
@@ -105,6 +105,38 @@ fn split_assign<'a>(flag: &str, v: &'a str) -> Result<(&'a str, &'a str), KitErr
         Some((a, b)) if !a.is_empty() => Ok((a, b)),
         _ => Err(KitError::Args(format!("--ros-args {flag} {v:?}: expected name:=value"))),
     }
+}
+
+/// `--log-level` as a `tracing` filter. Each comma-separated item is a level
+/// (rcl's `debug`, `info`, `warn`, `error`, `fatal`, or `trace`, `off`) or a
+/// logger's level, as rcl writes it (`name:=level`) or as `RUST_LOG` does
+/// (`name=level`); `fatal` is `error` (tracing has no fatal). Anything else
+/// is refused: tracing would read a misspelt level as a logger name.
+fn log_filter(value: &str) -> Result<String, KitError> {
+    const LEVELS: [&str; 7] = ["trace", "debug", "info", "warn", "error", "fatal", "off"];
+    let level = |l: &str| {
+        let l = l.trim().to_ascii_lowercase();
+        LEVELS
+            .contains(&l.as_str())
+            .then(|| if l == "fatal" { "error".to_string() } else { l })
+    };
+    value
+        .split(',')
+        .map(|item| {
+            let parsed = match item.split_once(":=").or_else(|| item.split_once('=')) {
+                Some((name, l)) if !name.trim().is_empty() => level(l).map(|l| format!("{}={l}", name.trim())),
+                Some(_) => None,
+                None => level(item),
+            };
+            parsed.ok_or_else(|| {
+                KitError::Args(format!(
+                    "--ros-args --log-level {value:?}: {item:?} is not a level (debug, info, warn, error, fatal, \
+                     trace, off) or logger:=level"
+                ))
+            })
+        })
+        .collect::<Result<Vec<_>, _>>()
+        .map(|items| items.join(","))
 }
 
 /// rcl parses `-p` values as YAML; an empty value is the empty string.
@@ -156,6 +188,17 @@ mod tests {
         assert_eq!(a.params_files, vec![PathBuf::from("a.yaml")]);
         assert_eq!(a.log_level.as_deref(), Some("debug"));
         assert_eq!(a.user_args, vec!["--mine", "tail"]);
+        let level = |l: &str| {
+            RosArgs::parse(["--ros-args", "--log-level", l])
+                .unwrap()
+                .log_level
+                .unwrap()
+        };
+        assert_eq!(level("WARN"), "warn");
+        assert_eq!(
+            level("info,learner:=FATAL,rustdds=debug"),
+            "info,learner=error,rustdds=debug"
+        );
     }
 
     #[test]
@@ -165,6 +208,10 @@ mod tests {
             vec!["--ros-args", "-p"],
             vec!["--ros-args", "-r", ":=x"],
             vec!["--ros-args", "--bogus"],
+            vec!["--ros-args", "--log-level", "bogus"],
+            vec!["--ros-args", "--log-level", "debug=zz="],
+            vec!["--ros-args", "--log-level", "info,learner:=loud"],
+            vec!["--ros-args", "--log-level", ":=debug"],
         ] {
             assert!(RosArgs::parse(bad.clone()).is_err(), "{bad:?}");
         }

@@ -233,9 +233,10 @@ impl Params {
         let mut params = Params { decls, values };
         for file in &args.params_files {
             for (name, value, wildcard) in read_params_file(file, node_fqn)? {
-                // A wildcard section (`/**:`) speaks to every node: a name this
-                // node does not declare is another node's, as in rclcpp. A
-                // section naming this node must not hold an unknown name.
+                // A wildcard section (`/**:`, `/run7/*:`) speaks to several
+                // nodes: a name this node does not declare is another node's,
+                // as in rclcpp. A section whose last token names this node
+                // (`learner:`, `/**/learner:`) must not hold an unknown name.
                 if wildcard && !params.decls.iter().any(|d| d.name == name) {
                     continue;
                 }
@@ -369,7 +370,8 @@ fn read_params_file(path: &Path, node_fqn: &str) -> Result<Vec<(String, Value, b
         };
         let mut entries = Vec::new();
         flatten("", params, &mut entries).map_err(err)?;
-        out.extend(entries.into_iter().map(|(n, v)| (n, v, key.contains('*'))));
+        let wildcard = key.rsplit('/').next().is_some_and(|node| node.contains('*'));
+        out.extend(entries.into_iter().map(|(n, v)| (n, v, wildcard)));
     }
     Ok(out)
 }
@@ -471,12 +473,16 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("'rate'") && e.contains("[0.0, 1.0]"), "{e}");
-        // The node's own section must not hold a name the node does not declare.
-        let f = file("/nao/learner:\n  ros__parameters:\n    other_nodes_param: 1\n");
-        let e = resolve(&["--ros-args", "--params-file", f.path().to_str().unwrap()])
-            .unwrap_err()
-            .to_string();
-        assert!(e.contains("unknown parameter 'other_nodes_param'"), "{e}");
+        // The node's own section must not hold a name the node does not
+        // declare, also when the namespace part is a wildcard (`learn.sh`
+        // writes `/**/learner:`).
+        for key in ["/nao/learner", "/**/learner", "/n*/learner"] {
+            let f = file(&format!("{key}:\n  ros__parameters:\n    sede: 1\n"));
+            let e = resolve(&["--ros-args", "--params-file", f.path().to_str().unwrap()])
+                .unwrap_err()
+                .to_string();
+            assert!(e.contains("unknown parameter 'sede'"), "{key}: {e}");
+        }
     }
 
     #[test]

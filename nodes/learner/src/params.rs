@@ -213,6 +213,14 @@ pub fn decls() -> Vec<ParamDecl> {
         )
         .range(-2.0, 2.0),
         ParamDecl::double(
+            "control_period",
+            d.cpg.control_period,
+            "Control period, s: one sensor sample in, one command out (NAOqi DCM: 10 ms); a whole multiple \
+             of the 1 ms integration step; must equal nao_sim's and the supervisor's (set all three in a /** \
+             section)",
+        )
+        .range(0.001, 0.1),
+        ParamDecl::double(
             "motorneuron_rate",
             d.cpg.motorneuron_rate,
             "ς of Eq. 5–8, read as a rate in 1/s (paper: ς = 10)",
@@ -347,6 +355,7 @@ pub fn node_config(p: &Params) -> Result<NodeConfig, KitError> {
     g.hopf.omega_down_hz = p.double("omega_down_hz");
     g.output_strength = p.double("output_strength");
     g.motorneuron_rate = p.double("motorneuron_rate");
+    g.control_period = p.double("control_period");
     g.hopf.fast_half = choice(
         p,
         "fast_half",
@@ -471,6 +480,7 @@ mod tests {
             "output_strength:=0.25",
             "knee_gain:=0.6",
             "motorneuron_rate:=20",
+            "control_period:=0.02",
             "terminal_basis_scale:=0.2",
             "ridge_diag:=0.01",
             "ridge_identity:=1e-6",
@@ -493,6 +503,7 @@ mod tests {
         assert_eq!((p.hopf.omega_down_hz, p.output_strength), (1.0, 0.25));
         assert_eq!(p.knee, KneeChannel::SwingHalf { gain: 0.6 });
         assert_eq!(p.motorneuron_rate, 20.0);
+        assert_eq!(p.control_period, 0.02);
         assert_eq!((p.roll.hip_gain, p.roll.ankle_gain), (-0.3, 0.2));
         assert_eq!(
             (l.terminal_basis_scale, l.ridge_diag, l.ridge_identity),
