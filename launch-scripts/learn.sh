@@ -200,6 +200,8 @@ stop_all() {
   STOPPING=1
   local n alive
   for n in "${NODES[@]}"; do [ -n "${PID[$n]:-}" ] && kill -TERM "${PID[$n]}" 2>/dev/null; done
+  # A node started just before the signal came may not be in PID yet.
+  for p in $(jobs -p); do kill -TERM "$p" 2>/dev/null; done
   for _ in $(seq 40); do
     alive=0
     for n in "${NODES[@]}"; do [ -n "${PID[$n]:-}" ] && kill -0 "${PID[$n]}" 2>/dev/null && alive=1; done

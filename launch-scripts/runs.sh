@@ -91,7 +91,8 @@ free_cpu() {
 finish_one() {
   local done_pid
   wait -n -p done_pid; ((failed += $? != 0))
-  [ -n "${done_pid:-}" ] && unset "CPU_OF[$done_pid]"
+  # Forget it: cleanup must not signal a pid the system has reused since.
+  [ -n "${done_pid:-}" ] && unset "CPU_OF[$done_pid]" "PIDS[$done_pid]"
 }
 
 failed=0 i=0

@@ -7,7 +7,7 @@
 //! and npm packages on first use.
 //!
 //! Every run has its own temp directory and its own ROS_DOMAIN_ID in
-//! 201..=224; the tests run one at a time (`serial()`), and every launch
+//! 201..=225; the tests run one at a time (`serial()`), and every launch
 //! script runs in its own process group, killed when the test ends, pass or
 //! fail. Other test binaries use pid-derived ids (the kit's in 10..=229), but
 //! cargo runs test binaries one after another, so they never overlap in one
@@ -934,6 +934,54 @@ fn theta_changes_exactly_on_accepted_episodes() {
     for name in file_names(&run).iter().filter(|n| n.ends_with(".mcap")) {
         assert_chunks_start_at_first_message(&Bag::open(&run.join(name)));
     }
+}
+
+/// A supervisor killed during an episode leaves its unfinished
+/// `episode_NNNN.mcap.part`; the resumed run keeps it, byte for byte, as
+/// `episode_NNNN.interrupted.mcap.part` and records the episode anew.
+/// ROS_DOMAIN_ID 225.
+#[test]
+fn a_killed_supervisors_unfinished_bag_is_kept_by_the_resumed_run() {
+    let _serial = serial();
+    require_binaries();
+    let dir = tmp("part");
+    let bags = dir.path().join("bags");
+    let run_dir = bags.join("seed1");
+    std::fs::create_dir_all(&run_dir).unwrap();
+    let left = b"\x89MCAP0\r\n an unfinished recording".to_vec();
+    std::fs::write(run_dir.join("episode_0000.mcap.part"), &left).unwrap();
+    let mut run = Launch::start(
+        &[
+            "--bags",
+            bags.to_str().unwrap(),
+            "--episodes",
+            "1",
+            "--episode-secs",
+            "1",
+            "--domain",
+            "225",
+        ],
+        &dir.path().join("launch.log"),
+    );
+    assert_eq!(run.finish(RUN_LIMIT), 0, "{}", run.log_text());
+    assert_eq!(
+        file_names(&run_dir),
+        [
+            "episode_0000.interrupted.mcap.part",
+            "episode_0000.mcap",
+            "learner_checkpoint.json",
+            "summary.jsonl"
+        ]
+    );
+    assert_eq!(
+        std::fs::read(run_dir.join("episode_0000.interrupted.mcap.part")).unwrap(),
+        left
+    );
+    assert!(
+        run.log_text().contains("keeping the interrupted recording"),
+        "{}",
+        run.log_text()
+    );
 }
 
 /// (5a) Stopping a run and running the same command again resumes it: seed 1,

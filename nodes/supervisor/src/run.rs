@@ -146,6 +146,16 @@ impl Run {
     /// Runs the schedule to its end: `Ok(true)`; or until SIGINT/SIGTERM:
     /// `Ok(false)`.
     pub fn execute(mut self) -> Result<bool, KitError> {
+        let result = self.schedule();
+        if let Err(e) = &result {
+            // The episode under way when the run fails keeps its recording,
+            // finished and marked (a resumed run keeps it as interrupted).
+            self.close_open_bag(&format!("error: {e}"));
+        }
+        result
+    }
+
+    fn schedule(&mut self) -> Result<bool, KitError> {
         let mut pos = Position::default();
         for row in &self.rows {
             self.cfg.schedule.advance(&mut pos, row.learning_done());
@@ -259,7 +269,7 @@ impl Run {
         match self.call(|r| &mut r.reset, &request, "nao_sim/reset", &mut seen)? {
             Some(resp) if resp.success => {}
             Some(resp) => return Err(KitError::Other(format!("nao_sim refused the reset: {}", resp.message))),
-            None => return Ok(self.interrupted(episode)),
+            None => return Ok(self.interrupted()),
         }
 
         // Watch the episode until its last reward.
@@ -276,7 +286,7 @@ impl Run {
                 }
             }
             if self.kit.shutdown().requested() {
-                return Ok(self.interrupted(episode));
+                return Ok(self.interrupted());
             }
             if progress_at.elapsed().as_secs_f64() > self.cfg.episode_timeout {
                 let at = seen
@@ -311,7 +321,7 @@ impl Run {
                 break;
             }
             if self.kit.shutdown().requested() {
-                return Ok(self.interrupted(episode));
+                return Ok(self.interrupted());
             }
             if wait_from.elapsed().as_secs_f64() > self.cfg.episode_timeout {
                 // The learner decides only once it holds the summary.
@@ -601,25 +611,34 @@ impl Run {
     /// A bag already at an episode's name when the episode starts is that
     /// episode's recording from a run stopped during it (resumed now): it is
     /// kept, under `episode_NNNN.interrupted.mcap` (`.interrupted.2.mcap`, ...
-    /// if stopped there more than once), rather than overwritten.
+    /// if stopped there more than once), rather than overwritten. So is an
+    /// unfinished `episode_NNNN.mcap.part` of a supervisor that was killed
+    /// (`episode_NNNN.interrupted.mcap.part`: its chunks can still be
+    /// recovered, e.g. with `mcap recover`).
     fn keep_interrupted(path: &Path) -> Result<(), KitError> {
-        if !path.exists() {
-            return Ok(());
-        }
         let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("episode");
-        let kept = (1..)
-            .map(|k| match k {
-                1 => path.with_file_name(format!("{stem}.interrupted.mcap")),
-                k => path.with_file_name(format!("{stem}.interrupted.{k}.mcap")),
-            })
-            .find(|p| !p.exists())
-            .expect("a free name");
-        tracing::info!(
-            "keeping the interrupted recording {} as {}",
-            path.display(),
-            kept.display()
-        );
-        std::fs::rename(path, &kept).map_err(|e| KitError::Other(format!("{}: {e}", kept.display())))
+        for (found, ext) in [
+            (path.to_path_buf(), "mcap"),
+            (path.with_extension("mcap.part"), "mcap.part"),
+        ] {
+            if !found.exists() {
+                continue;
+            }
+            let kept = (1..)
+                .map(|k| match k {
+                    1 => path.with_file_name(format!("{stem}.interrupted.{ext}")),
+                    k => path.with_file_name(format!("{stem}.interrupted.{k}.{ext}")),
+                })
+                .find(|p| !p.exists())
+                .expect("a free name");
+            tracing::info!(
+                "keeping the interrupted recording {} as {}",
+                found.display(),
+                kept.display()
+            );
+            std::fs::rename(&found, &kept).map_err(|e| KitError::Other(format!("{}: {e}", kept.display())))?;
+        }
+        Ok(())
     }
 
     /// An aborted attempt's bag is kept, marked incomplete, under its own name.
@@ -636,17 +655,22 @@ impl Run {
 
     /// SIGINT/SIGTERM during an episode: its bag is finished (readable,
     /// marked incomplete) before the node exits.
-    fn interrupted(&mut self, episode: u32) -> Outcome {
+    fn interrupted(&mut self) -> Outcome {
+        self.close_open_bag("interrupted");
+        Outcome::Interrupted
+    }
+
+    /// Finishes the open bag, if any, marked incomplete for `why`.
+    fn close_open_bag(&mut self, why: &str) {
         if let Some(bag) = self.bag.take() {
             let end = BTreeMap::from([
                 ("complete".to_string(), "false".to_string()),
-                ("aborted".to_string(), "interrupted".to_string()),
+                ("aborted".to_string(), why.to_string()),
             ]);
             if let Err(e) = bag.finish(&end) {
-                tracing::error!("episode {episode}: could not finish its bag: {e}");
+                tracing::error!("could not finish the open bag: {e}");
             }
         }
-        Outcome::Interrupted
     }
 }
 
