@@ -20,6 +20,13 @@ idle_poll_start() {
 }
 idle_poll_stop() {
   if [ -n "${IDLE_POLL_PID:-}" ]; then
+    # Not before it is tail: signalled while still a copy of this shell, it
+    # would run this shell's EXIT trap (bash's, until the copy resets it).
+    local _
+    for _ in $(seq 200); do
+      [ "$(cat "/proc/$IDLE_POLL_PID/comm" 2> /dev/null || echo tail)" = tail ] && break
+      sleep 0.005
+    done
     kill "$IDLE_POLL_PID" 2> /dev/null
     wait "$IDLE_POLL_PID" 2> /dev/null
   fi

@@ -936,6 +936,32 @@ fn theta_changes_exactly_on_accepted_episodes() {
     }
 }
 
+/// Starting and at once stopping the idle-poll holder (as bench.sh does to
+/// see whether it can) never runs the calling script's EXIT trap: a holder
+/// signalled while still a copy of bash ran it, and bench.sh's trap removed
+/// its work directory (1 run in ~100 here). Without a writable
+/// /dev/cpu_dma_latency there is no holder, and the loop proves nothing
+/// but that the functions are harmless.
+#[test]
+fn stopping_the_idle_poll_holder_never_runs_the_callers_exit_trap() {
+    let dir = tmp("idle-poll-trap");
+    let script = format!(
+        r#"source "{}/launch-scripts/lib/idle_poll.sh"
+        w="{}/work"; mkdir "$w"; trap 'rm -rf "$w"' EXIT
+        for i in $(seq 300); do
+          idle_poll_start; idle_poll_stop
+          [ -d "$w" ] || {{ echo "gone after $i"; exit 1; }}
+        done
+        trap - EXIT; echo survived"#,
+        root().display(),
+        dir.path().display()
+    );
+    let out = output_within(Command::new("bash").args(["-c", &script]), Duration::from_secs(120));
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success() && text.trim() == "survived", "{text}");
+    assert!(dir.path().join("work").is_dir());
+}
+
 /// A supervisor killed during an episode leaves its unfinished
 /// `episode_NNNN.mcap.part`; the resumed run keeps it, byte for byte, as
 /// `episode_NNNN.interrupted.mcap.part` and records the episode anew.

@@ -72,9 +72,11 @@ impl Kit {
         let params = Params::resolve(decls, &names.fully_qualified_node_name(), &args)?;
         logging::init(args.log_level.as_deref());
 
-        let context = config.create_context()?;
+        // Checked before the participant exists, so a bad name is the only
+        // line the node prints.
         let ros_node_name = NodeName::new(names.namespace(), names.node())
             .map_err(|e| KitError::Name(format!("invalid node name {:?}: {e:?}", names.node())))?;
+        let context = config.create_context()?;
         // No Spinner is ever created (see clock.rs), so ros2-client's own
         // parameter services would never run; say so explicitly.
         let options = NodeOptions::new().enable_rosout(true).start_parameter_services(false);

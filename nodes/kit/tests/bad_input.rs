@@ -82,6 +82,17 @@ fn out_of_range_names_the_allowed_range() {
 }
 
 #[test]
+fn bad_node_name_and_log_level_are_named() {
+    // One line and exit 2, as for a bad parameter.
+    let (code, line) = fails(&["--ros-args", "-r", "__node:=9lives"]);
+    assert_eq!(code, 2);
+    assert!(line.contains("invalid node name") && line.contains("9lives"), "{line}");
+    let (code, line) = fails(&["--ros-args", "--log-level", "loud"]);
+    assert_eq!(code, 2);
+    assert!(line.contains("--log-level") && line.contains("\"loud\""), "{line}");
+}
+
+#[test]
 fn bad_environment_is_named() {
     let out = std::process::Command::new(DEMO)
         .env("ROS_DOMAIN_ID", "999")
