@@ -412,6 +412,17 @@ impl Learner {
     }
 
     /// θ = [θ1..θ6, θp1, θp2, θ9].
+    /// A learner with this one's configuration and seed at `theta`, nothing
+    /// learned: an episode begun on it is answered as this learner answered
+    /// that episode when its θ was `theta` (episode k's noise is stream k of
+    /// the seed, the CPG starts from its start state). For re-running an
+    /// episode already learned from.
+    pub fn replica_at(&self, theta: Theta) -> Learner {
+        let mut cfg = self.state.cfg.clone();
+        cfg.actor.initial_theta = theta;
+        Learner::new(cfg, self.state.seed).expect("a configuration in use is valid")
+    }
+
     pub fn theta(&self) -> &Theta {
         &self.state.theta
     }

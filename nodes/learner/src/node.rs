@@ -37,14 +37,18 @@
 //!   of episodes up to the last decided one never reach the learner again. A
 //!   START or END of the last decided episode returns its decision again (so a
 //!   supervisor that missed it gets it) and a START of it opens an answer-only
-//!   stream (mean policy, nothing learned) so that a re-run of that episode can
-//!   step; events of older episodes are ignored.
+//!   stream, nothing learned, so that a re-run of that episode can step. Its
+//!   answers are the episode's own (θ at its start, kept in the checkpoint,
+//!   and its noise stream), so a run stopped after the learner's decision but
+//!   before the supervisor's row re-runs the episode as it ran. Events of
+//!   older episodes are ignored.
 
 use std::path::PathBuf;
 
 use serde::{Deserialize, Serialize};
 use toddler_kit::lockstep::Responder;
 use toddler_kit::sync::ExactSync;
+use toddler_learner::actor::Theta;
 use toddler_learner::limits::JointLimits;
 use toddler_learner::{Command, CpgSnapshot, Learner, PolicyDecision, checkpoint};
 use toddler_msgs::cdr::{from_cdr, to_cdr};
@@ -97,12 +101,17 @@ pub struct NodeStats {
 }
 
 /// What the node saves in the learner's checkpoint beside the learner's state
-/// (same file, same atomic write): the last decision as published.
+/// (same file, same atomic write): the last decision as published, and θ at
+/// that episode's start, so that a re-run of it is answered as it was.
 #[derive(Serialize, Deserialize)]
 struct Annex {
     last_decided: u32,
     /// The `PolicyUpdate` as CDR (hex): every float bit for bit, NaN included.
     policy_cdr: String,
+    /// Absent in checkpoints of earlier versions (a re-run then gets the
+    /// mean policy).
+    #[serde(default)]
+    theta_start: Option<Theta>,
 }
 
 fn hex(bytes: &[u8]) -> String {
@@ -123,7 +132,8 @@ fn unhex(s: &str) -> Option<Vec<u8>> {
 enum Mode {
     /// The learner's episode: explores, records, learns.
     Learning,
-    /// A re-run of an already decided episode: mean policy, nothing recorded.
+    /// A re-run of an already decided episode: answered as the episode was
+    /// (its θ at start, its noise stream), nothing recorded.
     Replay,
 }
 
@@ -161,6 +171,8 @@ impl Stream {
 /// The learner's open episode: its END and its rewards.
 struct Open {
     episode: u32,
+    /// θ when it started.
+    theta_start: Theta,
     /// Which run of the episode (a retry after an abort is the next).
     attempt: u32,
     /// `(steps, stamp)` of its PHASE_END.
@@ -172,10 +184,13 @@ struct Open {
 struct Decided {
     episode: u32,
     policy: PolicyUpdate,
+    theta_start: Option<Theta>,
 }
 
 pub struct LearnerNode {
     learner: Learner,
+    /// Answers a re-run of the last decided episode (`Mode::Replay`).
+    replay: Option<Learner>,
     limits: JointLimits,
     run_dir: PathBuf,
     period_ns: u64,
@@ -219,12 +234,14 @@ impl LearnerNode {
                 Some(Decided {
                     episode: a.last_decided,
                     policy,
+                    theta_start: a.theta_start,
                 })
             }
         };
         let republish = decided.as_ref().map(|d| d.policy.clone());
         let node = LearnerNode {
             learner,
+            replay: None,
             limits: cfg.limits,
             run_dir: cfg.run_dir,
             period_ns,
@@ -342,7 +359,11 @@ impl LearnerNode {
                 return None;
             }
         };
-        let (mut cmd, mut snap) = self.learner.on_sensors(&input);
+        let answering = match (st.mode, self.replay.as_mut()) {
+            (Mode::Replay, Some(replay)) => replay,
+            _ => &mut self.learner,
+        };
+        let (mut cmd, mut snap) = answering.on_sensors(&input);
         self.stats.saturated += self.limits.saturate(&mut cmd.positions) as u64;
         if st.mode == Mode::Replay || self.open.is_none() {
             // Outside the learner's episode the library reports episode 0, step 0.
@@ -414,9 +435,15 @@ impl LearnerNode {
                     {
                         tracing::info!(
                             "episode {e} is already decided (its update is applied once): repeating the decision; \
-                             a re-run of it gets mean-policy answers and is not learned from"
+                             a re-run of it is answered as the episode was and is not learned from"
                         );
+                        let replay = d.theta_start.map(|theta| {
+                            let mut r = self.learner.replica_at(theta);
+                            r.begin_episode(e);
+                            r
+                        });
                         self.open_stream(e, Mode::Replay, ev.header.stamp.as_nanos());
+                        self.replay = replay;
                     }
                 }
                 EpisodeEvent::PHASE_END | EpisodeEvent::PHASE_ABORT => {
@@ -456,6 +483,7 @@ impl LearnerNode {
                 self.learner.plan_episode_length(ev.max_steps);
                 self.open = Some(Open {
                     episode: e,
+                    theta_start: *self.learner.theta(),
                     attempt: ev.attempt,
                     end: None,
                     rewards: None,
@@ -513,12 +541,14 @@ impl LearnerNode {
     /// Stamps restart with every episode: forget the previous episode's keys.
     fn open_stream(&mut self, episode: u32, mode: Mode, start_ns: u64) {
         self.stream = Some(Stream::new(episode, mode, start_ns));
+        self.replay = None;
         self.responder.reset();
         self.sync.reset();
     }
 
     fn close_stream(&mut self) {
         self.stream = None;
+        self.replay = None;
         self.responder.reset();
         self.sync.reset();
     }
@@ -549,7 +579,7 @@ impl LearnerNode {
         {
             return Ok(None);
         }
-        let episode = open.episode;
+        let (episode, theta_start) = (open.episode, open.theta_start);
         for &r in rewards {
             self.learner.on_reward(r);
         }
@@ -560,6 +590,7 @@ impl LearnerNode {
         let annex = Annex {
             last_decided: episode,
             policy_cdr: hex(&to_cdr(&policy)),
+            theta_start: Some(theta_start),
         };
         self.learner
             .set_annex(serde_json::to_value(annex).expect("annex serialises"));
@@ -582,6 +613,7 @@ impl LearnerNode {
         self.decided = Some(Decided {
             episode,
             policy: policy.clone(),
+            theta_start: Some(theta_start),
         });
         self.open = None;
         if let Some(st) = self.stream.as_mut().filter(|s| s.episode == episode) {
@@ -1010,24 +1042,61 @@ mod tests {
         assert_ne!(fs_read(dir.path()), file);
     }
 
+    /// A re-run of the last decided episode (the supervisor missed the
+    /// decision, or the run stopped before the supervisor recorded it) is
+    /// answered exactly as the episode was, by this node and by one resumed
+    /// from its checkpoint, although θ moved at the decision; nothing is
+    /// learned twice.
     #[test]
-    fn rerun_of_a_decided_episode_steps_with_the_mean_policy() {
+    fn rerun_of_a_decided_episode_is_answered_as_the_episode_was() {
         let dir = tempfile::tempdir().unwrap();
-        let (mut node, _) = start(dir.path());
-        let p = episode(&mut node, 0, 3);
+        let mut learner = LearnerConfig::default();
+        learner.learning.min_episodes = 1;
+        let config = || NodeConfig {
+            learner: learner.clone(),
+            ..cfg(dir.path())
+        };
+        let (mut node, _) = LearnerNode::start(config()).unwrap();
+        const STEPS: u32 = 4;
+        // Episodes whose rewards grow, until one moves θ.
+        let (e, answers, decision) = (0..20)
+            .find_map(|e| {
+                node.on_event(&event(EpisodeEvent::PHASE_START, e, 0)).unwrap();
+                let answers: Vec<Answer> = (0..STEPS as u64).map(|k| feed(&mut node, k).unwrap()).collect();
+                let mut s = summary(e, STEPS);
+                s.rewards.iter_mut().for_each(|r| *r *= 1.0 + e as f64);
+                node.on_summary(&s).unwrap();
+                let p = node
+                    .on_event(&event(EpisodeEvent::PHASE_END, e, STEPS))
+                    .unwrap()
+                    .unwrap();
+                p.accepted.then_some((e, answers, p))
+            })
+            .expect("an update within 20 episodes");
+        assert!(decision.delta.iter().any(|d| *d != 0.0), "θ moved");
         let file = fs_read(dir.path());
-        // The supervisor retries episode 0 (it missed the decision).
-        let again = node
-            .on_event(&event(EpisodeEvent::PHASE_START, 0, 0))
-            .unwrap()
-            .expect("decision repeated");
-        assert_eq!(bytes(&again), bytes(&p));
-        let a = feed(&mut node, 0).expect("the re-run can step");
-        assert_eq!((a.1.episode, a.1.step), (0, 0));
-        assert_eq!(a.1.u_posture, [0.0, 0.0], "mean policy: θp = 0, no exploration");
-        assert!(node.on_summary(&summary(0, 1)).unwrap().is_none());
-        assert!(node.on_event(&event(EpisodeEvent::PHASE_END, 0, 1)).unwrap().is_some());
-        assert!(feed(&mut node, 1).is_none(), "stream closed");
+        let rerun = |node: &mut LearnerNode| {
+            let again = node.on_event(&event(EpisodeEvent::PHASE_START, e, 0)).unwrap();
+            assert_eq!(bytes(&again.expect("decision repeated")), bytes(&decision));
+            let answers: Vec<Answer> = (0..STEPS as u64)
+                .map(|k| feed(node, k).expect("the re-run steps"))
+                .collect();
+            assert!(node.on_summary(&summary(e, STEPS)).unwrap().is_none());
+            assert!(
+                node.on_event(&event(EpisodeEvent::PHASE_END, e, STEPS))
+                    .unwrap()
+                    .is_some()
+            );
+            assert!(feed(node, STEPS as u64).is_none(), "stream closed");
+            answers
+        };
+        let same = |a: &[Answer], b: &[Answer]| a.iter().zip(b).all(|(x, y)| to_cdr(x) == to_cdr(y));
+        assert!(
+            same(&rerun(&mut node), &answers),
+            "this node re-runs the episode as it ran"
+        );
+        let (mut resumed, _) = LearnerNode::start(config()).unwrap();
+        assert!(same(&rerun(&mut resumed), &answers), "a resumed node too");
         assert_eq!(fs_read(dir.path()), file, "nothing learned twice");
     }
 
