@@ -200,7 +200,9 @@ stop_all() {
   STOPPING=1
   local n alive
   for n in "${NODES[@]}"; do [ -n "${PID[$n]:-}" ] && kill -TERM "${PID[$n]}" 2>/dev/null; done
-  # A node started just before the signal came may not be in PID yet.
+  # The idle-poll helper first (it must not be signalled before its exec),
+  # then any node started just before the signal came, not yet in PID.
+  idle_poll_stop
   for p in $(jobs -p); do kill -TERM "$p" 2>/dev/null; done
   for _ in $(seq 40); do
     alive=0
@@ -214,7 +216,6 @@ stop_all() {
       kill -KILL "${PID[$n]}" 2>/dev/null
     fi
   done
-  idle_poll_stop
   wait 2>/dev/null
 }
 on_signal() { echo "[launch] stopping (signal)"; stop_all; exit 130; }

@@ -51,15 +51,20 @@ unique "$(IFS=,; echo "${SEED_LIST[*]}")" || die "--seeds lists a seed twice: $S
 RUNS=()
 if [ -n "$SLOPE_RUNS" ]; then
   IFS=',' read -ra SLOPE_LIST <<< "$SLOPE_RUNS"
-  unique "$SLOPE_RUNS" || die "--slope-runs lists a slope twice: $SLOPE_RUNS"
+  NAMES=()
   for s in "${SLOPE_LIST[@]}"; do
     check="$(bash "$ROOT/launch-scripts/learn.sh" --check-only --slope "$s" 2>&1)" || die "--slope-runs: ${check#learn.sh: }"
+    # One name per slope, for its run id: .05, +0.05 and 5e-2 are one run.
+    NAMES+=("$(awk "BEGIN { printf \"%.10g\", ($s) + 0 }")")
   done
-  for s in "${SLOPE_LIST[@]}"; do for n in "${SEED_LIST[@]}"; do RUNS+=("$n $s"); done; done
+  unique "$(IFS=,; echo "${NAMES[*]}")" || die "--slope-runs lists a slope twice: $SLOPE_RUNS"
+  for i in "${!SLOPE_LIST[@]}"; do
+    for n in "${SEED_LIST[@]}"; do RUNS+=("$n ${SLOPE_LIST[$i]} ${NAMES[$i]}"); done
+  done
 else
-  for n in "${SEED_LIST[@]}"; do RUNS+=("$n -"); done
+  for n in "${SEED_LIST[@]}"; do RUNS+=("$n - -"); done
 fi
-((BASE + ${#RUNS[@]} <= 232)) || die "too many runs for domain base $BASE (ROS domains end at 232)"
+((BASE + ${#RUNS[@]} - 1 <= 232)) || die "too many runs for domain base $BASE (ROS domains end at 232)"
 mkdir -p "$BAGS" || die "cannot create $BAGS"
 
 # Refuse bad learn.sh options before anything starts.
@@ -97,9 +102,9 @@ finish_one() {
 
 failed=0 i=0
 for run in "${RUNS[@]}"; do
-  read -r seed slope <<< "$run"
+  read -r seed slope name <<< "$run"
   while (( $(jobs -rp | wc -l) >= JOBS )); do finish_one; done
-  if [ "$slope" = - ]; then id="seed$seed"; extra=(); else id="slope${slope}_seed$seed"; extra=(--slope "$slope"); fi
+  if [ "$slope" = - ]; then id="seed$seed"; extra=(); else id="slope${name}_seed$seed"; extra=(--slope "$slope"); fi
   domain=$((BASE + i)); i=$((i + 1))
   cpu="$(free_cpu)" pin=() where=""
   [ -n "$cpu" ] && pin=(taskset -c "$cpu") where=", CPU $cpu"

@@ -12,8 +12,9 @@ uint_le() {
   v="${v:-0}"
   ((${#v} < ${#2})) || { ((${#v} == ${#2})) && [[ ! "$v" > "$2" ]]; }
 }
-# A decimal number as the nodes read it (a YAML float): no leading zeros,
-# which YAML reads as a string ("030").
+# A decimal number the nodes read as one (a YAML float). No leading zeros:
+# YAML reads "030" as a string; a zero-padded float ("00.5"), which it would
+# read as a number, is refused too, for one rule that is easy to state.
 NUM_RE='^[+-]?((0|[1-9][0-9]*)(\.[0-9]*)?|\.[0-9]+)([eE][+-]?[0-9]+)?$'
 is_num() { [[ "$1" =~ $NUM_RE ]]; }
 # $1 as a YAML single-quoted string: a node reads back exactly $1 (a path

@@ -2,7 +2,7 @@
 //!
 //! Each simulated joint has a Rapier force-based PD motor, `τ = clamp(kp·(q* − q) − kd·q̇, ±effort)`
 //! with the URDF effort as the clamp (as NAO's DCM stiffness control: a target plus a torque
-//! limit). Targets are clamped to the URDF limits by `CommandFilter` before they arrive here.
+//! limit). Targets outside the URDF limits never arrive here: `CommandFilter` rejects them.
 //! A joint with `<mimic>` (RHipYawPitch) is driven with its leader's target, as NAOqi drives the
 //! single HipYawPitch motor from LHipYawPitch; its own commanded value is stored but unused.
 //! With `SimConfig::mimic_constraint` the follower has no motor at all (a DoF coupling moves it)

@@ -76,6 +76,11 @@ fn keeps_standing_when_fed_garbage() {
         let _ = sim.command(&names, &q);
         let _ = sim.command(&names[..n - 1], &garbage);
         let _ = sim.command(&["Nope"], &[garbage[0]]);
+        let mut far = garbage.clone();
+        far[k % n] += 10.0;
+        let _ = sim.command(&names, &far);
+        let twice = [names[k % n].as_str(), names[k % n].as_str()];
+        let _ = sim.command(&twice, &[0.0, 0.0]);
         sim.step_control();
     }
     let c = *sim.counters();
@@ -85,9 +90,11 @@ fn keeps_standing_when_fed_garbage() {
             c.accepted,
             c.rejected_non_finite,
             c.rejected_length_mismatch,
-            c.rejected_unknown_joint
+            c.rejected_unknown_joint,
+            c.rejected_out_of_range,
+            c.rejected_duplicate_joint
         ),
-        (0, 1000, 1000, 1000)
+        (0, 1000, 1000, 1000, 1000, 1000)
     );
     assert!(upright(&sim));
     assert!(sim.sensors().truth.tilt < 0.15);

@@ -1344,6 +1344,7 @@ fn invalid_launch_arguments_are_refused_before_anything_starts() {
     for (i, case) in [
         &["--seeds", "1,2,1"][..],
         &["--slope-runs", "0.02,0.02"],
+        &["--slope-runs", ".05,+0.05"],
         &["--slope-runs", "0.02,0.9"],
         &["--seeds", "1,99999999999999999999"],
         &["-j", "18446744073709551616"],

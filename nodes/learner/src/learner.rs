@@ -411,7 +411,6 @@ impl Learner {
         d
     }
 
-    /// θ = [θ1..θ6, θp1, θp2, θ9].
     /// A learner with this one's configuration and seed at `theta`, nothing
     /// learned: an episode begun on it is answered as this learner answered
     /// that episode when its θ was `theta` (episode k's noise is stream k of
@@ -423,6 +422,7 @@ impl Learner {
         Learner::new(cfg, self.state.seed).expect("a configuration in use is valid")
     }
 
+    /// θ = [θ1..θ6, θp1, θp2, θ9].
     pub fn theta(&self) -> &Theta {
         &self.state.theta
     }
