@@ -195,7 +195,9 @@ impl ParamDecl {
 #[derive(Clone, Debug, PartialEq)]
 pub enum Origin {
     Default,
-    File(PathBuf),
+    /// A params file, and the line of the parameter's key where the file
+    /// has that key once.
+    File(PathBuf, Option<usize>),
     CommandLine,
 }
 
@@ -203,7 +205,8 @@ impl fmt::Display for Origin {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             Origin::Default => write!(f, "declared default"),
-            Origin::File(p) => write!(f, "from --params-file {}", p.display()),
+            Origin::File(p, None) => write!(f, "from --params-file {}", p.display()),
+            Origin::File(p, Some(line)) => write!(f, "from --params-file {} line {line}", p.display()),
             Origin::CommandLine => write!(f, "from -p"),
         }
     }
@@ -232,7 +235,13 @@ impl Params {
         }
         let mut params = Params { decls, values };
         for file in &args.params_files {
-            for (name, value, wildcard) in read_params_file(file, node_fqn)? {
+            for FileParam {
+                name,
+                value,
+                wildcard,
+                line,
+            } in read_params_file(file, node_fqn)?
+            {
                 // A wildcard section (`/**:`, `/run7/*:`) speaks to several
                 // nodes: a name this node does not declare is another node's,
                 // as in rclcpp. A section whose last token names this node
@@ -240,7 +249,7 @@ impl Params {
                 if wildcard && !params.decls.iter().any(|d| d.name == name) {
                     continue;
                 }
-                params.set(&name, &value, Origin::File(file.clone()))?;
+                params.set(&name, &value, Origin::File(file.clone(), line))?;
             }
         }
         for (name, value) in &args.params {
@@ -335,7 +344,18 @@ fn show_yaml(v: &Value) -> String {
 /// `(name, value)` pairs whose node key matches `node_fqn`, in document order.
 /// The entries of `path` for node `node_fqn`: (name, value, whether the
 /// section's key is a wildcard pattern rather than the node's name).
-fn read_params_file(path: &Path, node_fqn: &str) -> Result<Vec<(String, Value, bool)>, KitError> {
+/// One parameter a params file sets for a node.
+struct FileParam {
+    name: String,
+    value: Value,
+    /// From a wildcard section (another node's name is not an error).
+    wildcard: bool,
+    /// The line of its key, if the file has that key once.
+    line: Option<usize>,
+}
+
+/// The parameters a params file sets for node `node_fqn`.
+fn read_params_file(path: &Path, node_fqn: &str) -> Result<Vec<FileParam>, KitError> {
     let err = |msg: String| KitError::Param(format!("params file {}: {msg}", path.display()));
     let text = std::fs::read_to_string(path).map_err(|e| err(format!("cannot read: {e}")))?;
     let doc: Value = serde_yaml::from_str(&text).map_err(|e| match e.location() {
@@ -371,9 +391,32 @@ fn read_params_file(path: &Path, node_fqn: &str) -> Result<Vec<(String, Value, b
         let mut entries = Vec::new();
         flatten("", params, &mut entries).map_err(err)?;
         let wildcard = key.rsplit('/').next().is_some_and(|node| node.contains('*'));
-        out.extend(entries.into_iter().map(|(n, v)| (n, v, wildcard)));
+        out.extend(entries.into_iter().map(|(name, value)| FileParam {
+            line: key_line(&text, name.rsplit('.').next().unwrap_or(&name)),
+            name,
+            value,
+            wildcard,
+        }));
     }
     Ok(out)
+}
+
+/// The line (from 1) of mapping key `key` in YAML `text`, if exactly one
+/// line holds it (serde_yaml's values carry no positions).
+fn key_line(text: &str, key: &str) -> Option<usize> {
+    let mut lines = text.lines().enumerate().filter(|(_, l)| {
+        let l = l.trim_start();
+        [key.to_string(), format!("'{key}'"), format!("\"{key}\"")]
+            .iter()
+            .any(|k| {
+                l.strip_prefix(k.as_str())
+                    .is_some_and(|rest| rest.trim_start().starts_with(':'))
+            })
+    });
+    match (lines.next(), lines.next()) {
+        (Some((i, _)), None) => Some(i + 1),
+        _ => None,
+    }
 }
 
 fn first_line(s: &str) -> String {
@@ -506,6 +549,20 @@ mod tests {
         assert!(e.contains("unknown parameter 'sede'") && e.contains("seed"), "{e}");
         let e = err("theta:=[1, 20]");
         assert!(e.contains("'theta'") && e.contains("[-10.0, 10.0]"), "{e}");
+    }
+
+    /// A bad value in a file is reported at its key's line when the file has
+    /// that key once; without a line when it has it in several sections.
+    #[test]
+    fn a_bad_value_in_a_file_names_its_line() {
+        let f = file("# run\n/**:\n  ros__parameters:\n    seed: 5\n    cpg:\n      omega: 1\n    rate: 7\n");
+        let path = f.path().to_str().unwrap();
+        let e = resolve(&["--ros-args", "--params-file", path]).unwrap_err().to_string();
+        assert!(e.contains(&format!("{path} line 7")) && e.contains("'rate'"), "{e}");
+        let f = file("/**:\n  ros__parameters:\n    rate: 0.5\n/nao/learner:\n  ros__parameters:\n    rate: 7\n");
+        let path = f.path().to_str().unwrap();
+        let e = resolve(&["--ros-args", "--params-file", path]).unwrap_err().to_string();
+        assert!(e.contains(path) && !e.contains(" line "), "{e}");
     }
 
     #[test]
