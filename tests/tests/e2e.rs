@@ -962,10 +962,10 @@ fn stopping_the_idle_poll_holder_never_runs_the_callers_exit_trap() {
     assert!(dir.path().join("work").is_dir());
 }
 
-/// A supervisor killed during an episode leaves its unfinished
-/// `episode_NNNN.mcap.part`; the resumed run keeps it, byte for byte, as
-/// `episode_NNNN.interrupted.mcap.part` and records the episode anew.
-/// ROS_DOMAIN_ID 225.
+/// A supervisor killed (SIGKILL) during an episode leaves its unfinished
+/// `episode_0000.mcap.part`; the same command run again keeps it, byte for
+/// byte, as `episode_0000.interrupted.mcap.part` and records the episode
+/// anew. ROS_DOMAIN_ID 225.
 #[test]
 fn a_killed_supervisors_unfinished_bag_is_kept_by_the_resumed_run() {
     let _serial = serial();
@@ -973,23 +973,45 @@ fn a_killed_supervisors_unfinished_bag_is_kept_by_the_resumed_run() {
     let dir = tmp("part");
     let bags = dir.path().join("bags");
     let run_dir = bags.join("seed1");
-    std::fs::create_dir_all(&run_dir).unwrap();
-    let left = b"\x89MCAP0\r\n an unfinished recording".to_vec();
-    std::fs::write(run_dir.join("episode_0000.mcap.part"), &left).unwrap();
-    let mut run = Launch::start(
-        &[
-            "--bags",
-            bags.to_str().unwrap(),
-            "--episodes",
-            "1",
-            "--episode-secs",
-            "1",
-            "--domain",
-            "225",
-        ],
-        &dir.path().join("launch.log"),
+    let part = run_dir.join("episode_0000.mcap.part");
+    let args = [
+        "--bags",
+        bags.to_str().unwrap(),
+        "--episodes",
+        "1",
+        "--episode-secs",
+        "60",
+        "--no-respawn",
+        "--domain",
+        "225",
+    ];
+    let mut run = Launch::start(&args, &dir.path().join("killed.log"));
+    let recording = wait_for(Duration::from_secs(90), || {
+        file_size(&part) > 100_000 || run.try_wait().is_some()
+    });
+    assert!(
+        recording && run.try_wait().is_none(),
+        "episode 0 never recorded\n{}",
+        run.log_text()
     );
-    assert_eq!(run.finish(RUN_LIMIT), 0, "{}", run.log_text());
+    let (_, pid) = run
+        .node_pids()
+        .into_iter()
+        .find(|(n, _)| n == "supervisor")
+        .expect("supervisor running");
+    // SAFETY: kill(2) on the supervisor's pid, a child of the test's run.
+    unsafe {
+        libc::kill(pid, libc::SIGKILL);
+    }
+    assert_ne!(
+        run.finish(RUN_LIMIT),
+        0,
+        "the supervisor was killed\n{}",
+        run.log_text()
+    );
+    let left = std::fs::read(&part).expect("the unfinished recording is left");
+    let mut again = Launch::start(&args, &dir.path().join("resumed.log"));
+    assert_eq!(again.finish(RUN_LIMIT), 0, "{}", again.log_text());
     assert_eq!(
         file_names(&run_dir),
         [
@@ -1004,9 +1026,9 @@ fn a_killed_supervisors_unfinished_bag_is_kept_by_the_resumed_run() {
         left
     );
     assert!(
-        run.log_text().contains("keeping the interrupted recording"),
+        again.log_text().contains("keeping the interrupted recording"),
         "{}",
-        run.log_text()
+        again.log_text()
     );
 }
 
