@@ -401,6 +401,26 @@ fn tmp(name: &str) -> tempfile::TempDir {
     dir
 }
 
+/// Starts `learn.sh` for two 4 s episodes of run `run_id` in `<dir>/bags`
+/// on `domain`, with `extra` options; its log is `<dir>/<run_id>.log`.
+fn two_short_episodes(dir: &Path, domain: &str, run_id: &str, extra: &[&str]) -> Launch {
+    let bags = dir.join("bags");
+    let mut all = vec![
+        "--bags",
+        bags.to_str().unwrap(),
+        "--episodes",
+        "2",
+        "--episode-secs",
+        "4",
+        "--domain",
+        domain,
+        "--run-id",
+        run_id,
+    ];
+    all.extend_from_slice(extra);
+    Launch::start(&all, &dir.join(format!("{run_id}.log")))
+}
+
 fn file_size(p: &Path) -> u64 {
     std::fs::metadata(p).map(|m| m.len()).unwrap_or(0)
 }
@@ -1613,24 +1633,11 @@ fn learn_sh_places_the_lockstep_nodes_on_one_cpu_and_the_supervisor_on_another()
         })
         .collect();
     let placed = |extra: &[&str], domain: &str, run_id: &str| {
-        let mut all = vec![
-            "--bags",
-            bags.to_str().unwrap(),
-            "--episodes",
-            "2",
-            "--episode-secs",
-            "4",
-            "--domain",
-            domain,
-            "--run-id",
-            run_id,
-        ];
-        all.extend_from_slice(extra);
-        let mut run = Launch::start(&all, &dir.path().join(format!("{run_id}.log")));
+        let mut run = two_short_episodes(dir.path(), domain, run_id, extra);
         // Each node's CPUs, as seen while it runs.
         let seen: BTreeMap<String, String> = run.node_cpus_until_exit(RUN_LIMIT).into_values().collect();
         let code = run.finish(Duration::from_secs(1));
-        assert_eq!(code, 0, "learn.sh {all:?} exited {code}\n{}", run.log_text());
+        assert_eq!(code, 0, "learn.sh {extra:?} exited {code}\n{}", run.log_text());
         assert_eq!(seen.len(), 4, "want all four nodes seen running: {seen:?}");
         (
             seen,
@@ -1671,7 +1678,6 @@ fn learn_sh_holds_idle_poll_while_its_run_lasts_and_no_idle_poll_holds_none() {
     let _serial = serial();
     require_binaries();
     let dir = tmp("idle-poll");
-    let bags = dir.path().join("bags");
     const DEVICE: &str = "/dev/cpu_dma_latency";
     let writable = std::fs::OpenOptions::new().write(true).open(DEVICE).is_ok();
     // The group's processes with the device open.
@@ -1694,20 +1700,7 @@ fn learn_sh_holds_idle_poll_while_its_run_lasts_and_no_idle_poll_holds_none() {
     // Runs learn.sh, watching it from its nodes' start to its exit: the
     // holders seen (with the latency target each time) and the log.
     let watched = |extra: &[&str], run_id: &str| {
-        let mut all = vec![
-            "--bags",
-            bags.to_str().unwrap(),
-            "--episodes",
-            "2",
-            "--episode-secs",
-            "4",
-            "--domain",
-            "213",
-            "--run-id",
-            run_id,
-        ];
-        all.extend_from_slice(extra);
-        let mut run = Launch::start(&all, &dir.path().join(format!("{run_id}.log")));
+        let mut run = two_short_episodes(dir.path(), "213", run_id, extra);
         let mut seen = Vec::new();
         let since = Instant::now();
         while run.try_wait().is_none() && since.elapsed() < RUN_LIMIT {
@@ -1719,7 +1712,7 @@ fn learn_sh_holds_idle_poll_while_its_run_lasts_and_no_idle_poll_holds_none() {
             std::thread::sleep(Duration::from_millis(20));
         }
         let code = run.finish(Duration::from_secs(1));
-        assert_eq!(code, 0, "learn.sh {all:?} exited {code}\n{}", run.log_text());
+        assert_eq!(code, 0, "learn.sh {extra:?} exited {code}\n{}", run.log_text());
         assert!(
             !seen.is_empty(),
             "the nodes were never seen running\n{}",
