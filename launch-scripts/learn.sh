@@ -130,13 +130,23 @@ RUN_DIR="$BAGS/$RUN_ID"
 mkdir -p "$RUN_DIR" || die "cannot create $RUN_DIR"
 
 export ROS_DOMAIN_ID="$DOMAIN"
+# The idle-poll helper is forked before this script sets any trap: a signal
+# between its fork and its exec then finds no trap of ours to run in it.
+source "$ROOT/launch-scripts/lib/idle_poll.sh"
+IDLE=""
+if ((IDLE_POLL)); then
+  if idle_poll_start; then
+    IDLE=", idle CPUs poll (a 0 us request on /dev/cpu_dma_latency; --no-idle-poll lets them halt)"
+  else
+    echo "[launch] idle CPUs may halt between steps: /dev/cpu_dma_latency is not writable (it needs root); see --help, --no-idle-poll" >&2
+  fi
+fi
 # A node's command line: this script's defaults (a params file of their
 # own, first), then the --params-file (which overrides them), then what was
 # given as an option here (which overrides the file: rcl applies -p last),
 # then where the run lives (the learner and the supervisor must agree on it:
 # always this script's).
 DEFAULTS="$(mktemp "${TMPDIR:-/tmp}/toddler-launch.XXXXXX.yaml")" || die "cannot create a temp file"
-source "$ROOT/launch-scripts/lib/idle_poll.sh"
 trap 'idle_poll_stop; rm -f "$DEFAULTS"' EXIT
 declare -A VAL=([learner.seed]="$SEED" [learner.theta_init]="$THETA" [supervisor.seed]="$SEED"
   [supervisor.episodes]="$EPISODES" [supervisor.episode_secs]="$SECS" [supervisor.slopes]="\"$SLOPES\""
@@ -221,14 +231,6 @@ stop_all() {
 on_signal() { echo "[launch] stopping (signal)"; stop_all; exit 130; }
 trap on_signal INT TERM
 
-IDLE=""
-if ((IDLE_POLL)); then
-  if idle_poll_start; then
-    IDLE=", idle CPUs poll (a 0 us request on /dev/cpu_dma_latency; --no-idle-poll lets them halt)"
-  else
-    echo "[launch] idle CPUs may halt between steps: /dev/cpu_dma_latency is not writable (it needs root); see --help, --no-idle-poll" >&2
-  fi
-fi
 echo "[launch] run $RUN_ID: seed $SEED, $EPISODES episodes of $SECS s, slopes $SLOPES${PARAMS_FILE:+ (where $PARAMS_FILE does not set them otherwise)}, ROS_DOMAIN_ID=$DOMAIN${NAMESPACE:+, namespace $NAMESPACE}, bags in $RUN_DIR$PLACEMENT$IDLE"
 for n in "${NODES[@]}"; do start "$n"; done
 
