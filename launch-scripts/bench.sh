@@ -93,7 +93,9 @@ for b in sim_bench controller_bench lockstep_peer nao_sim learner stability_indi
 done
 
 WORK="$(mktemp -d /tmp/toddler-bench.XXXXXX)"
-trap 'rm -rf "$WORK"' EXIT
+# Only in this shell: a copy forked for the idle-poll helper, signalled
+# before its exec, would run the trap too.
+trap '[ "$BASHPID" = "$$" ] && rm -rf "$WORK"' EXIT
 emit load_avg_1m_start "$(load1)" load
 source "$ROOT/launch-scripts/lib/idle_poll.sh"
 if idle_poll_start; then idle_poll_stop; emit idle_poll_available 1 bool; else emit idle_poll_available 0 bool; fi
