@@ -98,7 +98,7 @@ WORK="$(mktemp -d /tmp/toddler-bench.XXXXXX)"
 trap '[ "$BASHPID" = "$$" ] && rm -rf "$WORK"' EXIT
 emit load_avg_1m_start "$(load1)" load
 source "$ROOT/launch-scripts/lib/idle_poll.sh"
-if idle_poll_start; then idle_poll_stop; emit idle_poll_available 1 bool; else emit idle_poll_available 0 bool; fi
+if idle_poll_possible; then emit idle_poll_available 1 bool; else emit idle_poll_available 0 bool; fi
 
 if want sim; then
   log "sim_bench (30 s standing episode, physics only)"

@@ -9,12 +9,16 @@
 # script (tail --pid), so it cannot outlive the run. Returns 1 (and holds
 # nothing) when the device is not writable, which needs root.
 # Sets IDLE_POLL_PID; idle_poll_stop drops the request.
+#
+# idle_poll_possible: whether the device takes a request. One write of "0":
+# a hex string (a write of exactly 4 bytes is read as a binary s32); the
+# request is dropped again at once.
+idle_poll_possible() {
+  [ -w /dev/cpu_dma_latency ] && (printf 0 > /dev/cpu_dma_latency) 2> /dev/null
+}
 idle_poll_start() {
   IDLE_POLL_PID=""
-  # One write of "0": a hex string. (A write of exactly 4 bytes is read as
-  # a binary s32.) This first write opens and drops a request at once: it
-  # only proves the device takes one.
-  [ -w /dev/cpu_dma_latency ] && (printf 0 > /dev/cpu_dma_latency) 2> /dev/null || return 1
+  idle_poll_possible || return 1
   (printf 0 >&9 && exec tail --pid="$$" -f /dev/null) 9> /dev/cpu_dma_latency &
   IDLE_POLL_PID=$!
 }

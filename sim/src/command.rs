@@ -39,6 +39,22 @@ pub enum Rejection {
     },
 }
 
+impl Rejection {
+    /// How many kinds of rejection there are.
+    pub const KINDS: usize = 5;
+
+    /// This rejection's kind, `0..KINDS`, in the order of the variants.
+    pub fn kind(&self) -> usize {
+        match self {
+            Rejection::LengthMismatch { .. } => 0,
+            Rejection::UnknownJoint(_) => 1,
+            Rejection::DuplicateJoint(_) => 2,
+            Rejection::NonFinite { .. } => 3,
+            Rejection::OutOfRange { .. } => 4,
+        }
+    }
+}
+
 pub struct CommandFilter {
     names: Vec<String>,
     limits: Vec<(f64, f64)>,

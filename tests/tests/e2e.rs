@@ -956,10 +956,10 @@ fn theta_changes_exactly_on_accepted_episodes() {
     }
 }
 
-/// Starting and at once stopping the idle-poll holder (as bench.sh does to
-/// see whether it can) never runs the calling script's EXIT trap: a holder
-/// signalled while still a copy of bash ran it, and bench.sh's trap removed
-/// its work directory (1 run in ~100 here). Without a writable
+/// Starting and at once stopping the idle-poll holder never runs the
+/// calling script's EXIT trap: a holder signalled while still a copy of bash
+/// ran it (bench.sh, which once did this to see whether it could, lost its
+/// work directory in 1 run in ~100). Without a writable
 /// /dev/cpu_dma_latency there is no holder, and the loop proves nothing
 /// but that the functions are harmless.
 #[test]

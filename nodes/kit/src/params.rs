@@ -340,10 +340,6 @@ fn show_yaml(v: &Value) -> String {
     }
 }
 
-/// Reads one `node: ros__parameters: {...}` file and returns the flattened
-/// `(name, value)` pairs whose node key matches `node_fqn`, in document order.
-/// The entries of `path` for node `node_fqn`: (name, value, whether the
-/// section's key is a wildcard pattern rather than the node's name).
 /// One parameter a params file sets for a node.
 struct FileParam {
     name: String,
@@ -354,7 +350,8 @@ struct FileParam {
     line: Option<usize>,
 }
 
-/// The parameters a params file sets for node `node_fqn`.
+/// Reads one `node: ros__parameters: {...}` file: the flattened parameters
+/// of the sections whose node key matches `node_fqn`, in document order.
 fn read_params_file(path: &Path, node_fqn: &str) -> Result<Vec<FileParam>, KitError> {
     let err = |msg: String| KitError::Param(format!("params file {}: {msg}", path.display()));
     let text = std::fs::read_to_string(path).map_err(|e| err(format!("cannot read: {e}")))?;

@@ -89,7 +89,7 @@ pub struct Stepper {
     rejected_stale: u64,
     settle_periods: u32,
     status_every: u32,
-    logged: [bool; 5],
+    logged: [bool; Rejection::KINDS],
     /// When the current step started (see [`StepWall`]).
     step_from: Option<Instant>,
     step_wall: Histogram<u64>,
@@ -119,7 +119,7 @@ impl Stepper {
             rejected_stale: 0,
             settle_periods,
             status_every: status_every.max(1),
-            logged: [false; 5],
+            logged: [false; Rejection::KINDS],
             step_from: None,
             // 1 µs to an hour, 3 significant digits.
             step_wall: Histogram::new_with_bounds(1, 3_600_000_000, 3).map_err(|e| e.to_string())?,
@@ -308,13 +308,7 @@ impl Stepper {
     }
 
     fn log_rejection(&mut self, why: &Rejection) {
-        let kind = match why {
-            Rejection::LengthMismatch { .. } => 0,
-            Rejection::UnknownJoint(_) => 1,
-            Rejection::DuplicateJoint(_) => 2,
-            Rejection::NonFinite { .. } => 3,
-            Rejection::OutOfRange { .. } => 4,
-        };
+        let kind = why.kind();
         if !self.logged[kind] {
             self.logged[kind] = true;
             tracing::warn!(
