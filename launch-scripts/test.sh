@@ -13,6 +13,11 @@ cd "$ROOT"
 LOG="$(mktemp -d)"
 trap 'rm -rf "$LOG"' EXIT
 
+# Disk: a clean run must fit on a machine with little free space. Cargo's
+# incremental caches (~1.5 GB here) only speed up rebuilds after an edit;
+# CI never makes one, and a developer can set CARGO_INCREMENTAL=1.
+export CARGO_INCREMENTAL="${CARGO_INCREMENTAL:-0}"
+
 bash launch-scripts/setup.sh --tests || { echo "test.sh: setup failed" >&2; exit 1; }
 
 passed=0; failed=0; broken=()
@@ -33,9 +38,10 @@ grep '^test result:' "$LOG/cargo.log" > "$LOG/cargo.sum"
 tally "cargo test" "$LOG/cargo.sum" "$rc"
 
 # The vendored RustDDS's own tests of this project's patch
-# (third_party/README.md). Only those: its other tests use multicast.
+# (third_party/README.md). Only those: its other tests use multicast. Built
+# without debug info (RustDDS's own dev profile has full debug info, ~1 GB).
 echo "== rustdds patch tests"
-CARGO_TARGET_DIR="$ROOT/target/rustdds" cargo test --locked --manifest-path third_party/rustdds/Cargo.toml \
+CARGO_TARGET_DIR="$ROOT/target/rustdds" CARGO_PROFILE_DEV_DEBUG=0 cargo test --locked --manifest-path third_party/rustdds/Cargo.toml \
   --lib -- toddler_patch 2>&1 | tee "$LOG/rustdds.log"
 rc=${PIPESTATUS[0]}
 grep '^test result:' "$LOG/rustdds.log" > "$LOG/rustdds.sum"

@@ -36,9 +36,13 @@ must_fail() {
 }
 
 echo "== building and writing the sample episode ($steps steps) and the negative-control bags"
-(cd "$root" && cargo run -q -p toddler_bag --example sample_episode -- "$tmp/good" --steps "$steps") >"$tmp/last.log" 2>&1 \
-  || { cat "$tmp/last.log"; echo "0 passed, 1 failed"; exit 1; }
-(cd "$root" && cargo run -q -p toddler_bag --example negative_bags -- "$tmp/neg") >"$tmp/last.log" 2>&1 \
+# The workspace's examples, as `cargo test --workspace` builds them (a no-op
+# after it): `-p toddler_bag` alone would resolve other features and build a
+# second copy of the dependencies.
+examples="${CARGO_TARGET_DIR:-$root/target}/debug/examples"
+(cd "$root" && cargo build -q --workspace --examples \
+  && "$examples/sample_episode" "$tmp/good" --steps "$steps" \
+  && "$examples/negative_bags" "$tmp/neg") >"$tmp/last.log" 2>&1 \
   || { cat "$tmp/last.log"; echo "0 passed, 1 failed"; exit 1; }
 bag="$tmp/good/sample_episode.mcap"
 side="$tmp/good/sample_episode.jsonl"

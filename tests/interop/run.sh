@@ -10,7 +10,10 @@ root="$(cd "$here/../.." && pwd)"
 fail() { echo "interop: $*" >&2; echo "0 passed, 1 failed"; exit 1; }
 
 "$here/setup.sh" >/dev/null || fail "setup.sh failed"
-cargo build --quiet --manifest-path "$root/Cargo.toml" -p toddler_kit --bin interop_node || fail "cargo build failed"
+# The whole workspace's binaries, as setup.sh builds them (a no-op after it):
+# `-p toddler_kit` alone would resolve other features and build a second
+# copy of the dependencies.
+cargo build --quiet --manifest-path "$root/Cargo.toml" --workspace --bins || fail "cargo build failed"
 target="${CARGO_TARGET_DIR:-$root/target}"
 node_bin="$target/debug/interop_node"
 
