@@ -34,6 +34,14 @@ fi
 command -v cargo >/dev/null || { echo "setup.sh: cargo not found: install Rust (rustup) first" >&2; exit 1; }
 command -v node >/dev/null || { [ "$WITH_TESTS" = 0 ] || { echo "setup.sh: node (Node.js 20) not found" >&2; exit 1; }; }
 
+# A clean checkout with the tests set up took 2.4 GB (target/, the venvs,
+# the npm packages); say so before a build fails half-way for want of it.
+target="${CARGO_TARGET_DIR:-$ROOT/target}"
+free_mb=$(df -Pm "$(dirname "$target")" | awk 'NR == 2 {print $4}')
+if [ -n "$free_mb" ] && [ "$free_mb" -lt 3000 ] && [ ! -d "$target/debug" ]; then
+  say "warning: only $free_mb MB free for $target; a first build with the tests needs about 2400 MB"
+fi
+
 say "building the workspace (first build takes several minutes)"
 cargo build --workspace --bins --quiet
 
