@@ -16,7 +16,8 @@
 #   lockstep_rtt_*                            target/release/lockstep_peer bench (two processes, DDS),
 #                                             placement left to the kernel (they land on both CPUs)
 #   lockstep_rtt_1cpu_*                       the same, both processes on the first CPU (taskset), as
-#                                             learn.sh places the lockstep's three nodes
+#                                             learn.sh places the lockstep's three nodes where idle
+#                                             CPUs halt
 #   lockstep_rtt_idlepoll_*                   the first again (both CPUs) while idle CPUs poll (a 0 us
 #                                             request on /dev/cpu_dma_latency, as learn.sh holds by default)
 #   idle_poll_available                       1 if that request could be held (root), else 0: the
@@ -24,7 +25,8 @@
 #   episode_rtf_dds                           learn.sh --release, N × 30 s flat episodes, seed 1:
 #                                             median over episodes of simulated s / wall_secs
 #   episode_rtf_dds_norecord                  the same with --no-record
-#   episode_rtf_dds_noidlepoll                the same with --no-idle-poll (idle CPUs may halt)
+#   episode_rtf_dds_noidlepoll                the same with --no-idle-poll (idle CPUs may halt; learn.sh
+#                                             then places the three lockstep nodes on one CPU)
 #   episode_rtf_inprocess                     episodes_inprocess, the same episodes, no DDS
 #   episode_rtf_inprocess_record              episodes_inprocess --record (CDR + MCAP in process)
 #   dds_overhead_ratio                        median wall per episode DDS / in-process

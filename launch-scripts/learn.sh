@@ -33,7 +33,7 @@
 #                          share the first CPU and the learner and the supervisor, at
 #                          nice 19, the second where idle CPUs poll (see below); where
 #                          they halt, nao_sim, learner and stability_indicator share the
-#                          first and the supervisor gets the second: +23 % and +18 %
+#                          first and the supervisor gets the second: +15 % and +18 %
 #                          on the 2-core machine the figures come from,
 #                          docs/results/benchmarks.md)
 #   --no-idle-poll         let idle CPUs halt. By default, where /dev/cpu_dma_latency is

@@ -37,7 +37,9 @@ command -v node >/dev/null || { [ "$WITH_TESTS" = 0 ] || { echo "setup.sh: node 
 # A clean checkout with the tests set up took 2.4 GB (target/, the venvs,
 # the npm packages); say so before a build fails half-way for want of it.
 target="${CARGO_TARGET_DIR:-$ROOT/target}"
-free_mb=$(df -Pm "$(dirname "$target")" | awk 'NR == 2 {print $4}')
+d="$target"
+while [ ! -d "$d" ]; do d="$(dirname "$d")"; done
+free_mb=$(df -Pm "$d" 2> /dev/null | awk 'NR == 2 {print $4}') || free_mb=""
 if [ -n "$free_mb" ] && [ "$free_mb" -lt 3000 ] && [ ! -d "$target/debug" ]; then
   say "warning: only $free_mb MB free for $target; a first build with the tests needs about 2400 MB"
 fi
