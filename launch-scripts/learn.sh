@@ -29,13 +29,10 @@
 #   --no-respawn           a node that dies ends the run instead of being restarted
 #   --release              use release binaries (target/release)
 #   --no-pin               leave the nodes' placement to the kernel (by default, with
-#                          two or more CPUs allowed, nao_sim and stability_indicator
-#                          share the first CPU and the learner and the supervisor, at
-#                          nice 19, the second where idle CPUs poll (see below); where
-#                          they halt, nao_sim, learner and stability_indicator share the
-#                          first and the supervisor gets the second: +15 % and +18 %
-#                          on the 2-core machine the figures come from,
-#                          docs/results/benchmarks.md)
+#                          two or more CPUs allowed, nao_sim, learner and
+#                          stability_indicator share the first CPU and the supervisor
+#                          gets the second: ~18 % faster on the 2-core machine the
+#                          figures come from, docs/results/benchmarks.md)
 #   --no-idle-poll         let idle CPUs halt. By default, where /dev/cpu_dma_latency is
 #                          writable (root), the run holds a 0 us CPU latency request, as
 #                          real-time setups do: idle CPUs poll instead of halting, so a
@@ -137,10 +134,8 @@ export ROS_DOMAIN_ID="$DOMAIN"
 # between its fork and its exec then finds no trap of ours to run in it.
 source "$ROOT/launch-scripts/lib/idle_poll.sh"
 IDLE=""
-POLLING=0
 if ((IDLE_POLL)); then
   if idle_poll_start; then
-    POLLING=1
     IDLE=", idle CPUs poll (a 0 us request on /dev/cpu_dma_latency; --no-idle-poll lets them halt)"
   else
     echo "[launch] idle CPUs may halt between steps: /dev/cpu_dma_latency is not writable (it needs root); see --help, --no-idle-poll" >&2
@@ -180,28 +175,17 @@ args_for() {
   esac
 }
 
-# Placement. Where an idle CPU halts, handing a step to a node on another
-# CPU costs an interrupt, so the three lockstep nodes, which hand each step
-# to one another, share one CPU and the supervisor (the recorder) works on
-# another. Where idle CPUs poll, that hand-off is cheap, and the learner's
-# exchange with nao_sim and the indicator's then run side by side: nao_sim
-# and the indicator on one CPU, the learner and the supervisor on the other,
-# the supervisor at nice 19 so that the learner never waits for its drains
-# (benchmarks.md, "Tenth look").
-declare -A CPU_OF NICE_OF
+# Placement: the three lockstep nodes hand each step to one another, and on
+# a CPU of their own those hand-offs stay on it; the supervisor (the
+# recorder) works beside them on another.
+declare -A CPU_OF
 PLACEMENT=""
 if ((PIN)); then
   source "$ROOT/launch-scripts/lib/cpus.sh"
   allowed_cpus
   if ((${#CPUS[@]} > 1)); then
-    if ((POLLING)); then
-      CPU_OF=([nao_sim]="${CPUS[0]}" [stability_indicator]="${CPUS[0]}" [learner]="${CPUS[1]}" [supervisor]="${CPUS[1]}")
-      NICE_OF=([supervisor]=19)
-      PLACEMENT=", nao_sim and stability_indicator on CPU ${CPUS[0]}, learner and supervisor (nice 19) on CPU ${CPUS[1]}"
-    else
-      CPU_OF=([nao_sim]="${CPUS[0]}" [learner]="${CPUS[0]}" [stability_indicator]="${CPUS[0]}" [supervisor]="${CPUS[1]}")
-      PLACEMENT=", nao_sim, learner and stability_indicator on CPU ${CPUS[0]}, supervisor on CPU ${CPUS[1]}"
-    fi
+    CPU_OF=([nao_sim]="${CPUS[0]}" [learner]="${CPUS[0]}" [stability_indicator]="${CPUS[0]}" [supervisor]="${CPUS[1]}")
+    PLACEMENT=", nao_sim, learner and stability_indicator on CPU ${CPUS[0]}, supervisor on CPU ${CPUS[1]}"
   fi
 fi
 
@@ -211,7 +195,6 @@ start() {
   local n="$1" pin=()
   args_for "$n"
   [ -n "${CPU_OF[$n]:-}" ] && pin=(taskset -c "${CPU_OF[$n]}")
-  [ -n "${NICE_OF[$n]:-}" ] && pin=(nice -n "${NICE_OF[$n]}" "${pin[@]}")
   if [ "$n" = supervisor ] && [ -t 2 ]; then
     # Its progress bar needs the terminal: stderr unprefixed.
     "${pin[@]}" "$BIN/$n" "${ARGS[@]}" > >(sed -u "s/^/[$n] /") &

@@ -118,16 +118,16 @@ impl Launch {
         }
     }
 
-    /// Watches the script's nodes until it exits or `limit` passes: each
-    /// node process seen, by pid, as it was last seen. Call
+    /// Watches the script's nodes until it exits or `limit` passes: for each
+    /// node process seen, its name and the CPUs it may run on. Call
     /// [`finish`](Self::finish) next.
-    pub fn node_placement_until_exit(&mut self, limit: Duration) -> BTreeMap<i32, Placement> {
+    pub fn node_cpus_until_exit(&mut self, limit: Duration) -> BTreeMap<i32, (String, String)> {
         let mut seen = BTreeMap::new();
         let since = Instant::now();
         while self.try_wait().is_none() && since.elapsed() < limit {
             for (name, pid) in self.node_pids() {
-                if let (Some(cpus), Some(nice)) = (cpus_allowed(pid), nice(pid)) {
-                    seen.insert(pid, Placement { name, cpus, nice });
+                if let Some(cpus) = cpus_allowed(pid) {
+                    seen.insert(pid, (name, cpus));
                 }
             }
             std::thread::sleep(Duration::from_millis(10));
@@ -223,22 +223,6 @@ pub fn proc_stat(pid: i32) -> Option<(String, char, i32, u64)> {
 /// True while `pid` exists and is not a zombie.
 pub fn alive(pid: i32) -> bool {
     proc_stat(pid).is_some_and(|(_, state, ..)| state != 'Z' && state != 'X')
-}
-
-/// Where a node process runs: its name, the CPUs it may run on and its
-/// nice value.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct Placement {
-    pub name: String,
-    pub cpus: String,
-    pub nice: i32,
-}
-
-/// The nice value of `pid` (field 19 of `/proc/<pid>/stat`).
-pub fn nice(pid: i32) -> Option<i32> {
-    let text = std::fs::read_to_string(format!("/proc/{pid}/stat")).ok()?;
-    // Fields after the command name, which may hold spaces: field 3 first.
-    text[text.rfind(')')? + 1..].split_whitespace().nth(16)?.parse().ok()
 }
 
 /// The CPUs `pid` may run on, as `/proc/<pid>/status` lists them ("0-1", "1").

@@ -1554,10 +1554,10 @@ fn runs_sh_runs_seeds_in_parallel_on_their_own_domains_and_cpus() {
     let mut runs = Launch::script("runs.sh", &all, &dir.path().join("runs.log"));
     // Both runs' nao_sim, as seen while they run: pid -> CPUs allowed.
     let seen: BTreeMap<i32, String> = runs
-        .node_placement_until_exit(RUN_LIMIT)
+        .node_cpus_until_exit(RUN_LIMIT)
         .into_iter()
-        .filter(|(_, p)| p.name == "nao_sim")
-        .map(|(pid, p)| (pid, p.cpus))
+        .filter(|(_, (name, _))| name == "nao_sim")
+        .map(|(pid, (_, cpus))| (pid, cpus))
         .collect();
     let code = runs.finish(Duration::from_secs(1));
     let log = runs.log_text();
@@ -1599,16 +1599,12 @@ fn runs_sh_runs_seeds_in_parallel_on_their_own_domains_and_cpus() {
     assert_eq!(seed1, alone, "seed 1 under runs.sh differs from seed 1 alone");
 }
 
-/// (8b) Placement of a lone run, with two or more CPUs allowed. Where idle
-/// CPUs poll (learn.sh can hold its latency request: root), nao_sim and
-/// stability_indicator go on the first CPU and the learner and the
-/// supervisor, at nice 19, on the second (ROS_DOMAIN_ID 223); with
-/// `--no-idle-poll`, as where the request cannot be held, nao_sim, learner and
-/// stability_indicator share the first and the supervisor gets the second
-/// (223 again, after the first run). With `--no-pin` every node keeps the
-/// CPUs and the nice value learn.sh had (224). Every run gives the same summary.
+/// (8b) Placement of a lone run: with two or more CPUs allowed, learn.sh puts
+/// nao_sim, learner and stability_indicator on the first and the supervisor
+/// on the second (ROS_DOMAIN_ID 223); with `--no-pin` every node keeps the
+/// CPUs learn.sh had (224). Both runs give the same summary.
 #[test]
-fn learn_sh_places_the_nodes_by_whether_idle_cpus_poll_and_no_pin_leaves_them() {
+fn learn_sh_places_the_lockstep_nodes_on_one_cpu_and_the_supervisor_on_another() {
     let _serial = serial();
     require_binaries();
     let dir = tmp("placement");
@@ -1638,12 +1634,8 @@ fn learn_sh_places_the_nodes_by_whether_idle_cpus_poll_and_no_pin_leaves_them() 
         .collect();
     let placed = |extra: &[&str], domain: &str, run_id: &str| {
         let mut run = two_short_episodes(dir.path(), domain, run_id, extra);
-        // Each node's CPUs and nice value, as seen while it runs.
-        let seen: BTreeMap<String, (String, i32)> = run
-            .node_placement_until_exit(RUN_LIMIT)
-            .into_values()
-            .map(|p| (p.name, (p.cpus, p.nice)))
-            .collect();
+        // Each node's CPUs, as seen while it runs.
+        let seen: BTreeMap<String, String> = run.node_cpus_until_exit(RUN_LIMIT).into_values().collect();
         let code = run.finish(Duration::from_secs(1));
         assert_eq!(code, 0, "learn.sh {extra:?} exited {code}\n{}", run.log_text());
         assert_eq!(seen.len(), 4, "want all four nodes seen running: {seen:?}");
@@ -1654,58 +1646,22 @@ fn learn_sh_places_the_nodes_by_whether_idle_cpus_poll_and_no_pin_leaves_them() 
         )
     };
 
-    let own_nice = toddler_tests::nice(std::process::id() as i32).unwrap();
-    let at = |cpu: &str, nice: i32| (cpu.to_string(), nice);
-    let polling = std::fs::OpenOptions::new()
-        .write(true)
-        .open("/dev/cpu_dma_latency")
-        .is_ok();
-    // Where idle CPUs halt: the lockstep trio together, the recorder apart.
-    let check_trio = |seen: &BTreeMap<String, (String, i32)>, log: &str| {
-        for n in ["nao_sim", "learner", "stability_indicator"] {
-            assert_eq!(seen[n], at(&cpus[0], own_nice), "{n} on the first CPU: {seen:?}");
-        }
-        assert_eq!(
-            seen["supervisor"],
-            at(&cpus[1], own_nice),
-            "supervisor on the second CPU: {seen:?}"
-        );
-        assert!(log.contains(&format!(", supervisor on CPU {}", cpus[1])), "{log}");
-    };
-
     let (seen, log, pinned_rows) = placed(&[], "223", "pinned");
-    if cpus.len() > 1 && polling {
-        for n in ["nao_sim", "stability_indicator"] {
-            assert_eq!(seen[n], at(&cpus[0], own_nice), "{n} on the first CPU: {seen:?}");
+    if cpus.len() > 1 {
+        for n in ["nao_sim", "learner", "stability_indicator"] {
+            assert_eq!(seen[n], cpus[0], "{n} on the first CPU: {seen:?}");
         }
-        assert_eq!(
-            seen["learner"],
-            at(&cpus[1], own_nice),
-            "learner on the second CPU: {seen:?}"
-        );
-        assert_eq!(
-            seen["supervisor"],
-            at(&cpus[1], (own_nice + 19).min(19)),
-            "supervisor on the second CPU at nice 19: {seen:?}"
-        );
-        assert!(
-            log.contains(&format!("learner and supervisor (nice 19) on CPU {}", cpus[1])),
-            "{log}"
-        );
-        let (seen, log, halting_rows) = placed(&["--no-idle-poll"], "223", "halting");
-        check_trio(&seen, &log);
-        assert_eq!(pinned_rows, halting_rows, "placement changed the run");
-    } else if cpus.len() > 1 {
-        check_trio(&seen, &log);
+        assert_eq!(seen["supervisor"], cpus[1], "supervisor on the second CPU: {seen:?}");
+        assert!(log.contains(&format!("supervisor on CPU {}", cpus[1])), "{log}");
     } else {
         assert!(
-            seen.values().all(|c| *c == at(&allowed, own_nice)),
+            seen.values().all(|c| *c == allowed),
             "one CPU: nothing to place: {seen:?}"
         );
     }
     let (seen, log, free_rows) = placed(&["--no-pin"], "224", "free");
     assert!(
-        seen.values().all(|c| *c == at(&allowed, own_nice)),
+        seen.values().all(|c| *c == allowed),
         "--no-pin: {seen:?} (allowed {allowed})"
     );
     assert!(!log.contains(" on CPU "), "{log}");
