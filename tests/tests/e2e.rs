@@ -7,7 +7,7 @@
 //! and npm packages on first use.
 //!
 //! Every run has its own temp directory and its own ROS_DOMAIN_ID in
-//! 201..=225; the tests run one at a time (`serial()`), and every launch
+//! 201..=226; the tests run one at a time (`serial()`), and every launch
 //! script runs in its own process group, killed when the test ends, pass or
 //! fail. Other test binaries use pid-derived ids (the kit's in 10..=229), but
 //! cargo runs test binaries one after another, so they never overlap in one
@@ -980,6 +980,50 @@ fn stopping_the_idle_poll_holder_never_runs_the_callers_exit_trap() {
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(out.status.success() && text.trim() == "survived", "{text}");
     assert!(dir.path().join("work").is_dir());
+}
+
+/// A run stopped and continued during an episode (what Ctrl-Z and `fg` do
+/// to its process group, or a debugger to a node) carries on: after SIGCONT
+/// every node's `epoll_wait` returns EINTR, even without a signal handler
+/// (signal(7)), and RustDDS ended its event loops on it (third_party patch
+/// 4). SIGSTOP then SIGCONT to the whole group in episode 0; the run must
+/// finish both episodes. ROS_DOMAIN_ID 226.
+#[test]
+fn a_run_stopped_and_continued_mid_episode_carries_on() {
+    let _serial = serial();
+    require_binaries();
+    let dir = tmp("stop-cont");
+    let bags = dir.path().join("bags");
+    let part = bags.join("seed1").join("episode_0000.mcap.part");
+    let args = [
+        "--bags",
+        bags.to_str().unwrap(),
+        "--episodes",
+        "2",
+        "--episode-secs",
+        "30",
+        "--no-respawn",
+        "--domain",
+        "226",
+    ];
+    let mut run = Launch::start(&args, &dir.path().join("stopped.log"));
+    let recording = wait_for(Duration::from_secs(90), || {
+        file_size(&part) > 100_000 || run.try_wait().is_some()
+    });
+    assert!(
+        recording && run.try_wait().is_none(),
+        "episode 0 never recorded\n{}",
+        run.log_text()
+    );
+    run.signal_group(libc::SIGSTOP);
+    std::thread::sleep(Duration::from_millis(500));
+    run.signal_group(libc::SIGCONT);
+    let code = run.finish(RUN_LIMIT);
+    let log = run.log_text();
+    assert_eq!(code, 0, "learn.sh exited {code}\n{log}");
+    assert!(!log.contains("poll failed"), "an event loop ended\n{log}");
+    let rows = read_summary(&bags.join("seed1"));
+    assert_eq!(rows.len(), 2, "{log}");
 }
 
 /// A supervisor killed (SIGKILL) during an episode leaves its unfinished
