@@ -421,6 +421,20 @@ fn two_short_episodes(dir: &Path, domain: &str, run_id: &str, extra: &[&str]) ->
     Launch::start(&all, &dir.join(format!("{run_id}.log")))
 }
 
+/// Waits until the running `run` has written 100 KB of the bag `part`
+/// (panics with its log if it never does, or exits first).
+fn wait_until_recording(run: &mut Launch, part: &Path) {
+    let recording = wait_for(Duration::from_secs(90), || {
+        file_size(part) > 100_000 || run.try_wait().is_some()
+    });
+    assert!(
+        recording && run.try_wait().is_none(),
+        "{} never recorded\n{}",
+        part.display(),
+        run.log_text()
+    );
+}
+
 fn file_size(p: &Path) -> u64 {
     std::fs::metadata(p).map(|m| m.len()).unwrap_or(0)
 }
@@ -1007,14 +1021,7 @@ fn a_run_stopped_and_continued_mid_episode_carries_on() {
         "226",
     ];
     let mut run = Launch::start(&args, &dir.path().join("stopped.log"));
-    let recording = wait_for(Duration::from_secs(90), || {
-        file_size(&part) > 100_000 || run.try_wait().is_some()
-    });
-    assert!(
-        recording && run.try_wait().is_none(),
-        "episode 0 never recorded\n{}",
-        run.log_text()
-    );
+    wait_until_recording(&mut run, &part);
     run.signal_group(libc::SIGSTOP);
     std::thread::sleep(Duration::from_millis(500));
     run.signal_group(libc::SIGCONT);
@@ -1050,14 +1057,7 @@ fn a_killed_supervisors_unfinished_bag_is_kept_by_the_resumed_run() {
         "225",
     ];
     let mut run = Launch::start(&args, &dir.path().join("killed.log"));
-    let recording = wait_for(Duration::from_secs(90), || {
-        file_size(&part) > 100_000 || run.try_wait().is_some()
-    });
-    assert!(
-        recording && run.try_wait().is_none(),
-        "episode 0 never recorded\n{}",
-        run.log_text()
-    );
+    wait_until_recording(&mut run, &part);
     let (_, pid) = run
         .node_pids()
         .into_iter()
