@@ -10,7 +10,8 @@
 # Options (all optional):
 #   --seed N               run seed (default 1)
 #   --episodes N           episode cap of the run (default 100)
-#   --episode-secs S       episode length limit, simulated seconds (default 30)
+#   --episode-secs S       episode length limit, simulated seconds (default 30), in
+#                          whole control periods (0.01 s; rounded to the nearest)
 #   --slope RAD            one slope for the whole run (default 0)
 #   --slopes SCHEDULE      slope schedule: comma list or a:b:step (experiment 2)
 #   --episodes-per-slope N episodes per slope before the next (0 = until the learner stops: converged or its cap)
@@ -40,9 +41,14 @@
 #                          (~30 % more episodes per wall second on that machine; idle
 #                          CPUs stay busy while the run lasts)
 # The run directory <bags>/<run-id>/ receives one MCAP file per episode,
-# summary.jsonl (one row per episode) and the learner's checkpoint; running
-# the same command again resumes the run where it stopped.
-# Ctrl-C / SIGTERM stops every process; the open episode's bag is finalised.
+# summary.jsonl (one row per episode), run.json (its settings) and the
+# learner's checkpoint; running the same command again resumes the run where
+# it stopped (a larger --episodes extends it; other settings are refused).
+# Ctrl-C / SIGTERM stops every process; the open episode's bag is finalised
+# (as episode_NNNN.interrupted.mcap). A script that starts learn.sh in the
+# background (&) stops it with SIGTERM: a non-interactive shell starts
+# background jobs with SIGINT ignored, and bash cannot trap a signal ignored
+# at its start.
 set -uo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 
@@ -85,7 +91,8 @@ while (($#)); do
     --episodes-per-slope) uint_le "$val" 1000000 || die "--episodes-per-slope needs an integer in [0, 1000000], got '$val'"; PER_SLOPE=$((10#$val)); SET[episodes_per_slope]=1; shift ;;
     --theta)
       IFS=',' read -ra T <<< "$val"
-      ((${#T[@]} == 9)) || die "--theta needs 9 comma-separated numbers, got ${#T[@]} in '$val'"
+      # read drops a trailing empty field: "1,...,9," would pass as nine.
+      [[ "$val" != *, ]] && ((${#T[@]} == 9)) || die "--theta needs 9 comma-separated numbers, got '$val'"
       for x in "${T[@]}"; do
         num_in "$x" -100 100 || die "--theta: '$x' is not a number in [-100, 100] (no leading zeros)"
       done
@@ -108,6 +115,13 @@ while (($#)); do
 done
 uint_le "$DOMAIN" 232 || die "ROS_DOMAIN_ID must be 0..232, got '$DOMAIN'"
 DOMAIN=$((10#$DOMAIN))
+# The run directory is named after the seed, which the nodes must then use:
+# a seed from the params file would make the name lie, and the next command
+# without the file would be refused as the resume of another seed's run.
+if [ -n "$PARAMS_FILE" ] && [ -z "${SET[seed]:-}" ] && [ -z "$RUN_ID" ]; then
+  line="$(grep -nE "^[[:space:]]*[\"']?seed[\"']?[[:space:]]*:" "$PARAMS_FILE" | head -1)"
+  [ -z "$line" ] || die "$PARAMS_FILE:${line%%:*} sets 'seed', but the run directory is named after --seed (default 1): give the seed as --seed, or name the run with --run-id"
+fi
 [ -n "$RUN_ID" ] || RUN_ID="seed$SEED"
 ((CHECK_ONLY)) && exit 0
 BIN="${TODDLER_BIN:-$ROOT/target/$PROFILE}"

@@ -65,10 +65,10 @@ else
   for n in "${SEED_LIST[@]}"; do RUNS+=("$n - -"); done
 fi
 ((BASE + ${#RUNS[@]} - 1 <= 232)) || die "too many runs for domain base $BASE (ROS domains end at 232)"
-mkdir -p "$BAGS" || die "cannot create $BAGS"
 
-# Refuse bad learn.sh options before anything starts.
+# Refuse bad learn.sh options before anything starts (or is created).
 check="$(bash "$ROOT/launch-scripts/learn.sh" --check-only "${PASS[@]}" 2>&1)" || die "invalid run options: $check"
+mkdir -p "$BAGS" || die "cannot create $BAGS"
 declare -A PIDS
 cleanup() { echo "[runs] stopping all runs"; for p in "${!PIDS[@]}"; do kill -TERM "$p" 2>/dev/null; done; wait; exit 130; }
 trap cleanup INT TERM

@@ -470,6 +470,7 @@ fn three_short_episodes_pass_all_bag_validators() {
             "episode_0001.mcap",
             "episode_0002.mcap",
             "learner_checkpoint.json",
+            "run.json",
             "summary.jsonl"
         ]
     );
@@ -545,6 +546,11 @@ fn same_seed_gives_identical_bags_and_summary() {
     let (rows_a, rows_b) = (without(rows_a, &["wall_secs"]), without(rows_b, &["wall_secs"]));
     assert_eq!(rows_a.len(), 3);
     assert_eq!(rows_a, rows_b, "run summaries differ (apart from wall_secs)");
+    assert_eq!(
+        std::fs::read(run_a.join("run.json")).unwrap(),
+        std::fs::read(run_b.join("run.json")).unwrap(),
+        "the runs' settings"
+    );
 
     let bags: Vec<String> = file_names(&run_a)
         .into_iter()
@@ -574,8 +580,9 @@ fn same_seed_gives_identical_bags_and_summary() {
 
 /// (3) Ctrl-C during an episode (SIGINT to the launch script's process group,
 /// as a terminal sends it): the script and all four nodes are gone within
-/// 5 s; the open episode's bag is finished (renamed from .mcap.part), has a
-/// summary section and says `complete: false`. ROS_DOMAIN_ID 204.
+/// 5 s; the open episode's bag is finished (from .mcap.part) as
+/// `episode_0000.interrupted.mcap`, has a summary section and says
+/// `complete: false`. ROS_DOMAIN_ID 204.
 #[test]
 fn ctrl_c_during_an_episode_stops_everything_and_finishes_the_bag() {
     let _serial = serial();
@@ -659,16 +666,17 @@ fn ctrl_c_during_an_episode_stops_everything_and_finishes_the_bag() {
 }
 
 /// The bag of a run stopped by a signal during its first episode: no `.part`
-/// file is left, and `episode_0000.mcap` is finished, its chunks start at its
-/// first message, and its end metadata says incomplete, interrupted.
+/// file is left, nothing is at the name of a finished episode, and
+/// `episode_0000.interrupted.mcap` is finished, its chunks start at its first
+/// message, and its end metadata says incomplete, interrupted.
 fn assert_interrupted_bag(run_dir: &Path) -> Bag {
     let names = file_names(run_dir);
     assert!(
-        !names.iter().any(|n| n.ends_with(".part")),
-        "{}: unfinished bag left: {names:?}",
+        !names.iter().any(|n| n.ends_with(".part") || n == "episode_0000.mcap"),
+        "{}: unfinished bag left, or under a finished episode's name: {names:?}",
         run_dir.display()
     );
-    let bag = Bag::open(&run_dir.join("episode_0000.mcap"));
+    let bag = Bag::open(&run_dir.join("episode_0000.interrupted.mcap"));
     assert_chunks_start_at_first_message(&bag);
     assert_eq!(
         bag.end_meta("complete").as_deref(),
@@ -863,7 +871,7 @@ fn killing_the_simulator_aborts_the_episode_and_the_run_resumes() {
     let aborted = format!("episode_{k:04}.attempt0.aborted.mcap");
     let mut expected: Vec<String> = (0..8).map(|e| format!("episode_{e:04}.mcap")).collect();
     expected.push(aborted.clone());
-    expected.extend(["learner_checkpoint.json".to_string(), "summary.jsonl".to_string()]);
+    expected.extend(["learner_checkpoint.json", "run.json", "summary.jsonl"].map(String::from));
     expected.sort();
     assert_eq!(names, expected);
     assert_aborted_bag(&run_dir.join(&aborted), k);
@@ -1082,6 +1090,7 @@ fn a_killed_supervisors_unfinished_bag_is_kept_by_the_resumed_run() {
             "episode_0000.interrupted.mcap.part",
             "episode_0000.mcap",
             "learner_checkpoint.json",
+            "run.json",
             "summary.jsonl"
         ]
     );
@@ -1144,6 +1153,12 @@ fn a_stopped_run_resumes_and_ends_as_an_uninterrupted_run_does() {
     assert_eq!(second.finish(Duration::from_secs(10)), 130, "{}", second.log_text());
     let stopped_at = read_summary(&run).len();
     assert!((11..14).contains(&stopped_at), "stopped after {stopped_at} rows");
+    let kept = format!("episode_{stopped_at:04}.interrupted.mcap");
+    let names = file_names(&run);
+    assert!(
+        names.contains(&kept) && !names.contains(&format!("episode_{stopped_at:04}.mcap")),
+        "the stopped episode's recording is named as interrupted as soon as the run stops: {names:?}"
+    );
     let log = second.log_text();
     assert!(log.contains("resuming run seed1 after 11 episodes"), "{log}");
 
@@ -1169,7 +1184,6 @@ fn a_stopped_run_resumes_and_ends_as_an_uninterrupted_run_does() {
             &["/sim_status"],
         );
     }
-    let kept = format!("episode_{stopped_at:04}.interrupted.mcap");
     assert!(
         file_names(&run).contains(&kept),
         "the stopped episode's recording is gone: {:?}",
@@ -1370,7 +1384,13 @@ fn invalid_launch_arguments_are_refused_before_anything_starts() {
     let _serial = serial();
     require_binaries();
     let dir = tmp("args");
+    // A seed from a params file would run under a directory named after
+    // another (learn.sh's --seed, default 1).
+    let seeded = params_file(dir.path(), "learner:\n  ros__parameters:\n    seed: 5\n");
+    let seeded = seeded.to_str().unwrap();
     let cases: &[&[&str]] = &[
+        &["--params-file", seeded],
+        &["--theta", "1,2,3,4,5,6,7,8,9,"],
         &["--seed", "x"],
         &["--seed", "-1"],
         &["--theta", "1,2"],
@@ -1430,6 +1450,9 @@ fn invalid_launch_arguments_are_refused_before_anything_starts() {
     for (i, case) in [
         &["--seeds", "1,2,1"][..],
         &["--slope-runs", "0.02,0.02"],
+        // learn.sh's options are checked before the bags directory is made.
+        &["--episodes", "0"],
+        &["--bags"],
         &["--slope-runs", ".05,+0.05"],
         &["--slope-runs", "0.02,0.9"],
         &["--seeds", "1,99999999999999999999"],
@@ -1453,7 +1476,15 @@ fn invalid_launch_arguments_are_refused_before_anything_starts() {
         assert!(!bags.exists(), "runs.sh {case:?}: {} was created", bags.display());
         eprintln!("runs.sh {case:?} -> exit 2: {}", log.trim());
     }
-    // A valid command line passes the same checks (--check-only stops there).
+    // A valid command line passes the same checks (--check-only stops there),
+    // and a params file's seed is fine with --seed (which overrides it) or
+    // --run-id (which names the run).
+    for extra in [&["--seed", "5"][..], &["--run-id", "five"]] {
+        let mut args = vec!["--params-file", seeded, "--check-only"];
+        args.extend_from_slice(extra);
+        let mut run = Launch::start(&args, &dir.path().join("seeded.log"));
+        assert_eq!(run.finish(Duration::from_secs(20)), 0, "{extra:?}: {}", run.log_text());
+    }
     let bags = dir.path().join("valid");
     let mut run = Launch::start(
         &[
@@ -1514,6 +1545,7 @@ fn a_params_file_overrides_the_defaults_and_options_override_the_file() {
             "episode_0000.mcap",
             "episode_0001.mcap",
             "learner_checkpoint.json",
+            "run.json",
             "summary.jsonl"
         ],
         "the run, bags and checkpoint in <bags>/<run id>"
@@ -1532,6 +1564,105 @@ fn a_params_file_overrides_the_defaults_and_options_override_the_file() {
         [0.0, 0.0, 0.0, 0.0, 3.0, 3.0, 0.0, 0.0, 0.25],
         "theta_init from the wildcard section (no update yet)"
     );
+}
+
+/// (7b') A `control_period` set on one node only (nao_sim's section of the
+/// params file) used to leave every sample unanswered and every attempt
+/// aborted, without end; now the supervisor compares the nodes' periods with
+/// its own before the first episode and the run stops, naming the node and
+/// both values, with no bag written. ROS_DOMAIN_ID 227.
+#[test]
+fn a_control_period_set_on_one_node_only_stops_the_run_before_its_first_episode() {
+    let _serial = serial();
+    require_binaries();
+    let dir = tmp("period");
+    let params = params_file(dir.path(), "nao_sim:\n  ros__parameters:\n    control_period: 0.02\n");
+    let bags = dir.path().join("bags");
+    let mut run = Launch::start(
+        &[
+            "--bags",
+            bags.to_str().unwrap(),
+            "--params-file",
+            params.to_str().unwrap(),
+            "--episodes",
+            "2",
+            "--episode-secs",
+            "1",
+            "--domain",
+            "227",
+        ],
+        &dir.path().join("launch.log"),
+    );
+    let rc = run.finish(RUN_LIMIT);
+    let log = run.log_text();
+    assert_ne!(rc, 0, "the run must fail\n{log}");
+    assert!(
+        log.contains("parameter 'control_period': nao_sim steps every 0.02 s, the supervisor every 0.01 s"),
+        "the error names the node and both periods\n{log}"
+    );
+    assert!(
+        !log.contains("aborted"),
+        "no episode was started, so none aborted\n{log}"
+    );
+    let bags_written: Vec<String> = file_names(&bags.join("seed1"))
+        .into_iter()
+        .filter(|f| f.ends_with(".mcap"))
+        .collect();
+    assert!(bags_written.is_empty(), "no episode recorded: {bags_written:?}");
+}
+
+/// (7b'') A run started again with another episode length and slope than it
+/// began with (`run.json`) is refused before its next episode, naming both
+/// settings with their old and new values; the run is left as it was, and
+/// the same settings with a larger `--episodes` still extend it.
+/// ROS_DOMAIN_ID 228.
+#[test]
+fn a_run_started_again_with_other_settings_is_refused_and_left_as_it_was() {
+    let _serial = serial();
+    require_binaries();
+    let dir = tmp("settings");
+    let base = ["--episode-secs", "1", "--domain", "228"];
+    let run_dir = run_ok(dir.path(), &[&base[..], &["--episodes", "1"]].concat(), "seed1");
+    let before: Vec<(String, Vec<u8>)> = file_names(&run_dir)
+        .into_iter()
+        .map(|n| {
+            let bytes = std::fs::read(run_dir.join(&n)).unwrap();
+            (n, bytes)
+        })
+        .collect();
+    let bags = dir.path().join("bags");
+    let mut other = Launch::start(
+        &[
+            "--bags",
+            bags.to_str().unwrap(),
+            "--episodes",
+            "2",
+            "--episode-secs",
+            "2",
+            "--slope",
+            "0.05",
+            "--domain",
+            "228",
+        ],
+        &dir.path().join("other.log"),
+    );
+    let rc = other.finish(RUN_LIMIT);
+    let log = other.log_text();
+    assert_ne!(rc, 0, "{log}");
+    assert!(
+        log.contains("was started with other settings (episode_secs 1.0 → 2.0, slopes [0.0] → [0.05])"),
+        "{log}"
+    );
+    let after: Vec<(String, Vec<u8>)> = file_names(&run_dir)
+        .into_iter()
+        .map(|n| {
+            let bytes = std::fs::read(run_dir.join(&n)).unwrap();
+            (n, bytes)
+        })
+        .collect();
+    assert!(before == after, "the refused start changed the run directory");
+    let run_dir = run_ok(dir.path(), &[&base[..], &["--episodes", "2"]].concat(), "seed1");
+    assert_eq!(read_summary(&run_dir).len(), 2, "the same settings extend the run");
 }
 
 /// (7c) `--namespace /run7` moves every node and topic of the run (as

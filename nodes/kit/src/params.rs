@@ -330,10 +330,21 @@ impl Params {
     }
 }
 
+/// A value as one line of YAML flow style, as it would be written after `-p`.
 fn show_yaml(v: &Value) -> String {
+    let join = |items: Vec<String>| items.join(", ");
     match v {
         Value::String(s) => format!("{s:?}"),
         Value::Null => "null".to_owned(),
+        Value::Sequence(items) => format!("[{}]", join(items.iter().map(show_yaml).collect())),
+        Value::Mapping(m) => format!(
+            "{{{}}}",
+            join(
+                m.iter()
+                    .map(|(k, v)| format!("{}: {}", show_yaml(k), show_yaml(v)))
+                    .collect()
+            )
+        ),
         other => serde_yaml::to_string(other)
             .map(|s| s.trim().replace('\n', " "))
             .unwrap_or_default(),
@@ -546,6 +557,14 @@ mod tests {
         assert!(e.contains("unknown parameter 'sede'") && e.contains("seed"), "{e}");
         let e = err("theta:=[1, 20]");
         assert!(e.contains("'theta'") && e.contains("[-10.0, 10.0]"), "{e}");
+        // An array is shown as it was written, not as block YAML ("- 1 - x").
+        let e = err("theta:=[1, x]");
+        assert!(
+            e.contains("= [1, \"x\"] (from -p)") && e.contains("expected double array"),
+            "{e}"
+        );
+        let e = err("theta:={a: [1]}");
+        assert!(e.contains("= {\"a\": [1]} (from -p)"), "{e}");
     }
 
     /// A bad value in a file is reported at its key's line when the file has

@@ -6,7 +6,7 @@
 //! | [`sensor`] | reliable | volatile | keep last 10 | `joint_states`, `imu`, `foot_pressure`, `ground_truth`, `cpg_state`, `tf` |
 //! | [`command`] | reliable | volatile | keep last 10 | the lockstep's answers: `joint_commands`, `reward` |
 //! | [`clock`] | reliable | volatile | keep last 1 | `clock` publisher and the recorder (only the newest time matters) |
-//! | [`lockstep_input`] | best effort | volatile | keep last 10 | the readers of the lockstep: learner and indicator of the samples they answer, nao_sim of the answers (ROS's `SensorDataQoS`) |
+//! | [`lockstep_input`] | best effort | volatile | keep last 10 | the readers of the lockstep: learner and indicator of the samples they answer, nao_sim of the answers (best effort as ROS's `SensorDataQoS`, which keeps 5) |
 //! | [`clock_subscription`] | best effort | volatile | keep last 1 | a `use_sim_time` node's `/clock` subscription (rclcpp's `ClockQoS`) |
 //! | [`latched`] | reliable | transient local | keep last 1 | `robot_description`, `tf_static` |
 //! | [`event`] | reliable | transient local | keep last 10 | `episode`, `episode_summary`, `policy` |
@@ -55,8 +55,8 @@ pub const fn clock() -> QosProfile {
 }
 
 /// The lockstep's readers: the learner's and the indicator's of the samples
-/// they answer, nao_sim's of the answers. Best effort, keep last 10, as ROS's
-/// `SensorDataQoS`; they match the reliable writers. The lockstep re-sends
+/// they answer, nao_sim's of the answers. Best effort as ROS's `SensorDataQoS`,
+/// but keep last 10 (it keeps 5; the lockstep's re-sends need room); they match the reliable writers. The lockstep re-sends
 /// an unanswered sample itself (docs/protocol.md), so an acknowledgement per
 /// sample would only add a datagram per reader and step on the critical path.
 pub const fn lockstep_input() -> QosProfile {

@@ -8,6 +8,7 @@
 pub mod config;
 pub mod recording;
 pub mod schedule;
+pub mod settings;
 pub mod summary;
 
 pub use config::SupervisorConfig;

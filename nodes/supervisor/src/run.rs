@@ -6,6 +6,7 @@ use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 use indicatif::{ProgressBar, ProgressStyle};
+use ros2_client::parameters::raw::ParameterType;
 use ros2_client::qos::History;
 use ros2_client::rcl_interfaces::{GetParametersRequest, GetParametersResponse};
 use ros2_client::{Client, Publisher};
@@ -17,6 +18,7 @@ use toddler_msgs::{EpisodeEvent, EpisodeSummary, GroundTruth, PolicyUpdate, Rese
 use toddler_supervisor::SupervisorConfig;
 use toddler_supervisor::recording::{Dedup, Kind, TOPICS, TopicSpec, stamp_ns};
 use toddler_supervisor::schedule::Position;
+use toddler_supervisor::settings::RunSettings;
 use toddler_supervisor::summary::{EpisodeRow, RunSummary};
 
 use crate::raw::{RawReader, raw_reader};
@@ -63,8 +65,10 @@ pub struct Run {
     events: Publisher<EpisodeEvent>,
     reset: Client<ResetRequest, ResetResponse>,
     /// The learner's parameter service: its `theta_init` is θ at the start
-    /// of a fresh run, for the first bag's metadata.
+    /// of a fresh run, for the first bag's metadata; its and nao_sim's
+    /// `control_period` must be the supervisor's.
     learner_params: Client<GetParametersRequest, GetParametersResponse>,
+    sim_params: Client<GetParametersRequest, GetParametersResponse>,
     theta_init: Option<Vec<f64>>,
     /// Raw readers: every recorded topic, or (without recording) the topics
     /// the lifecycle watches (`WATCHED`).
@@ -86,12 +90,15 @@ impl Run {
         std::fs::create_dir_all(&run_dir)
             .map_err(|e| KitError::Other(format!("cannot create run directory {}: {e}", run_dir.display())))?;
         let (summary, rows) = RunSummary::open(&run_dir).map_err(KitError::Other)?;
+        RunSettings::check_or_write(&run_dir, &cfg, rows.len()).map_err(KitError::Other)?;
         let mut waiter = Waiter::new()?;
         let events = kit.publisher("episode", qos::event())?;
         let mut reset = kit.client("nao_sim/reset", "toddler_msgs/srv/Reset")?;
         waiter.register(&mut reset)?;
         let mut learner_params = kit.client("learner/get_parameters", "rcl_interfaces/srv/GetParameters")?;
         waiter.register(&mut learner_params)?;
+        let mut sim_params = kit.client("nao_sim/get_parameters", "rcl_interfaces/srv/GetParameters")?;
+        waiter.register(&mut sim_params)?;
         let mut readers = Vec::new();
         // The supervisor writes its own `episode` events into the bag itself.
         // Without recording there is no recorder: more readers would only
@@ -131,6 +138,7 @@ impl Run {
             events,
             reset,
             learner_params,
+            sim_params,
             theta_init: None,
             readers,
             latched: HashMap::new(),
@@ -149,7 +157,7 @@ impl Run {
         let result = self.schedule();
         if let Err(e) = &result {
             // The episode under way when the run fails keeps its recording,
-            // finished and marked (a resumed run keeps it as interrupted).
+            // finished, marked and named as interrupted.
             self.close_open_bag(&format!("error: {e}"));
         }
         result
@@ -159,6 +167,9 @@ impl Run {
         let mut pos = Position::default();
         for row in &self.rows {
             self.cfg.schedule.advance(&mut pos, row.learning_done());
+        }
+        if !self.check_control_periods()? {
+            return Ok(false);
         }
         if !self.rows.is_empty() {
             tracing::info!("resuming run {} after {} episodes", self.cfg.run_id, self.rows.len());
@@ -239,6 +250,45 @@ impl Run {
             self.rows.len(),
             self.cfg.run_dir().display()
         );
+        Ok(true)
+    }
+
+    /// nao_sim and the learner must step on the supervisor's
+    /// `control_period`: on another one every sample looks like another
+    /// episode's step, nothing is answered and each attempt is aborted. So a
+    /// mismatch stops the run before its first episode, saying where.
+    /// `Ok(false)`: interrupted while asking.
+    fn check_control_periods(&mut self) -> Result<bool, KitError> {
+        type ParamsClient = fn(&mut Run) -> &mut Client<GetParametersRequest, GetParametersResponse>;
+        let nodes: [(&str, ParamsClient); 2] = [
+            ("nao_sim", |r| &mut r.sim_params),
+            ("learner", |r| &mut r.learner_params),
+        ];
+        let ours = self.cfg.control_period;
+        for (node, which) in nodes {
+            let req = GetParametersRequest {
+                names: vec!["control_period".into()],
+            };
+            let service = format!("{node}/get_parameters");
+            let Some(resp) = self.call(which, &req, &service, &mut Seen::default())? else {
+                return Ok(false);
+            };
+            match &resp.values[..] {
+                [v] if v.ptype == ParameterType::DOUBLE && (v.double_value - ours).abs() <= 1e-12 => {}
+                [v] if v.ptype == ParameterType::DOUBLE => {
+                    return Err(KitError::Other(format!(
+                        "parameter 'control_period': {node} steps every {} s, the supervisor every {ours} s; \
+                         every node must use the same (set it in a `/**:` section of the params file)",
+                        v.double_value
+                    )));
+                }
+                other => {
+                    return Err(KitError::Other(format!(
+                        "{service}: no control_period in the answer ({other:?})"
+                    )));
+                }
+            }
+        }
         Ok(true)
     }
 
@@ -608,13 +658,14 @@ impl Run {
         }
     }
 
-    /// A bag already at an episode's name when the episode starts is that
-    /// episode's recording from a run stopped during it (resumed now): it is
-    /// kept, under `episode_NNNN.interrupted.mcap` (`.interrupted.2.mcap`, ...
-    /// if stopped there more than once), rather than overwritten. So is an
-    /// unfinished `episode_NNNN.mcap.part` of a supervisor that was killed
-    /// (`episode_NNNN.interrupted.mcap.part`: its chunks can still be
-    /// recovered, e.g. with `mcap recover`).
+    /// The recording of an episode the run stopped during is kept under
+    /// `episode_NNNN.interrupted.mcap` (`.interrupted.2.mcap`, ... if stopped
+    /// there more than once), never overwritten by the episode's later run:
+    /// a bag finished on SIGINT/SIGTERM or an error is moved there at once;
+    /// an unfinished `episode_NNNN.mcap.part` of a supervisor that was killed
+    /// (or a bag at the episode's name left by an older version) is moved
+    /// when the episode starts again (`episode_NNNN.interrupted.mcap.part`:
+    /// its chunks can still be recovered, e.g. with `mcap recover`).
     fn keep_interrupted(path: &Path) -> Result<(), KitError> {
         let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("episode");
         for (found, ext) in [
@@ -660,15 +711,24 @@ impl Run {
         Outcome::Interrupted
     }
 
-    /// Finishes the open bag, if any, marked incomplete for `why`.
+    /// Finishes the open bag, if any, marked incomplete for `why`, and
+    /// moves it off the episode's name (see [`keep_interrupted`]): in a run
+    /// directory `episode_NNNN.mcap` is always a finished episode.
+    ///
+    /// [`keep_interrupted`]: Self::keep_interrupted
     fn close_open_bag(&mut self, why: &str) {
         if let Some(bag) = self.bag.take() {
             let end = BTreeMap::from([
                 ("complete".to_string(), "false".to_string()),
                 ("aborted".to_string(), why.to_string()),
             ]);
-            if let Err(e) = bag.finish(&end) {
-                tracing::error!("could not finish the open bag: {e}");
+            match bag.finish(&end) {
+                Ok(path) => {
+                    if let Err(e) = Self::keep_interrupted(&path) {
+                        tracing::error!("the open bag is finished as {}, but {e}", path.display());
+                    }
+                }
+                Err(e) => tracing::error!("could not finish the open bag: {e}"),
             }
         }
     }
