@@ -517,8 +517,10 @@ fn three_short_episodes_pass_all_bag_validators() {
 
 /// (2) Determinism: the same command twice (seed 3, into two directories,
 /// ROS_DOMAIN_ID 202 and 203) gives, in every bag and on every topic, the
-/// same sequence of (log time, payload bytes), the same metadata, and the
-/// same run summary apart from `wall_secs`.
+/// same sequence of (log time, payload bytes), the same metadata, bag files
+/// identical byte for byte (the recorder writes in log-time order, not in the
+/// order it happened to drain its readers), and the same run summary apart
+/// from `wall_secs`.
 #[test]
 fn same_seed_gives_identical_bags_and_summary() {
     let _serial = serial();
@@ -570,9 +572,13 @@ fn same_seed_gives_identical_bags_and_summary() {
         compared += assert_same_messages(&ba, &bb, &[]);
         assert_eq!(ba.metadata(), bb.metadata(), "{name}: metadata");
         assert_chunks_start_at_first_message(&ba);
+        assert!(
+            std::fs::read(run_a.join(name)).unwrap() == std::fs::read(run_b.join(name)).unwrap(),
+            "{name}: the files differ, though their messages are the same"
+        );
     }
     eprintln!(
-        "determinism: {compared} messages in {} bags identical (log time and payload)",
+        "determinism: {compared} messages in {} bags identical (log time and payload), the files byte for byte",
         bags.len()
     );
     assert!(compared > 3 * 1800);

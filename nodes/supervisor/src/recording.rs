@@ -1,6 +1,6 @@
 //! What the recorder writes: the topics of an episode, their types and QoS,
 //! the log time of a serialised sample (its header stamp, i.e. simulated
-//! time), and which copies of a re-sent sample to keep.
+//! time), which copies of a re-sent sample to keep, and in which order.
 
 use std::collections::HashMap;
 
@@ -150,6 +150,14 @@ pub fn stamp_ns(type_name: &str, cdr: &[u8]) -> Option<u64> {
     }
 }
 
+impl TopicSpec {
+    /// Whether the topic has a sample at every control step (`sim_status`,
+    /// a per-step topic too, comes every 100 steps).
+    pub fn every_step(&self) -> bool {
+        self.kind == Kind::PerStep && self.name != "sim_status"
+    }
+}
+
 /// Keeps the first copy of every (topic, stamp) of the per-step topics.
 #[derive(Debug, Default)]
 pub struct Dedup {
@@ -175,16 +183,86 @@ impl Dedup {
         self.last.get(topic).copied()
     }
 
+    /// The time every topic with a sample at each step has reached: the
+    /// oldest of their newest stamps (`None` before each has one).
+    pub fn all_reached(&self) -> Option<u64> {
+        TOPICS
+            .iter()
+            .filter(|t| t.every_step())
+            .map(|t| self.newest(t.name))
+            .min()
+            .flatten()
+    }
+
     pub fn clear(&mut self) {
         self.last.clear();
     }
 }
 
+/// A sample held for the bag.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Held {
+    pub log_time: u64,
+    /// The supervisor's own `episode` events first, then the order of
+    /// [`TOPICS`], among samples of one log time.
+    rank: usize,
+    arrival: u64,
+    pub spec: TopicSpec,
+    pub topic: String,
+    pub bytes: Vec<u8>,
+}
+
+/// Holds the recorded samples until none logged earlier can still arrive,
+/// then hands them out in (log time, topic, arrival) order. Written as they
+/// are drained, a bag's bytes would depend on when the recorder happened to
+/// read each reader (message order, sequence numbers, chunk boundaries);
+/// so ordered, two runs with the same seed write identical files.
+#[derive(Debug, Default)]
+pub struct Reorder {
+    held: Vec<Held>,
+    arrivals: u64,
+}
+
+impl Reorder {
+    pub fn push(&mut self, spec: TopicSpec, topic: String, log_time: u64, bytes: Vec<u8>) {
+        let rank = match spec.name {
+            "episode" => 0,
+            name => 1 + TOPICS.iter().position(|t| t.name == name).unwrap_or(TOPICS.len()),
+        };
+        self.arrivals += 1;
+        self.held.push(Held {
+            log_time,
+            rank,
+            arrival: self.arrivals,
+            spec,
+            topic,
+            bytes,
+        });
+    }
+
+    /// The samples logged before `time`, in order; later ones stay held.
+    pub fn release_before(&mut self, time: u64) -> Vec<Held> {
+        let (mut out, keep): (Vec<Held>, Vec<Held>) = self.held.drain(..).partition(|h| h.log_time < time);
+        self.held = keep;
+        out.sort_by_key(|h| (h.log_time, h.rank, h.arrival));
+        out
+    }
+
+    /// Every held sample, in order (the bag is being finished).
+    pub fn release_all(&mut self) -> Vec<Held> {
+        self.release_before(u64::MAX)
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.held.is_empty()
+    }
+}
+
 #[cfg(test)]
 mod tests {
+    use super::*;
     use ros2_client::QosProfile;
     use ros2_client::qos::{Durability, History, Reliability};
-    use toddler_bag::OfferedQos;
     use toddler_kit::qos;
 
     fn offered(p: QosProfile) -> OfferedQos {
@@ -207,5 +285,45 @@ mod tests {
         assert_eq!(offered(qos::clock()), OfferedQos::CLOCK);
         assert_eq!(offered(qos::latched()), OfferedQos::LATCHED);
         assert_eq!(offered(qos::event()), OfferedQos::EVENT);
+    }
+
+    fn spec(name: &str) -> TopicSpec {
+        *TOPICS.iter().find(|t| t.name == name).unwrap()
+    }
+
+    /// Samples come out by log time, then the supervisor's events, then in
+    /// topic order, then as they arrived, whatever order they were drained in;
+    /// a sample logged at or after the release time is held.
+    #[test]
+    fn held_samples_come_out_in_log_time_and_topic_order() {
+        let mut r = Reorder::default();
+        let push = |r: &mut Reorder, name: &str, t: u64, b: u8| r.push(spec(name), name.to_string(), t, vec![b]);
+        push(&mut r, "reward", 20, 1);
+        push(&mut r, "imu", 20, 2);
+        push(&mut r, "joint_states", 10, 3);
+        push(&mut r, "episode", 20, 4);
+        push(&mut r, "policy", 10, 5);
+        push(&mut r, "policy", 10, 6);
+        push(&mut r, "imu", 30, 7);
+        let order = |v: Vec<Held>| v.iter().map(|h| h.bytes[0]).collect::<Vec<u8>>();
+        assert_eq!(order(r.release_before(30)), [3, 5, 6, 4, 2, 1]);
+        assert!(!r.is_empty(), "t = 30 is held");
+        assert_eq!(order(r.release_before(30)), Vec::<u8>::new());
+        assert_eq!(order(r.release_all()), [7]);
+        assert!(r.is_empty());
+    }
+
+    #[test]
+    fn all_reached_is_the_oldest_newest_stamp_of_the_every_step_topics() {
+        let mut d = Dedup::default();
+        let every: Vec<&str> = TOPICS.iter().filter(|t| t.every_step()).map(|t| t.name).collect();
+        assert!(every.contains(&"reward") && !every.contains(&"sim_status"), "{every:?}");
+        for (i, name) in every.iter().enumerate() {
+            assert_eq!(d.all_reached(), None, "before {name}");
+            assert!(d.is_new(name, 100 + i as u64));
+        }
+        assert_eq!(d.all_reached(), Some(100));
+        assert!(d.is_new("sim_status", 1), "sim_status does not hold the others back");
+        assert_eq!(d.all_reached(), Some(100));
     }
 }

@@ -16,7 +16,7 @@ use toddler_kit::{Kit, KitError, qos};
 use toddler_msgs::cdr::{from_cdr, to_cdr};
 use toddler_msgs::{EpisodeEvent, EpisodeSummary, GroundTruth, PolicyUpdate, ResetRequest, ResetResponse, StepReward};
 use toddler_supervisor::SupervisorConfig;
-use toddler_supervisor::recording::{Dedup, Kind, TOPICS, TopicSpec, stamp_ns};
+use toddler_supervisor::recording::{Dedup, Kind, Reorder, TOPICS, TopicSpec, stamp_ns};
 use toddler_supervisor::schedule::Position;
 use toddler_supervisor::settings::RunSettings;
 use toddler_supervisor::summary::{EpisodeRow, RunSummary};
@@ -41,6 +41,11 @@ const WATCH_POLL: Duration = Duration::from_millis(5);
 /// Reader-side history of the per-step topics, deep enough for every
 /// sample that arrives between two polls, even after a stall of the process.
 const PER_STEP_DEPTH: usize = 4096;
+/// How many control steps behind the newest complete step the recorder
+/// writes what it holds (see `Reorder`). A step's samples are all in once
+/// every per-step topic has gone a step further, but for `sim_status`,
+/// which nao_sim sends after the next step's samples; ten leave room.
+const HOLD_STEPS: f64 = 10.0;
 
 enum Outcome {
     Done(Box<EpisodeRow>),
@@ -75,6 +80,8 @@ pub struct Run {
     readers: Vec<(TopicSpec, String, RawReader)>,
     latched: HashMap<&'static str, Vec<u8>>,
     dedup: Dedup,
+    /// What the recorder has read and not yet written, in the bag's order.
+    held: Reorder,
     /// Log time for recorded messages without a stamp (the episode's start).
     start_ns: u64,
     bag: Option<EpisodeBag>,
@@ -143,6 +150,7 @@ impl Run {
             readers,
             latched: HashMap::new(),
             dedup: Dedup::default(),
+            held: Reorder::default(),
             start_ns: 0,
             bag: None,
             summary,
@@ -406,7 +414,7 @@ impl Run {
         };
         let wall = wall_start.elapsed().as_secs_f64();
         let row = EpisodeRow::finished(&end, last.fell, seen.distance, &policy, &summary, wall, bag);
-        if let Some(bag) = self.bag.take() {
+        if self.bag.is_some() {
             let meta = BTreeMap::from([
                 ("complete".to_string(), complete.to_string()),
                 ("steps".to_string(), steps.to_string()),
@@ -421,7 +429,7 @@ impl Run {
                 ("accepted".to_string(), policy.accepted.to_string()),
                 ("theta_end".to_string(), format!("{:?}", policy.theta)),
             ]);
-            bag.finish(&meta).map_err(|e| KitError::Other(e.to_string()))?;
+            self.finish_bag(&meta)?;
         }
         Ok(Outcome::Done(Box::new(row)))
     }
@@ -486,19 +494,39 @@ impl Run {
         Ok(())
     }
 
+    /// Writes the held samples logged before `before` (all of them: `None`).
+    fn write_held(&mut self, before: Option<u64>) -> Result<(), KitError> {
+        let Some(bag) = &mut self.bag else { return Ok(()) };
+        let out = match before {
+            Some(t) => self.held.release_before(t),
+            None => self.held.release_all(),
+        };
+        for h in out {
+            bag.write(&h.topic, h.spec.type_name, h.spec.qos, h.log_time, &h.bytes)
+                .map_err(|e| KitError::Other(e.to_string()))?;
+        }
+        Ok(())
+    }
+
+    /// Finishes the open bag with `end` as its end metadata, the samples it
+    /// still holds written first; the finished file's path. A failed write
+    /// still leaves the file finished (readable), and is the error.
+    fn finish_bag(&mut self, end: &BTreeMap<String, String>) -> Result<Option<PathBuf>, KitError> {
+        let held = self.write_held(None);
+        let finished = match self.bag.take() {
+            Some(bag) => bag.finish(end).map(Some).map_err(|e| KitError::Other(e.to_string())),
+            None => Ok(None),
+        };
+        held?;
+        finished
+    }
+
     /// Publishes an episode event and records it (log time = its stamp).
     fn publish_event(&mut self, ev: EpisodeEvent) -> Result<(), KitError> {
-        if let Some(bag) = &mut self.bag {
+        if self.bag.is_some() {
             let spec = TOPICS.iter().find(|t| t.name == "episode").expect("episode topic");
             let topic = self.kit.names().resolve("episode")?;
-            bag.write(
-                &topic,
-                spec.type_name,
-                spec.qos,
-                ev.header.stamp.as_nanos(),
-                &to_cdr(&ev),
-            )
-            .map_err(|e| KitError::Other(e.to_string()))?;
+            self.held.push(*spec, topic, ev.header.stamp.as_nanos(), to_cdr(&ev));
         }
         self.events
             .publish(ev)
@@ -578,6 +606,10 @@ impl Run {
     /// topics the lifecycle watches.
     fn drain(&mut self, seen: &mut Seen) -> Result<(), KitError> {
         self.kit.serve_parameters()?;
+        // What was complete before this drain read anything: a sample logged
+        // earlier, on any topic, is in a reader by now.
+        let lag = (HOLD_STEPS * self.cfg.control_period * 1e9) as u64;
+        let complete = self.dedup.all_reached().map(|t| t.saturating_sub(lag));
         let dds = |e: &dyn std::fmt::Display| KitError::Dds(e.to_string());
         for i in 0..self.readers.len() {
             // Clear the reader's wake-up first, once (a syscall each time):
@@ -601,19 +633,24 @@ impl Run {
                 }
                 watch(&spec, &bytes, seen);
                 if self.cfg.record {
-                    self.record(&spec, &topic, bytes)?;
+                    self.record(&spec, topic, bytes)?;
                 }
             }
         }
-        Ok(())
+        match complete {
+            Some(t) => self.write_held(Some(t)),
+            None => Ok(()),
+        }
     }
 
-    fn record(&mut self, spec: &TopicSpec, topic: &str, bytes: Vec<u8>) -> Result<(), KitError> {
+    fn record(&mut self, spec: &TopicSpec, topic: String, bytes: Vec<u8>) -> Result<(), KitError> {
         if spec.kind == Kind::Latched {
             self.latched.insert(spec.name, bytes);
             return Ok(());
         }
-        let Some(bag) = &mut self.bag else { return Ok(()) };
+        if self.bag.is_none() {
+            return Ok(());
+        }
         let stamp = stamp_ns(spec.type_name, &bytes);
         match spec.kind {
             Kind::PerStep => match stamp {
@@ -626,8 +663,8 @@ impl Run {
             Kind::Event if stamp.is_some_and(|t| t < self.start_ns) => return Ok(()),
             _ => {}
         }
-        bag.write(topic, spec.type_name, spec.qos, stamp.unwrap_or(self.start_ns), &bytes)
-            .map_err(|e| KitError::Other(e.to_string()))
+        self.held.push(*spec, topic, stamp.unwrap_or(self.start_ns), bytes);
+        Ok(())
     }
 
     /// Waits (briefly) until every per-step topic has delivered the last
@@ -694,12 +731,13 @@ impl Run {
 
     /// An aborted attempt's bag is kept, marked incomplete, under its own name.
     fn close_aborted(&mut self, episode: u32, attempt: u32, why: &str) -> Result<(), KitError> {
-        let Some(bag) = self.bag.take() else { return Ok(()) };
         let end = BTreeMap::from([
             ("complete".to_string(), "false".to_string()),
             ("aborted".to_string(), why.to_string()),
         ]);
-        let path = bag.finish(&end).map_err(|e| KitError::Other(e.to_string()))?;
+        let Some(path) = self.finish_bag(&end)? else {
+            return Ok(());
+        };
         let aborted: PathBuf = path.with_file_name(format!("episode_{episode:04}.attempt{attempt}.aborted.mcap"));
         std::fs::rename(&path, &aborted).map_err(|e| KitError::Other(format!("{}: {e}", aborted.display())))
     }
@@ -717,19 +755,18 @@ impl Run {
     ///
     /// [`keep_interrupted`]: Self::keep_interrupted
     fn close_open_bag(&mut self, why: &str) {
-        if let Some(bag) = self.bag.take() {
-            let end = BTreeMap::from([
-                ("complete".to_string(), "false".to_string()),
-                ("aborted".to_string(), why.to_string()),
-            ]);
-            match bag.finish(&end) {
-                Ok(path) => {
-                    if let Err(e) = Self::keep_interrupted(&path) {
-                        tracing::error!("the open bag is finished as {}, but {e}", path.display());
-                    }
+        let end = BTreeMap::from([
+            ("complete".to_string(), "false".to_string()),
+            ("aborted".to_string(), why.to_string()),
+        ]);
+        match self.finish_bag(&end) {
+            Ok(Some(path)) => {
+                if let Err(e) = Self::keep_interrupted(&path) {
+                    tracing::error!("the open bag is finished as {}, but {e}", path.display());
                 }
-                Err(e) => tracing::error!("could not finish the open bag: {e}"),
             }
+            Ok(None) => {}
+            Err(e) => tracing::error!("could not finish the open bag: {e}"),
         }
     }
 }
