@@ -4,6 +4,7 @@
 #
 #   launch-scripts/bench.sh                  build release binaries, run everything
 #   launch-scripts/bench.sh --episodes 5     episodes per end-to-end run (default 5)
+#   launch-scripts/bench.sh --episode-secs 30  their length, simulated s (default 30)
 #   launch-scripts/bench.sh --no-build       reuse target/release as it is
 #   launch-scripts/bench.sh --only sim,controller,lockstep,episodes,parallel
 #   launch-scripts/bench.sh --only learning  100 default flat-ground episodes (AR, GAR,
@@ -63,7 +64,8 @@ EPISODES=5 SECS=30 BUILD=1 ONLY="sim,controller,lockstep,episodes,parallel" BASE
 while (($#)); do
   case "$1" in
     --episodes) [[ "${2-}" =~ ^[1-9][0-9]*$ ]] || die "--episodes needs a positive integer"; EPISODES="$2"; shift ;;
-    --episode-secs) [[ "${2-}" =~ ^[0-9]+(\.[0-9]+)?$ ]] || die "--episode-secs needs a number"; SECS="$2"; shift ;;
+    --episode-secs) [[ "${2-}" =~ ^[0-9]+(\.[0-9]+)?$ ]] && awk "BEGIN { exit !($2 >= 0.01 && $2 <= 3600) }" \
+      || die "--episode-secs needs a number of seconds in [0.01, 3600], got '${2-}'"; SECS="$2"; shift ;;
     --no-build) BUILD=0 ;;
     --only) ONLY="${2-}"; shift ;;
     -h|--help) sed -n '2,/^[^#]/{/^#/s/^# \{0,1\}//p}' "$0"; exit 0 ;;
