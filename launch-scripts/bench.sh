@@ -59,13 +59,13 @@ set -uo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 die() { echo "bench.sh: $*" >&2; exit 2; }
 log() { echo "[bench] $*" >&2; }
+source "$ROOT/launch-scripts/lib/args.sh"
 
 EPISODES=5 SECS=30 BUILD=1 ONLY="sim,controller,lockstep,episodes,parallel" BASE="${BENCH_DOMAIN_BASE:-60}"
 while (($#)); do
   case "$1" in
     --episodes) [[ "${2-}" =~ ^[1-9][0-9]*$ ]] || die "--episodes needs a positive integer"; EPISODES="$2"; shift ;;
-    --episode-secs) [[ "${2-}" =~ ^[0-9]+(\.[0-9]+)?$ ]] && awk "BEGIN { exit !($2 >= 0.01 && $2 <= 3600) }" \
-      || die "--episode-secs needs a number of seconds in [0.01, 3600], got '${2-}'"; SECS="$2"; shift ;;
+    --episode-secs) num_in "${2-}" 0.01 3600 || die "--episode-secs needs a number of seconds in [0.01, 3600] (no leading zeros), got '${2-}'"; SECS="$2"; shift ;;
     --no-build) BUILD=0 ;;
     --only) ONLY="${2-}"; shift ;;
     -h|--help) sed -n '2,/^[^#]/{/^#/s/^# \{0,1\}//p}' "$0"; exit 0 ;;

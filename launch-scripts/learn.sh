@@ -11,7 +11,8 @@
 #   --seed N               run seed (default 1)
 #   --episodes N           episode cap of the run (default 100)
 #   --episode-secs S       episode length limit, simulated seconds (default 30), in
-#                          whole control periods (0.01 s; rounded to the nearest)
+#                          whole control periods (control_period, 0.01 s by default;
+#                          rounded to the nearest)
 #   --slope RAD            one slope for the whole run (default 0)
 #   --slopes SCHEDULE      slope schedule: comma list or a:b:step (experiment 2)
 #   --episodes-per-slope N episodes per slope before the next (0 = until the learner stops: converged or its cap)
@@ -43,7 +44,8 @@
 # The run directory <bags>/<run-id>/ receives one MCAP file per episode,
 # summary.jsonl (one row per episode), run.json (its settings) and the
 # learner's checkpoint; running the same command again resumes the run where
-# it stopped (a larger --episodes extends it; other settings are refused).
+# it stopped (a larger --episodes extends it; another seed, episode length,
+# slope schedule, ... is refused).
 # Ctrl-C / SIGTERM stops every process; the open episode's bag is finalised
 # (as episode_NNNN.interrupted.mcap). A script that starts learn.sh in the
 # background (&) stops it with SIGTERM: a non-interactive shell starts
@@ -119,8 +121,10 @@ DOMAIN=$((10#$DOMAIN))
 # a seed from the params file would make the name lie, and the next command
 # without the file would be refused as the resume of another seed's run.
 if [ -n "$PARAMS_FILE" ] && [ -z "${SET[seed]:-}" ] && [ -z "$RUN_ID" ]; then
-  line="$(grep -nE "^[[:space:]]*[\"']?seed[\"']?[[:space:]]*:" "$PARAMS_FILE" | head -1)"
-  [ -z "$line" ] || die "$PARAMS_FILE:${line%%:*} sets 'seed', but the run directory is named after --seed (default 1): give the seed as --seed, or name the run with --run-id"
+  while IFS= read -r line; do
+    value="$(sed -E 's/^[0-9]+:[^:]*:[[:space:]]*//; s/[[:space:]]*(#.*)?$//' <<< "$line")"
+    [ "$value" = "$SEED" ] || die "$PARAMS_FILE:${line%%:*} sets 'seed' to $value, but the run directory is named after --seed (default 1): give the seed as --seed, or name the run with --run-id"
+  done < <(grep -nE "^[[:space:]]*[\"']?seed[\"']?[[:space:]]*:" "$PARAMS_FILE")
 fi
 [ -n "$RUN_ID" ] || RUN_ID="seed$SEED"
 ((CHECK_ONLY)) && exit 0

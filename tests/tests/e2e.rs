@@ -1483,13 +1483,26 @@ fn invalid_launch_arguments_are_refused_before_anything_starts() {
         eprintln!("runs.sh {case:?} -> exit 2: {}", log.trim());
     }
     // A valid command line passes the same checks (--check-only stops there),
-    // and a params file's seed is fine with --seed (which overrides it) or
-    // --run-id (which names the run).
-    for extra in [&["--seed", "5"][..], &["--run-id", "five"]] {
-        let mut args = vec!["--params-file", seeded, "--check-only"];
+    // and a params file's seed is fine with --seed (which overrides it),
+    // --run-id (which names the run), or when it is the seed the directory
+    // is named after.
+    let seed1 = dir.path().join("seed1.yaml");
+    std::fs::write(&seed1, "/**:\n  ros__parameters:\n    seed: 1 # as learn.sh's\n").unwrap();
+    let seed1 = seed1.to_str().unwrap();
+    for (file, extra) in [
+        (seeded, &["--seed", "5"][..]),
+        (seeded, &["--run-id", "five"]),
+        (seed1, &[]),
+    ] {
+        let mut args = vec!["--params-file", file, "--check-only"];
         args.extend_from_slice(extra);
         let mut run = Launch::start(&args, &dir.path().join("seeded.log"));
-        assert_eq!(run.finish(Duration::from_secs(20)), 0, "{extra:?}: {}", run.log_text());
+        assert_eq!(
+            run.finish(Duration::from_secs(20)),
+            0,
+            "{file} {extra:?}: {}",
+            run.log_text()
+        );
     }
     let bags = dir.path().join("valid");
     let mut run = Launch::start(

@@ -186,12 +186,16 @@ impl Dedup {
     /// The time every topic with a sample at each step has reached: the
     /// oldest of their newest stamps (`None` before each has one).
     pub fn all_reached(&self) -> Option<u64> {
-        TOPICS
-            .iter()
-            .filter(|t| t.every_step())
-            .map(|t| self.newest(t.name))
-            .min()
-            .flatten()
+        self.every_step_newest().min().flatten()
+    }
+
+    /// The time the fastest of those topics has reached.
+    pub fn any_reached(&self) -> Option<u64> {
+        self.every_step_newest().flatten().max()
+    }
+
+    fn every_step_newest(&self) -> impl Iterator<Item = Option<u64>> + '_ {
+        TOPICS.iter().filter(|t| t.every_step()).map(|t| self.newest(t.name))
     }
 
     pub fn clear(&mut self) {
@@ -203,8 +207,9 @@ impl Dedup {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Held {
     pub log_time: u64,
-    /// The supervisor's own `episode` events first, then the order of
-    /// [`TOPICS`], among samples of one log time.
+    /// Among samples of one log time: the episode's START event first, then
+    /// the order of [`TOPICS`] (`episode`, for its END, after the per-step
+    /// topics).
     rank: usize,
     arrival: u64,
     pub spec: TopicSpec,
@@ -217,19 +222,40 @@ pub struct Held {
 /// are drained, a bag's bytes would depend on when the recorder happened to
 /// read each reader (message order, sequence numbers, chunk boundaries);
 /// so ordered, two runs with the same seed write identical files.
+///
+/// A sample that comes after later ones were handed out (a late copy from
+/// an aborted attempt, a repair after a loss) goes out with the next
+/// release, out of order, and is counted: MCAP readers order by log time
+/// anyway; only the files of two runs then differ.
 #[derive(Debug, Default)]
 pub struct Reorder {
     held: Vec<Held>,
+    bytes: usize,
     arrivals: u64,
+    /// Everything logged before this has been handed out.
+    released_before: u64,
+    late: u64,
 }
 
 impl Reorder {
+    /// Holds a sample, ranked by its topic.
     pub fn push(&mut self, spec: TopicSpec, topic: String, log_time: u64, bytes: Vec<u8>) {
-        let rank = match spec.name {
-            "episode" => 0,
-            name => 1 + TOPICS.iter().position(|t| t.name == name).unwrap_or(TOPICS.len()),
-        };
+        let rank = 1 + TOPICS.iter().position(|t| t.name == spec.name).unwrap_or(TOPICS.len());
+        self.hold(rank, spec, topic, log_time, bytes);
+    }
+
+    /// Holds a sample that goes before every other of its log time (the
+    /// episode's START event).
+    pub fn push_first(&mut self, spec: TopicSpec, topic: String, log_time: u64, bytes: Vec<u8>) {
+        self.hold(0, spec, topic, log_time, bytes);
+    }
+
+    fn hold(&mut self, rank: usize, spec: TopicSpec, topic: String, log_time: u64, bytes: Vec<u8>) {
+        if log_time < self.released_before {
+            self.late += 1;
+        }
         self.arrivals += 1;
+        self.bytes += bytes.len();
         self.held.push(Held {
             log_time,
             rank,
@@ -244,13 +270,29 @@ impl Reorder {
     pub fn release_before(&mut self, time: u64) -> Vec<Held> {
         let (mut out, keep): (Vec<Held>, Vec<Held>) = self.held.drain(..).partition(|h| h.log_time < time);
         self.held = keep;
+        self.bytes = self.held.iter().map(|h| h.bytes.len()).sum();
+        self.released_before = self.released_before.max(time);
         out.sort_by_key(|h| (h.log_time, h.rank, h.arrival));
         out
     }
 
-    /// Every held sample, in order (the bag is being finished).
+    /// Every held sample, in order (the bag is being finished, or too much is
+    /// held). Counts start again for the next bag.
     pub fn release_all(&mut self) -> Vec<Held> {
-        self.release_before(u64::MAX)
+        let out = self.release_before(u64::MAX);
+        self.released_before = 0;
+        out
+    }
+
+    /// Payload bytes held.
+    pub fn held_bytes(&self) -> usize {
+        self.bytes
+    }
+
+    /// Samples that came after later ones were handed out, since the last
+    /// [`take_late`](Self::take_late).
+    pub fn take_late(&mut self) -> u64 {
+        std::mem::take(&mut self.late)
     }
 
     pub fn is_empty(&self) -> bool {
@@ -301,16 +343,28 @@ mod tests {
         push(&mut r, "reward", 20, 1);
         push(&mut r, "imu", 20, 2);
         push(&mut r, "joint_states", 10, 3);
-        push(&mut r, "episode", 20, 4);
+        r.push_first(spec("episode"), "episode".into(), 20, vec![4]);
+        push(&mut r, "episode", 20, 8);
         push(&mut r, "policy", 10, 5);
         push(&mut r, "policy", 10, 6);
         push(&mut r, "imu", 30, 7);
         let order = |v: Vec<Held>| v.iter().map(|h| h.bytes[0]).collect::<Vec<u8>>();
-        assert_eq!(order(r.release_before(30)), [3, 5, 6, 4, 2, 1]);
+        assert_eq!(r.held_bytes(), 8);
+        assert_eq!(order(r.release_before(30)), [3, 5, 6, 4, 2, 1, 8]);
         assert!(!r.is_empty(), "t = 30 is held");
+        assert_eq!(r.held_bytes(), 1);
         assert_eq!(order(r.release_before(30)), Vec::<u8>::new());
+        assert_eq!(r.take_late(), 0);
+        // Logged before what has gone out: out of order, counted.
+        push(&mut r, "policy", 15, 9);
+        assert_eq!(order(r.release_before(30)), [9]);
+        assert_eq!(r.take_late(), 1);
+        assert_eq!(r.take_late(), 0);
         assert_eq!(order(r.release_all()), [7]);
         assert!(r.is_empty());
+        // A new bag: nothing it gets is late.
+        push(&mut r, "imu", 5, 10);
+        assert_eq!(r.take_late(), 0);
     }
 
     #[test]
@@ -318,11 +372,13 @@ mod tests {
         let mut d = Dedup::default();
         let every: Vec<&str> = TOPICS.iter().filter(|t| t.every_step()).map(|t| t.name).collect();
         assert!(every.contains(&"reward") && !every.contains(&"sim_status"), "{every:?}");
+        assert_eq!(d.any_reached(), None);
         for (i, name) in every.iter().enumerate() {
             assert_eq!(d.all_reached(), None, "before {name}");
             assert!(d.is_new(name, 100 + i as u64));
         }
         assert_eq!(d.all_reached(), Some(100));
+        assert_eq!(d.any_reached(), Some(99 + every.len() as u64));
         assert!(d.is_new("sim_status", 1), "sim_status does not hold the others back");
         assert_eq!(d.all_reached(), Some(100));
     }

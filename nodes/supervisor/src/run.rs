@@ -2,7 +2,7 @@
 //! docs/protocol.md, the recorder, the run summary and the progress bar.
 
 use std::collections::{BTreeMap, HashMap};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::time::{Duration, Instant};
 
 use indicatif::{ProgressBar, ProgressStyle};
@@ -46,6 +46,20 @@ const PER_STEP_DEPTH: usize = 4096;
 /// every per-step topic has gone a step further, but for `sim_status`,
 /// which nao_sim sends after the next step's samples; ten leave room.
 const HOLD_STEPS: f64 = 10.0;
+/// Most payload the recorder holds: past it (a per-step topic that stopped
+/// while the others went on), it writes what the fastest topic has passed,
+/// and the stalled topic's samples go out late.
+const HOLD_MAX_BYTES: usize = 64 << 20;
+
+/// What becomes of a finished bag's file.
+enum Close {
+    /// A finished episode: it keeps the episode's name.
+    Done,
+    /// An aborted attempt: `episode_NNNN.attemptK.aborted.mcap`.
+    Aborted { episode: u32, attempt: u32 },
+    /// The run stopped during the episode: `episode_NNNN.interrupted.mcap`.
+    Interrupted,
+}
 
 enum Outcome {
     Done(Box<EpisodeRow>),
@@ -429,7 +443,7 @@ impl Run {
                 ("accepted".to_string(), policy.accepted.to_string()),
                 ("theta_end".to_string(), format!("{:?}", policy.theta)),
             ]);
-            self.finish_bag(&meta)?;
+            self.finish_bag(&meta, Close::Done)?;
         }
         Ok(Outcome::Done(Box::new(row)))
     }
@@ -509,24 +523,45 @@ impl Run {
     }
 
     /// Finishes the open bag with `end` as its end metadata, the samples it
-    /// still holds written first; the finished file's path. A failed write
-    /// still leaves the file finished (readable), and is the error.
-    fn finish_bag(&mut self, end: &BTreeMap<String, String>) -> Result<Option<PathBuf>, KitError> {
+    /// still holds written first, and names it as `close` says. A failed
+    /// write of those samples still leaves the file finished (readable,
+    /// `complete: false`, the error in `write_error`) and named; the write's
+    /// error is then the result.
+    fn finish_bag(&mut self, end: &BTreeMap<String, String>, close: Close) -> Result<(), KitError> {
         let held = self.write_held(None);
-        let finished = match self.bag.take() {
-            Some(bag) => bag.finish(end).map(Some).map_err(|e| KitError::Other(e.to_string())),
-            None => Ok(None),
-        };
-        held?;
-        finished
+        let Some(bag) = self.bag.take() else { return held };
+        let late = self.held.take_late();
+        if late > 0 {
+            tracing::warn!("{late} samples came after later ones were recorded: written out of log-time order");
+        }
+        let mut end = end.clone();
+        if let Err(e) = &held {
+            end.insert("complete".into(), "false".into());
+            end.insert("write_error".into(), e.to_string());
+        }
+        let path = bag.finish(&end).map_err(|e| KitError::Other(e.to_string()))?;
+        match close {
+            Close::Done => {}
+            Close::Aborted { episode, attempt } => {
+                let aborted = path.with_file_name(format!("episode_{episode:04}.attempt{attempt}.aborted.mcap"));
+                std::fs::rename(&path, &aborted).map_err(|e| KitError::Other(format!("{}: {e}", aborted.display())))?;
+            }
+            Close::Interrupted => Self::keep_interrupted(&path)?,
+        }
+        held
     }
 
     /// Publishes an episode event and records it (log time = its stamp).
     fn publish_event(&mut self, ev: EpisodeEvent) -> Result<(), KitError> {
         if self.bag.is_some() {
-            let spec = TOPICS.iter().find(|t| t.name == "episode").expect("episode topic");
+            let spec = *TOPICS.iter().find(|t| t.name == "episode").expect("episode topic");
             let topic = self.kit.names().resolve("episode")?;
-            self.held.push(*spec, topic, ev.header.stamp.as_nanos(), to_cdr(&ev));
+            let (t, bytes) = (ev.header.stamp.as_nanos(), to_cdr(&ev));
+            if ev.phase == EpisodeEvent::PHASE_START {
+                self.held.push_first(spec, topic, t, bytes);
+            } else {
+                self.held.push(spec, topic, t, bytes);
+            }
         }
         self.events
             .publish(ev)
@@ -637,6 +672,14 @@ impl Run {
                 }
             }
         }
+        if self.held.held_bytes() > HOLD_MAX_BYTES {
+            let fastest = self.dedup.any_reached().map_or(u64::MAX, |t| t.saturating_sub(lag));
+            tracing::warn!(
+                "recorder: {} MB held waiting for a per-step topic that fell behind; writing what the others have passed",
+                self.held.held_bytes() >> 20
+            );
+            return self.write_held(Some(fastest));
+        }
         match complete {
             Some(t) => self.write_held(Some(t)),
             None => Ok(()),
@@ -652,16 +695,14 @@ impl Run {
             return Ok(());
         }
         let stamp = stamp_ns(spec.type_name, &bytes);
-        match spec.kind {
-            Kind::PerStep => match stamp {
-                Some(t) if self.dedup.is_new(spec.name, t) => {}
-                _ => return Ok(()),
-            },
-            // The event topics are durable: a reader that joins late (the
-            // supervisor of a resumed run) gets the newest sample of an earlier
-            // episode first. It is not this episode's.
-            Kind::Event if stamp.is_some_and(|t| t < self.start_ns) => return Ok(()),
-            _ => {}
+        // Not this episode's: a late copy from the one before, or the newest
+        // sample of an earlier episode that a durable (event) topic gives a
+        // reader that joins late (the supervisor of a resumed run).
+        if stamp.is_some_and(|t| t < self.start_ns) {
+            return Ok(());
+        }
+        if spec.kind == Kind::PerStep && !stamp.is_some_and(|t| self.dedup.is_new(spec.name, t)) {
+            return Ok(());
         }
         self.held.push(*spec, topic, stamp.unwrap_or(self.start_ns), bytes);
         Ok(())
@@ -735,11 +776,7 @@ impl Run {
             ("complete".to_string(), "false".to_string()),
             ("aborted".to_string(), why.to_string()),
         ]);
-        let Some(path) = self.finish_bag(&end)? else {
-            return Ok(());
-        };
-        let aborted: PathBuf = path.with_file_name(format!("episode_{episode:04}.attempt{attempt}.aborted.mcap"));
-        std::fs::rename(&path, &aborted).map_err(|e| KitError::Other(format!("{}: {e}", aborted.display())))
+        self.finish_bag(&end, Close::Aborted { episode, attempt })
     }
 
     /// SIGINT/SIGTERM during an episode: its bag is finished (readable,
@@ -759,14 +796,8 @@ impl Run {
             ("complete".to_string(), "false".to_string()),
             ("aborted".to_string(), why.to_string()),
         ]);
-        match self.finish_bag(&end) {
-            Ok(Some(path)) => {
-                if let Err(e) = Self::keep_interrupted(&path) {
-                    tracing::error!("the open bag is finished as {}, but {e}", path.display());
-                }
-            }
-            Ok(None) => {}
-            Err(e) => tracing::error!("could not finish the open bag: {e}"),
+        if let Err(e) = self.finish_bag(&end, Close::Interrupted) {
+            tracing::error!("while finishing the open bag: {e}");
         }
     }
 }

@@ -57,9 +57,9 @@ impl RunSettings {
 
     /// A run that has finished episodes (`done`) must go on with the
     /// settings it has in `run_dir`; the error says which differ and what to
-    /// do. A run without any takes the settings it is started with (a start
-    /// refused for another reason, or stopped during its first episode, has
-    /// recorded nothing the new ones would be mixed with).
+    /// do. A run without any takes the settings it is started with: it has
+    /// no summary row the new ones would be mixed with (an interrupted or
+    /// aborted first episode keeps its bag, which says its own settings).
     pub fn check_or_write(run_dir: &Path, cfg: &SupervisorConfig, done: usize) -> Result<(), String> {
         let path = run_dir.join(FILE);
         let now = RunSettings::of(cfg);
@@ -73,7 +73,7 @@ impl RunSettings {
                 Err(format!(
                     "run {} was started with other settings ({}); going on with these would mix two \
                      experiments in one run: give the same settings (a larger --episodes extends it), \
-                     or start a new run (--run-id or --bags)",
+                     or start a new run (learn.sh --run-id or --bags; parameters run_id, bags_dir)",
                     run_dir.display(),
                     diff.join(", ")
                 ))
