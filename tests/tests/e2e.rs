@@ -1201,6 +1201,105 @@ fn a_stopped_run_resumes_and_ends_as_an_uninterrupted_run_does() {
     eprintln!("stopped after {stopped_at} episodes; resumed; {accepted} updates; {kept} kept");
 }
 
+/// (4c) The learner stopped (SIGSTOP) mid-episode for longer than the
+/// supervisor's `episode_timeout` (2 s here), then continued: the episode is
+/// aborted and retried, every finished episode's bag holds every step of
+/// every per-step topic and says complete, and the run's rows and bag
+/// messages equal those of the same run left alone. A retry keeps its
+/// episode's stamps, and late samples of the aborted attempt used to cut
+/// the retry's recording (every step up to their stamp dropped as a copy,
+/// the bag still marked complete) or its answers (the learner's synchronizer
+/// took them for the newest step). Whether such late samples come depends on
+/// the order in which the continued learner's threads take its backlog, so
+/// this run does not always produce them (it passed without the fix here);
+/// the unit tests `a_late_sample_of_an_aborted_attempt_does_not_block_the_retry`
+/// (learner) and `dedup_keeps_the_first_copy_of_each_stamp` (supervisor)
+/// feed them directly. ROS_DOMAIN_ID 229 (the run left alone: 230).
+#[test]
+fn a_learner_stopped_and_continued_mid_episode_costs_one_retry_and_no_sample() {
+    let _serial = serial();
+    require_binaries();
+    let dir = tmp("stop-learner");
+    let params = params_file(
+        dir.path(),
+        "supervisor:\n  ros__parameters:\n    episode_timeout: 2.0\n",
+    );
+    let args = |domain: &'static str| {
+        vec![
+            "--episodes",
+            "3",
+            "--episode-secs",
+            "20",
+            "--domain",
+            domain,
+            "--params-file",
+            params.to_str().unwrap(),
+        ]
+    };
+    let clean_dir = tmp("stop-learner-clean");
+    let clean = run_ok(clean_dir.path(), &args("230"), "seed1");
+
+    let bags = dir.path().join("bags");
+    let mut all = vec!["--bags", bags.to_str().unwrap()];
+    all.extend(args("229"));
+    let mut run = Launch::start(&all, &dir.path().join("launch.log"));
+    let run_dir = bags.join("seed1");
+    wait_until_recording(&mut run, &run_dir.join("episode_0001.mcap.part"));
+    let learner = run
+        .node_pids()
+        .into_iter()
+        .find(|(n, _)| n == "learner")
+        .map(|(_, p)| p)
+        .expect("learner running");
+    unsafe {
+        libc::kill(learner, libc::SIGSTOP);
+    }
+    // Past the 2 s timeout with room for a loaded machine; continued soon
+    // after the retry starts.
+    std::thread::sleep(Duration::from_secs(3));
+    unsafe {
+        libc::kill(learner, libc::SIGCONT);
+    }
+    assert_eq!(run.finish(RUN_LIMIT), 0, "{}", run.log_text());
+    let log = run.log_text();
+    assert!(
+        log.contains("episode 1 attempt 0 aborted"),
+        "the stop aborted nothing\n{log}"
+    );
+
+    let rows = read_summary(&run_dir);
+    assert_eq!(
+        without(rows.clone(), &["wall_secs"]),
+        without(read_summary(&clean), &["wall_secs"]),
+        "the rows differ from the run left alone"
+    );
+    for row in &rows {
+        let name = row["bag"].as_str().unwrap();
+        let bag = Bag::open(&run_dir.join(name));
+        assert_eq!(bag.end_meta("complete").as_deref(), Some("true"), "{name}\n{log}");
+        let steps = row["steps"].as_u64().unwrap();
+        let counts: BTreeMap<String, u64> = bag.by_topic().into_iter().map(|(t, m)| (t, m.len() as u64)).collect();
+        for t in PER_STEP {
+            assert_eq!(counts.get(t), Some(&steps), "{name}: {t}");
+        }
+        // sim_status counts since nao_sim started, and nao_sim lived through
+        // the aborted attempts here; the episode events and the summary name
+        // the attempt (the summary's figures are in the rows compared above).
+        assert_same_messages(
+            &bag,
+            &Bag::open(&clean.join(name)),
+            &["/sim_status", "/episode", "/episode_summary"],
+        );
+    }
+    assert!(
+        file_names(&run_dir)
+            .iter()
+            .any(|n| n.starts_with("episode_0001.attempt0.aborted")),
+        "{:?}",
+        file_names(&run_dir)
+    );
+}
+
 /// (5b) Experiment 2's schedule over DDS: a slope run that starts from a
 /// given θ and makes the slope steeper step by step (0.02, 0.04, 0.06 rad, one
 /// 1 s episode each). The run summary, every bag's metadata, its `episode`

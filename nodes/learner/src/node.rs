@@ -151,6 +151,8 @@ struct Stream {
     /// After the decision: no fresh sample beyond the episode's `steps`.
     limit: Option<u32>,
     warned: bool,
+    /// The last stamp refused as not the next step (counted once).
+    refused_key: Option<u64>,
 }
 
 impl Stream {
@@ -164,7 +166,40 @@ impl Stream {
             dup: [false; 3],
             limit: None,
             warned: false,
+            refused_key: None,
         }
+    }
+
+    /// Says once per stream why a sample goes unanswered.
+    fn warn_refused(&mut self, key: u64, why: &str) {
+        if !self.warned {
+            tracing::warn!(
+                "episode {}: sample at t = {:.3} s not answered: {why}",
+                self.episode,
+                key as f64 * 1e-9
+            );
+            self.warned = true;
+        }
+    }
+
+    /// Whether `key` is this stream's next step; if not, it is refused
+    /// (counted once per stamp in `refused`, said once per stream).
+    fn is_next_step(&mut self, key: u64, period: u64, stats: &mut NodeStats) -> bool {
+        let expected = self.start_ns + self.answered as u64 * period;
+        if key.abs_diff(expected) <= period / 2 {
+            return true;
+        }
+        if self.refused_key != Some(key) {
+            self.refused_key = Some(key);
+            stats.refused += 1;
+        }
+        let why = format!(
+            "it is not the episode's next step (t = {:.3} s); the episode began without this learner, \
+             the supervisor will abort and retry it",
+            expected as f64 * 1e-9
+        );
+        self.warn_refused(key, &why);
+        false
     }
 }
 
@@ -291,6 +326,12 @@ impl LearnerNode {
                 return None;
             }
         }
+        // Only the next step enters the synchronizer: a set completed there by
+        // a late sample of an aborted attempt (stamped later: a retry keeps the
+        // episode's stamps) would make every real step after it look stale.
+        if !st.is_next_step(key, self.period_ns, &mut self.stats) {
+            return None;
+        }
         let (key, set) = self.sync.push(slot, key, msg)?;
         let mut it = set.into_iter();
         match (it.next(), it.next(), it.next()) {
@@ -324,38 +365,18 @@ impl LearnerNode {
             }
             _ => {}
         }
-        let refuse = |st: &mut Stream, why: String| {
-            if !st.warned {
-                tracing::warn!(
-                    "episode {}: sample at t = {:.3} s not answered: {why}",
-                    st.episode,
-                    key as f64 * 1e-9
-                );
-                st.warned = true;
-            }
-        };
         if st.limit.is_some_and(|limit| st.answered >= limit) {
             self.stats.refused += 1;
             return None;
         }
-        let expected = st.start_ns + st.answered as u64 * period;
-        if key.abs_diff(expected) > period / 2 {
-            self.stats.refused += 1;
-            refuse(
-                st,
-                format!(
-                    "it is not the episode's next step (t = {:.3} s); the episode began without this learner, \
-                     the supervisor will abort and retry it",
-                    expected as f64 * 1e-9
-                ),
-            );
+        if !st.is_next_step(key, period, &mut self.stats) {
             return None;
         }
         let input = match sensor_input(js, imu, feet) {
             Ok(i) => i,
             Err(e) => {
                 self.stats.refused += 1;
-                refuse(st, e);
+                st.warn_refused(key, &e);
                 return None;
             }
         };
@@ -893,6 +914,31 @@ mod tests {
         js.name[i] = "Other".into();
         assert!(node.on_sample(0, &js, &imu, &feet).is_none());
         assert_eq!(node.stats().refused, 2);
+    }
+
+    /// A retry keeps its episode's stamps. A sample of the aborted attempt
+    /// that comes late (its sender was stopped and continued), stamped
+    /// later than the retry's first step, is refused, and does not make the
+    /// retry's real steps look stale.
+    #[test]
+    fn a_late_sample_of_an_aborted_attempt_does_not_block_the_retry() {
+        let dir = tempfile::tempdir().unwrap();
+        let (mut node, _) = start(dir.path());
+        node.on_event(&event(EpisodeEvent::PHASE_START, 0, 0)).unwrap();
+        for k in 0..3 {
+            feed(&mut node, k).expect("attempt 0 answered");
+        }
+        node.on_event(&event(EpisodeEvent::PHASE_ABORT, 0, 3)).unwrap();
+        let retry = EpisodeEvent {
+            attempt: 1,
+            ..event(EpisodeEvent::PHASE_START, 0, 0)
+        };
+        node.on_event(&retry).unwrap();
+        assert!(feed(&mut node, 7).is_none(), "attempt 0's step 7, late");
+        assert_eq!(node.stats().refused, 1, "refused once, not once per topic");
+        for k in 0..3 {
+            feed(&mut node, k).expect("the retry's steps answered");
+        }
     }
 
     #[test]

@@ -158,29 +158,47 @@ impl TopicSpec {
     }
 }
 
-/// Keeps the first copy of every (topic, stamp) of the per-step topics.
+/// Keeps the first copy of every (topic, stamp) of the per-step topics of
+/// the episode under way, and counts them.
 #[derive(Debug, Default)]
 pub struct Dedup {
-    last: HashMap<&'static str, u64>,
+    /// The episode's first stamp: each topic starts there.
+    start: u64,
+    /// Per topic: the newest stamp kept, and how many were kept.
+    last: HashMap<&'static str, (u64, u64)>,
 }
 
 impl Dedup {
-    /// True when a per-step sample with this stamp is new: stamps only grow
-    /// within an episode, so anything at or before the newest one is a
-    /// re-send or a late copy.
+    /// True when a per-step sample with this stamp is this episode's and new.
+    /// Stamps only grow within an episode, so anything at or before the
+    /// newest one is a re-send or a late copy; and a topic starts at the
+    /// episode's first step. A retry keeps its episode's stamps, so without
+    /// that a late sample of the aborted attempt (from a node stopped and
+    /// continued) would pass for the newest and every step of the retry up to
+    /// it would be dropped as a copy.
     pub fn is_new(&mut self, topic: &'static str, stamp: u64) -> bool {
-        match self.last.get(topic) {
-            Some(&last) if stamp <= last => false,
-            _ => {
-                self.last.insert(topic, stamp);
+        match self.last.get_mut(topic) {
+            Some((last, _)) if stamp <= *last => false,
+            Some((last, kept)) => {
+                (*last, *kept) = (stamp, *kept + 1);
                 true
             }
+            None if stamp == self.start => {
+                self.last.insert(topic, (stamp, 1));
+                true
+            }
+            None => false,
         }
     }
 
     /// The newest stamp recorded on `topic`.
     pub fn newest(&self, topic: &str) -> Option<u64> {
-        self.last.get(topic).copied()
+        self.last.get(topic).map(|&(last, _)| last)
+    }
+
+    /// How many samples of `topic` were kept.
+    pub fn kept(&self, topic: &str) -> u64 {
+        self.last.get(topic).map_or(0, |&(_, kept)| kept)
     }
 
     /// The time every topic with a sample at each step has reached: the
@@ -198,7 +216,9 @@ impl Dedup {
         TOPICS.iter().filter(|t| t.every_step()).map(|t| self.newest(t.name))
     }
 
-    pub fn clear(&mut self) {
+    /// A new episode (or attempt) whose first step is stamped `start`.
+    pub fn clear(&mut self, start: u64) {
+        self.start = start;
         self.last.clear();
     }
 }

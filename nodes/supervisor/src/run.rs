@@ -70,8 +70,12 @@ enum Outcome {
 /// What an episode in progress has seen so far.
 #[derive(Default)]
 struct Seen {
+    /// Stamp of the attempt's first step: its samples start there.
+    start_ns: u64,
     last_reward: Option<StepReward>,
     distance: f64,
+    /// Stamp of the ground truth `distance` is from.
+    distance_at: Option<u64>,
     summary: Option<EpisodeSummary>,
     policy: Option<PolicyUpdate>,
 }
@@ -325,7 +329,7 @@ impl Run {
         }
         let max_steps = self.cfg.max_steps();
         let seed = self.cfg.episode_seed(episode);
-        self.dedup.clear();
+        self.dedup.clear(self.cfg.episode_start(episode).as_nanos());
         let start_time = self.cfg.episode_start(episode);
         self.start_ns = start_time.as_nanos();
         if self.cfg.record {
@@ -337,7 +341,10 @@ impl Run {
         self.publish_event(start)?;
 
         let request = self.cfg.reset_request(episode, attempt, slope);
-        let mut seen = Seen::default();
+        let mut seen = Seen {
+            start_ns: self.start_ns,
+            ..Seen::default()
+        };
         match self.call(|r| &mut r.reset, &request, "nao_sim/reset", &mut seen)? {
             Some(resp) if resp.success => {}
             Some(resp) => return Err(KitError::Other(format!("nao_sim refused the reset: {}", resp.message))),
@@ -418,7 +425,7 @@ impl Run {
             }
             self.waiter.wait(Duration::from_millis(100))?;
         }
-        let complete = self.await_last_samples(last.header.stamp.as_nanos(), &mut seen)?;
+        let complete = self.await_last_samples(last.header.stamp.as_nanos(), steps, &mut seen)?;
         let policy = seen.policy.take().expect("waited for it");
         let summary = seen.summary.take().expect("waited for it");
         let bag = if self.cfg.record {
@@ -712,7 +719,9 @@ impl Run {
     /// step's sample; false if some never came. `sim_status` included: nao_sim
     /// publishes one at the episode's end stamped with the last step, after
     /// it holds both answers, which can be after the learner's decision.
-    fn await_last_samples(&mut self, last_ns: u64, seen: &mut Seen) -> Result<bool, KitError> {
+    /// A topic with a sample at every step must also have all `steps` of
+    /// them: a bag that lost some in between is not complete either.
+    fn await_last_samples(&mut self, last_ns: u64, steps: u32, seen: &mut Seen) -> Result<bool, KitError> {
         if self.bag.is_none() {
             return Ok(true);
         }
@@ -724,11 +733,21 @@ impl Run {
                 .filter(|t| self.dedup.newest(t.name) != Some(last_ns))
                 .map(|t| t.name)
                 .collect();
-            if missing.is_empty() {
+            let short: Vec<String> = TOPICS
+                .iter()
+                .filter(|t| t.every_step() && self.dedup.kept(t.name) != u64::from(steps))
+                .map(|t| format!("{} ({} of {steps})", t.name, self.dedup.kept(t.name)))
+                .collect();
+            if missing.is_empty() && short.is_empty() {
                 return Ok(true);
             }
             if since.elapsed() > RECORD_GRACE {
-                tracing::warn!("episode bag incomplete: no final sample on {}", missing.join(", "));
+                if !missing.is_empty() {
+                    tracing::warn!("episode bag incomplete: no final sample on {}", missing.join(", "));
+                }
+                if !short.is_empty() {
+                    tracing::warn!("episode bag incomplete: samples missing on {}", short.join(", "));
+                }
                 return Ok(false);
             }
             self.waiter.wait(Duration::from_millis(20))?;
@@ -814,8 +833,22 @@ const WATCHED: [&str; 4] = ["reward", "ground_truth", "episode_summary", "policy
 
 fn watch(spec: &TopicSpec, bytes: &[u8], seen: &mut Seen) {
     let decoded = match spec.name {
-        "reward" => from_cdr::<StepReward>(bytes).map(|r| seen.last_reward = Some(r)),
-        "ground_truth" => from_cdr::<GroundTruth>(bytes).map(|t| seen.distance = t.distance),
+        // An attempt's rewards and ground truth start at its first step and go
+        // up. A retry keeps its episode's steps and stamps, so a late one of
+        // the aborted attempt (its sender stopped and continued) would
+        // otherwise pass for progress, end the retry at its step, or give it
+        // its distance.
+        "reward" => from_cdr::<StepReward>(bytes).map(|r| {
+            if seen.last_reward.as_ref().map_or(r.step == 0, |last| r.step > last.step) {
+                seen.last_reward = Some(r);
+            }
+        }),
+        "ground_truth" => from_cdr::<GroundTruth>(bytes).map(|t| {
+            let at = t.header.stamp.as_nanos();
+            if seen.distance_at.map_or(at == seen.start_ns, |last| at > last) {
+                (seen.distance, seen.distance_at) = (t.distance, Some(at));
+            }
+        }),
         // Keep the newest attempt's; a late copy of an older one must not
         // displace it.
         "episode_summary" => from_cdr::<EpisodeSummary>(bytes).map(|s| {

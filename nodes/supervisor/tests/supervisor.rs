@@ -116,8 +116,16 @@ fn dedup_keeps_the_first_copy_of_each_stamp() {
     assert!(d.is_new("joint_states", 0), "topics are independent");
     assert!(d.is_new("imu", 10));
     assert!(!d.is_new("imu", 0), "late copy");
-    d.clear();
-    assert!(d.is_new("imu", 0), "a new episode starts again at 0");
+    assert_eq!((d.kept("imu"), d.kept("joint_states"), d.kept("tf")), (2, 1, 0));
+    d.clear(500);
+    assert_eq!(d.kept("imu"), 0);
+    // A retry keeps its episode's stamps (start 500): a late sample of the
+    // aborted attempt, stamped later, is not taken for the retry's first,
+    // which would make every step up to it look like a copy.
+    assert!(!d.is_new("imu", 900), "not the episode's first step");
+    assert!(d.is_new("imu", 500), "the first step");
+    assert!(d.is_new("imu", 510));
+    assert_eq!(d.newest("imu"), Some(510));
 }
 
 #[test]
@@ -136,7 +144,20 @@ fn run_summary_appends_and_reads_back() {
         gar: 4.4,
         accepted: true,
         decision: "accepted".into(),
-        theta: vec![0.0; 9],
+        // Read back bit for bit: a resumed run's θ at start comes from here.
+        // The third is a value serde_json's default float parser reads 1 ULP
+        // off (it showed in a resumed run's theta_start metadata).
+        theta: vec![
+            -0.0012635040385347402,
+            0.1 + 0.2,
+            -0.00023227943405047935,
+            1.4593762590616673e-6,
+            3.0015327117148347,
+            f64::MIN_POSITIVE,
+            0.025069511664291833,
+            5e-324,
+            1427260.8409858244,
+        ],
         updates: 1,
         converged: false,
         episode_cap_reached: false,
@@ -151,6 +172,8 @@ fn run_summary_appends_and_reads_back() {
     }
     let (_, rows) = RunSummary::open(dir.path()).unwrap();
     assert_eq!(rows, vec![row(0), row(1)]);
+    let bits = |r: &EpisodeRow| r.theta.iter().map(|t| t.to_bits()).collect::<Vec<u64>>();
+    assert_eq!(bits(&rows[1]), bits(&row(1)), "θ bit for bit");
 
     // A row from before `stability` and `episode_cap_reached` existed still reads.
     let mut old = serde_json::to_value(row(2)).unwrap();
