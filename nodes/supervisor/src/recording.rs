@@ -390,16 +390,18 @@ mod tests {
     #[test]
     fn all_reached_is_the_oldest_newest_stamp_of_the_every_step_topics() {
         let mut d = Dedup::default();
+        d.clear(100);
         let every: Vec<&str> = TOPICS.iter().filter(|t| t.every_step()).map(|t| t.name).collect();
         assert!(every.contains(&"reward") && !every.contains(&"sim_status"), "{every:?}");
         assert_eq!(d.any_reached(), None);
         for (i, name) in every.iter().enumerate() {
             assert_eq!(d.all_reached(), None, "before {name}");
-            assert!(d.is_new(name, 100 + i as u64));
+            assert!(d.is_new(name, 100), "the episode's first step");
+            assert!(i == 0 || d.is_new(name, 100 + i as u64));
         }
         assert_eq!(d.all_reached(), Some(100));
         assert_eq!(d.any_reached(), Some(99 + every.len() as u64));
-        assert!(d.is_new("sim_status", 1), "sim_status does not hold the others back");
+        assert!(d.is_new("sim_status", 100), "sim_status does not hold the others back");
         assert_eq!(d.all_reached(), Some(100));
     }
 }
