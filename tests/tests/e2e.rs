@@ -1741,13 +1741,16 @@ fn a_run_started_again_with_other_settings_is_refused_and_left_as_it_was() {
     let dir = tmp("settings");
     let base = ["--episode-secs", "1", "--domain", "228"];
     let run_dir = run_ok(dir.path(), &[&base[..], &["--episodes", "1"]].concat(), "seed1");
-    let before: Vec<(String, Vec<u8>)> = file_names(&run_dir)
-        .into_iter()
-        .map(|n| {
-            let bytes = std::fs::read(run_dir.join(&n)).unwrap();
-            (n, bytes)
-        })
-        .collect();
+    let snapshot = || -> Vec<(String, Vec<u8>)> {
+        file_names(&run_dir)
+            .into_iter()
+            .map(|n| {
+                let bytes = std::fs::read(run_dir.join(&n)).unwrap();
+                (n, bytes)
+            })
+            .collect()
+    };
+    let before = snapshot();
     let bags = dir.path().join("bags");
     let mut other = Launch::start(
         &[
@@ -1771,14 +1774,7 @@ fn a_run_started_again_with_other_settings_is_refused_and_left_as_it_was() {
         log.contains("was started with other settings (episode_secs 1.0 → 2.0, slopes [0.0] → [0.05])"),
         "{log}"
     );
-    let after: Vec<(String, Vec<u8>)> = file_names(&run_dir)
-        .into_iter()
-        .map(|n| {
-            let bytes = std::fs::read(run_dir.join(&n)).unwrap();
-            (n, bytes)
-        })
-        .collect();
-    assert!(before == after, "the refused start changed the run directory");
+    assert!(before == snapshot(), "the refused start changed the run directory");
     let run_dir = run_ok(dir.path(), &[&base[..], &["--episodes", "2"]].concat(), "seed1");
     assert_eq!(read_summary(&run_dir).len(), 2, "the same settings extend the run");
 }
