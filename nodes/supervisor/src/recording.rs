@@ -224,7 +224,7 @@ impl Dedup {
 }
 
 /// A sample held for the bag.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug)]
 pub struct Held {
     pub log_time: u64,
     /// Among samples of one log time: the episode's START event first, then
@@ -314,10 +314,6 @@ impl Reorder {
     pub fn take_late(&mut self) -> u64 {
         std::mem::take(&mut self.late)
     }
-
-    pub fn is_empty(&self) -> bool {
-        self.held.is_empty()
-    }
 }
 
 #[cfg(test)]
@@ -371,8 +367,7 @@ mod tests {
         let order = |v: Vec<Held>| v.iter().map(|h| h.bytes[0]).collect::<Vec<u8>>();
         assert_eq!(r.held_bytes(), 8);
         assert_eq!(order(r.release_before(30)), [3, 5, 6, 4, 2, 1, 8]);
-        assert!(!r.is_empty(), "t = 30 is held");
-        assert_eq!(r.held_bytes(), 1);
+        assert_eq!(r.held_bytes(), 1, "t = 30 is held");
         assert_eq!(order(r.release_before(30)), Vec::<u8>::new());
         assert_eq!(r.take_late(), 0);
         // Logged before what has gone out: out of order, counted.
@@ -381,7 +376,7 @@ mod tests {
         assert_eq!(r.take_late(), 1);
         assert_eq!(r.take_late(), 0);
         assert_eq!(order(r.release_all()), [7]);
-        assert!(r.is_empty());
+        assert_eq!(r.held_bytes(), 0);
         // A new bag: nothing it gets is late.
         push(&mut r, "imu", 5, 10);
         assert_eq!(r.take_late(), 0);

@@ -70,12 +70,8 @@ enum Outcome {
 /// What an episode in progress has seen so far.
 #[derive(Default)]
 struct Seen {
-    /// Stamp of the attempt's first step: its samples start there.
-    start_ns: u64,
     last_reward: Option<StepReward>,
     distance: f64,
-    /// Stamp of the ground truth `distance` is from.
-    distance_at: Option<u64>,
     summary: Option<EpisodeSummary>,
     policy: Option<PolicyUpdate>,
 }
@@ -329,9 +325,9 @@ impl Run {
         }
         let max_steps = self.cfg.max_steps();
         let seed = self.cfg.episode_seed(episode);
-        self.dedup.clear(self.cfg.episode_start(episode).as_nanos());
         let start_time = self.cfg.episode_start(episode);
         self.start_ns = start_time.as_nanos();
+        self.dedup.clear(self.start_ns);
         if self.cfg.record {
             self.open_bag(episode, attempt, slope, seed, max_steps)?;
         }
@@ -341,10 +337,7 @@ impl Run {
         self.publish_event(start)?;
 
         let request = self.cfg.reset_request(episode, attempt, slope);
-        let mut seen = Seen {
-            start_ns: self.start_ns,
-            ..Seen::default()
-        };
+        let mut seen = Seen::default();
         match self.call(|r| &mut r.reset, &request, "nao_sim/reset", &mut seen)? {
             Some(resp) if resp.success => {}
             Some(resp) => return Err(KitError::Other(format!("nao_sim refused the reset: {}", resp.message))),
@@ -673,9 +666,23 @@ impl Run {
                         continue;
                     }
                 }
+                // One rule for the lifecycle and the recorder: a sample that is
+                // not this episode's (stamped before its start: a late copy of
+                // the one before, or the newest sample a durable topic gives a
+                // reader that joins late, as the supervisor of a resumed run),
+                // or a copy of a per-step one (`Dedup`: re-sends, and a late
+                // sample of an aborted attempt, whose retry keeps its stamps),
+                // is neither watched nor recorded.
+                let stamp = stamp_ns(spec.type_name, &bytes);
+                if spec.kind != Kind::Latched
+                    && (stamp.is_some_and(|t| t < self.start_ns)
+                        || (spec.kind == Kind::PerStep && !stamp.is_some_and(|t| self.dedup.is_new(spec.name, t))))
+                {
+                    continue;
+                }
                 watch(&spec, &bytes, seen);
                 if self.cfg.record {
-                    self.record(&spec, topic, bytes)?;
+                    self.record(&spec, topic, stamp, bytes);
                 }
             }
         }
@@ -693,26 +700,13 @@ impl Run {
         }
     }
 
-    fn record(&mut self, spec: &TopicSpec, topic: String, bytes: Vec<u8>) -> Result<(), KitError> {
+    /// Keeps the newest latched sample, or holds one for the open bag.
+    fn record(&mut self, spec: &TopicSpec, topic: String, stamp: Option<u64>, bytes: Vec<u8>) {
         if spec.kind == Kind::Latched {
             self.latched.insert(spec.name, bytes);
-            return Ok(());
+        } else if self.bag.is_some() {
+            self.held.push(*spec, topic, stamp.unwrap_or(self.start_ns), bytes);
         }
-        if self.bag.is_none() {
-            return Ok(());
-        }
-        let stamp = stamp_ns(spec.type_name, &bytes);
-        // Not this episode's: a late copy from the one before, or the newest
-        // sample of an earlier episode that a durable (event) topic gives a
-        // reader that joins late (the supervisor of a resumed run).
-        if stamp.is_some_and(|t| t < self.start_ns) {
-            return Ok(());
-        }
-        if spec.kind == Kind::PerStep && !stamp.is_some_and(|t| self.dedup.is_new(spec.name, t)) {
-            return Ok(());
-        }
-        self.held.push(*spec, topic, stamp.unwrap_or(self.start_ns), bytes);
-        Ok(())
     }
 
     /// Waits (briefly) until every per-step topic has delivered the last
@@ -833,22 +827,9 @@ const WATCHED: [&str; 4] = ["reward", "ground_truth", "episode_summary", "policy
 
 fn watch(spec: &TopicSpec, bytes: &[u8], seen: &mut Seen) {
     let decoded = match spec.name {
-        // An attempt's rewards and ground truth start at its first step and go
-        // up. A retry keeps its episode's steps and stamps, so a late one of
-        // the aborted attempt (its sender stopped and continued) would
-        // otherwise pass for progress, end the retry at its step, or give it
-        // its distance.
-        "reward" => from_cdr::<StepReward>(bytes).map(|r| {
-            if seen.last_reward.as_ref().map_or(r.step == 0, |last| r.step > last.step) {
-                seen.last_reward = Some(r);
-            }
-        }),
-        "ground_truth" => from_cdr::<GroundTruth>(bytes).map(|t| {
-            let at = t.header.stamp.as_nanos();
-            if seen.distance_at.map_or(at == seen.start_ns, |last| at > last) {
-                (seen.distance, seen.distance_at) = (t.distance, Some(at));
-            }
-        }),
+        // Per-step samples come here once each, in step order (`drain`).
+        "reward" => from_cdr::<StepReward>(bytes).map(|r| seen.last_reward = Some(r)),
+        "ground_truth" => from_cdr::<GroundTruth>(bytes).map(|t| seen.distance = t.distance),
         // Keep the newest attempt's; a late copy of an older one must not
         // displace it.
         "episode_summary" => from_cdr::<EpisodeSummary>(bytes).map(|s| {
