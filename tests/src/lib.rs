@@ -220,6 +220,35 @@ pub fn proc_stat(pid: i32) -> Option<(String, char, i32, u64)> {
     Some((comm, state, pgrp, start))
 }
 
+/// Datagrams the kernel dropped on `pid`'s UDP sockets because their receive
+/// buffer was full: the `drops` column of `/proc/net/udp` and `udp6` for the
+/// socket inodes among the process's open files.
+pub fn udp_drops(pid: i32) -> u64 {
+    let inodes: Vec<String> = std::fs::read_dir(format!("/proc/{pid}/fd"))
+        .map(|dir| {
+            dir.flatten()
+                .filter_map(|fd| std::fs::read_link(fd.path()).ok())
+                .filter_map(|l| {
+                    let l = l.to_string_lossy().into_owned();
+                    Some(l.strip_prefix("socket:[")?.strip_suffix(']')?.to_string())
+                })
+                .collect()
+        })
+        .unwrap_or_default();
+    ["/proc/net/udp", "/proc/net/udp6"]
+        .iter()
+        .filter_map(|f| std::fs::read_to_string(f).ok())
+        .flat_map(|text| {
+            text.lines()
+                .skip(1)
+                .map(|l| l.split_whitespace().map(str::to_string).collect::<Vec<_>>())
+                .collect::<Vec<_>>()
+        })
+        .filter(|cols| cols.get(9).is_some_and(|inode| inodes.contains(inode)))
+        .filter_map(|cols| cols.get(12)?.parse::<u64>().ok())
+        .sum()
+}
+
 /// True while `pid` exists and is not a zombie.
 pub fn alive(pid: i32) -> bool {
     proc_stat(pid).is_some_and(|(_, state, ..)| state != 'Z' && state != 'X')

@@ -7,7 +7,7 @@
 //! and npm packages on first use.
 //!
 //! Every run has its own temp directory and its own ROS_DOMAIN_ID in
-//! 201..=226; the tests run one at a time (`serial()`), and every launch
+//! 201..=232; the tests run one at a time (`serial()`), and every launch
 //! script runs in its own process group, killed when the test ends, pass or
 //! fail. Other test binaries use pid-derived ids (the kit's in 10..=229), but
 //! cargo runs test binaries one after another, so they never overlap in one
@@ -23,7 +23,7 @@ use toddler_msgs::cdr::from_cdr;
 use toddler_msgs::{EpisodeEvent, PolicyUpdate};
 use toddler_tests::{
     Launch, alive, exact_arrays, file_names, output_within, process_age_secs, read_checkpoint, read_summary,
-    require_binaries, root, serial, wait_for,
+    require_binaries, root, serial, udp_drops, wait_for,
 };
 
 /// A run of a few short episodes takes a few seconds; this is only the
@@ -1199,6 +1199,62 @@ fn a_stopped_run_resumes_and_ends_as_an_uninterrupted_run_does() {
     assert_eq!(bag.end_meta("complete").as_deref(), Some("false"));
     assert_eq!(bag.end_meta("aborted").as_deref(), Some("interrupted"));
     eprintln!("stopped after {stopped_at} episodes; resumed; {accepted} updates; {kept} kept");
+}
+
+/// (4d) The supervisor stopped (SIGSTOP) mid-episode until the kernel has
+/// dropped 8000 datagrams on its full sockets (about 2 s in a debug build),
+/// then continued: the writers repair what its recorder lost, and the bag
+/// holds every step of every per-step topic, says complete, and has the
+/// messages of the same run left alone. Without RustDDS patch 5 (repair at
+/// 8 KiB per 10 ms, slower than `tf` is published, so the reader withheld
+/// everything behind the gap, then gave up on it) this test failed 3 of 3
+/// times, 8552–8846 of 12000 `tf` samples and 9208–9436 `joint_states`
+/// recorded; with the patch but the recorder's history at 4096, the samples
+/// released at once after a repair could overflow that history (release
+/// runs). ROS_DOMAIN_ID 231 (the run left alone: 232).
+#[test]
+fn a_supervisor_stopped_until_its_sockets_drop_still_records_every_sample() {
+    let _serial = serial();
+    require_binaries();
+    let args = |domain: &'static str| vec!["--episodes", "1", "--episode-secs", "120", "--domain", domain];
+    let clean_dir = tmp("stop-supervisor-clean");
+    let clean = run_ok(clean_dir.path(), &args("232"), "seed1");
+
+    let dir = tmp("stop-supervisor");
+    let bags = dir.path().join("bags");
+    let mut all = vec!["--bags", bags.to_str().unwrap()];
+    all.extend(args("231"));
+    let mut run = Launch::start(&all, &dir.path().join("launch.log"));
+    let run_dir = bags.join("seed1");
+    wait_until_recording(&mut run, &run_dir.join("episode_0000.mcap.part"));
+    let supervisor = run
+        .node_pids()
+        .into_iter()
+        .find(|(n, _)| n == "supervisor")
+        .map(|(_, p)| p)
+        .expect("supervisor running");
+    const DROPS: u64 = 8000;
+    let before = udp_drops(supervisor);
+    unsafe {
+        libc::kill(supervisor, libc::SIGSTOP);
+    }
+    // Well inside the supervisor's 10 s episode_timeout; nao_sim goes on
+    // until its writers' reliable windows are full.
+    wait_for(Duration::from_secs(8), || udp_drops(supervisor) >= before + DROPS);
+    unsafe {
+        libc::kill(supervisor, libc::SIGCONT);
+    }
+    let dropped = udp_drops(supervisor) - before;
+    assert_eq!(run.finish(RUN_LIMIT), 0, "{}", run.log_text());
+    let log = run.log_text();
+    assert!(
+        dropped >= DROPS,
+        "the stop made the kernel drop only {dropped} datagrams for the supervisor: nothing to repair\n{log}"
+    );
+    let bag = Bag::open(&run_dir.join("episode_0000.mcap"));
+    assert_eq!(bag.end_meta("complete").as_deref(), Some("true"), "{log}");
+    let compared = assert_same_messages(&bag, &Bag::open(&clean.join("episode_0000.mcap")), &[]);
+    eprintln!("{dropped} datagrams dropped while stopped; {compared} messages equal to the run left alone");
 }
 
 /// (4c) The learner stopped (SIGSTOP) mid-episode for longer than the

@@ -38,9 +38,14 @@ const MAX_ATTEMPTS: u32 = 5;
 /// lockstep more CPU than the recording itself, and only the episode's end
 /// needs noticing, which this delays by at most one poll.
 const WATCH_POLL: Duration = Duration::from_millis(5);
-/// Reader-side history of the per-step topics, deep enough for every
-/// sample that arrives between two polls, even after a stall of the process.
-const PER_STEP_DEPTH: usize = 4096;
+/// Reader-side history of the per-step topics: RustDDS's reliable send
+/// window (`DEFAULT_WRITER_MAX_SAMPLES`), the most samples a writer can get
+/// ahead of this reader. After the supervisor stalled, what had queued up
+/// arrives at once, and the repair of what its socket dropped releases
+/// everything received behind the gap; a shallower history (4096 before)
+/// let the reader's cache evict the oldest of them before the recorder
+/// took them.
+const PER_STEP_DEPTH: usize = 8192;
 /// How many control steps behind the newest complete step the recorder
 /// writes what it holds (see `Reorder`). A step's samples are all in once
 /// every per-step topic has gone a step further, but for `sim_status`,
