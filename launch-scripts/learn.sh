@@ -45,7 +45,8 @@
 # summary.jsonl (one row per episode), run.json (its settings) and the
 # learner's checkpoint; running the same command again resumes the run where
 # it stopped (a larger --episodes extends it; another seed, episode length,
-# slope schedule, ... is refused).
+# slope schedule, or a params file that changes a node's parameter, ... is
+# refused).
 # Ctrl-C / SIGTERM stops every process; the open episode's bag is finalised
 # (as episode_NNNN.interrupted.mcap). A script that starts learn.sh in the
 # background (&) stops it with SIGTERM: a non-interactive shell starts

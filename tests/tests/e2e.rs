@@ -1787,9 +1787,10 @@ fn a_control_period_set_on_one_node_only_stops_the_run_before_its_first_episode(
 
 /// (7b'') A run started again with another episode length and slope than it
 /// began with (`run.json`) is refused before its next episode, naming both
-/// settings with their old and new values; the run is left as it was, and
-/// the same settings with a larger `--episodes` still extend it.
-/// ROS_DOMAIN_ID 228.
+/// settings with their old and new values; so is one with the same options
+/// but a params file that changes a learner and a nao_sim parameter, named
+/// `node.parameter`; the run is left as it was, and the same settings with
+/// a larger `--episodes` still extend it. ROS_DOMAIN_ID 228.
 #[test]
 fn a_run_started_again_with_other_settings_is_refused_and_left_as_it_was() {
     let _serial = serial();
@@ -1830,6 +1831,35 @@ fn a_run_started_again_with_other_settings_is_refused_and_left_as_it_was() {
         log.contains("was started with other settings (episode_secs 1.0 → 2.0, slopes [0.0] → [0.05])"),
         "{log}"
     );
+    assert!(before == snapshot(), "the refused start changed the run directory");
+
+    let params = params_file(
+        dir.path(),
+        "learner:\n  ros__parameters:\n    step_alpha: 0.02\nnao_sim:\n  ros__parameters:\n    kp: 12.5\n",
+    );
+    let mut other = Launch::start(
+        &[
+            &base[..],
+            &[
+                "--bags",
+                bags.to_str().unwrap(),
+                "--episodes",
+                "2",
+                "--params-file",
+                params.to_str().unwrap(),
+            ],
+        ]
+        .concat(),
+        &dir.path().join("other_params.log"),
+    );
+    let rc = other.finish(RUN_LIMIT);
+    let log = other.log_text();
+    assert_ne!(rc, 0, "{log}");
+    assert!(
+        log.contains("was started with other settings (") && log.contains("learner.step_alpha 0.01 → 0.02"),
+        "{log}"
+    );
+    assert!(log.contains("nao_sim.kp ") && log.contains(" → 12.5"), "{log}");
     assert!(before == snapshot(), "the refused start changed the run directory");
     let run_dir = run_ok(dir.path(), &[&base[..], &["--episodes", "2"]].concat(), "seed1");
     assert_eq!(read_summary(&run_dir).len(), 2, "the same settings extend the run");

@@ -6,9 +6,11 @@ use std::path::Path;
 use std::time::{Duration, Instant};
 
 use indicatif::{ProgressBar, ProgressStyle};
-use ros2_client::parameters::raw::ParameterType;
+use ros2_client::parameters::raw::{ParameterType, ParameterValue};
 use ros2_client::qos::History;
-use ros2_client::rcl_interfaces::{GetParametersRequest, GetParametersResponse};
+use ros2_client::rcl_interfaces::{
+    GetParametersRequest, GetParametersResponse, ListParametersRequest, ListParametersResponse,
+};
 use ros2_client::{Client, Publisher};
 use toddler_bag::EpisodeBag;
 use toddler_kit::waiter::Waiter;
@@ -81,6 +83,17 @@ struct Seen {
     policy: Option<PolicyUpdate>,
 }
 
+/// The nodes whose parameters make the experiment too.
+const PARAM_NODES: [&str; 3] = ["nao_sim", "learner", "stability_indicator"];
+
+/// A node's `list_parameters` and `get_parameters` services.
+struct NodeParams {
+    list: Client<ListParametersRequest, ListParametersResponse>,
+    get: Client<GetParametersRequest, GetParametersResponse>,
+}
+
+type NodeValues = BTreeMap<String, BTreeMap<String, ParameterValue>>;
+
 /// Field order is drop order: every reader and writer goes before the
 /// node kit that owns the DDS participant.
 pub struct Run {
@@ -88,11 +101,12 @@ pub struct Run {
     waiter: Waiter,
     events: Publisher<EpisodeEvent>,
     reset: Client<ResetRequest, ResetResponse>,
-    /// The learner's parameter service: its `theta_init` is θ at the start
-    /// of a fresh run, for the first bag's metadata; its and nao_sim's
-    /// `control_period` must be the supervisor's.
-    learner_params: Client<GetParametersRequest, GetParametersResponse>,
-    sim_params: Client<GetParametersRequest, GetParametersResponse>,
+    /// The parameter services of [`PARAM_NODES`], in that order: their
+    /// parameters go into run.json, nao_sim's and the learner's
+    /// `control_period` must be the supervisor's, and the learner's
+    /// `theta_init` is θ at the start of a fresh run (the first bag's
+    /// metadata).
+    params: [NodeParams; 3],
     theta_init: Option<Vec<f64>>,
     /// Raw readers: every recorded topic, or (without recording) the topics
     /// the lifecycle watches (`WATCHED`).
@@ -116,15 +130,19 @@ impl Run {
         std::fs::create_dir_all(&run_dir)
             .map_err(|e| KitError::Other(format!("cannot create run directory {}: {e}", run_dir.display())))?;
         let (summary, rows) = RunSummary::open(&run_dir).map_err(KitError::Other)?;
-        RunSettings::check_or_write(&run_dir, &cfg, rows.len()).map_err(KitError::Other)?;
         let mut waiter = Waiter::new()?;
         let events = kit.publisher("episode", qos::event())?;
         let mut reset = kit.client("nao_sim/reset", "toddler_msgs/srv/Reset")?;
         waiter.register(&mut reset)?;
-        let mut learner_params = kit.client("learner/get_parameters", "rcl_interfaces/srv/GetParameters")?;
-        waiter.register(&mut learner_params)?;
-        let mut sim_params = kit.client("nao_sim/get_parameters", "rcl_interfaces/srv/GetParameters")?;
-        waiter.register(&mut sim_params)?;
+        let mut params = Vec::new();
+        for node in PARAM_NODES {
+            let mut list = kit.client(&format!("{node}/list_parameters"), "rcl_interfaces/srv/ListParameters")?;
+            waiter.register(&mut list)?;
+            let mut get = kit.client(&format!("{node}/get_parameters"), "rcl_interfaces/srv/GetParameters")?;
+            waiter.register(&mut get)?;
+            params.push(NodeParams { list, get });
+        }
+        let params: [NodeParams; 3] = params.try_into().map_err(|_| KitError::Other("three nodes".into()))?;
         let mut readers = Vec::new();
         // The supervisor writes its own `episode` events into the bag itself.
         // Without recording there is no recorder: more readers would only
@@ -163,8 +181,7 @@ impl Run {
             waiter,
             events,
             reset,
-            learner_params,
-            sim_params,
+            params,
             theta_init: None,
             readers,
             latched: HashMap::new(),
@@ -195,29 +212,23 @@ impl Run {
         for row in &self.rows {
             self.cfg.schedule.advance(&mut pos, row.learning_done());
         }
-        if !self.check_control_periods()? {
+        let Some(values) = self.node_parameters()? else {
             return Ok(false);
+        };
+        self.check_control_periods(&values)?;
+        let nodes = values
+            .iter()
+            .map(|(node, params)| (node.clone(), params.iter().map(|(k, v)| (k.clone(), json(v))).collect()))
+            .collect();
+        RunSettings::check_or_write(&self.cfg.run_dir(), &RunSettings::of(&self.cfg, nodes), self.rows.len())
+            .map_err(KitError::Other)?;
+        // θ at start goes into the first bag's metadata.
+        match values["learner"].get("theta_init") {
+            Some(v) if v.double_array.len() == 9 => self.theta_init = Some(v.double_array.clone()),
+            other => tracing::warn!("learner/get_parameters: no theta_init in the answer ({other:?})"),
         }
         if !self.rows.is_empty() {
             tracing::info!("resuming run {} after {} episodes", self.cfg.run_id, self.rows.len());
-        } else if self.cfg.record && self.cfg.schedule.next_slope(&pos).is_some() {
-            // θ at start goes into the first bag's metadata only.
-            let req = GetParametersRequest {
-                names: vec!["theta_init".into()],
-            };
-            let Some(resp) = self.call(
-                |r| &mut r.learner_params,
-                &req,
-                "learner/get_parameters",
-                &mut Seen::default(),
-            )?
-            else {
-                return Ok(false);
-            };
-            match &resp.values[..] {
-                [v] if v.double_array.len() == 9 => self.theta_init = Some(v.double_array.clone()),
-                other => tracing::warn!("learner/get_parameters: no theta_init in the answer ({other:?})"),
-            }
         }
         self.progress.set_position(pos.done as u64);
         while let Some(slope) = self.cfg.schedule.next_slope(&pos) {
@@ -280,29 +291,54 @@ impl Run {
         Ok(true)
     }
 
+    /// Every parameter of each of [`PARAM_NODES`], by node and name, from
+    /// their parameter services. `None`: interrupted while asking.
+    fn node_parameters(&mut self) -> Result<Option<NodeValues>, KitError> {
+        type List = fn(&mut Run) -> &mut Client<ListParametersRequest, ListParametersResponse>;
+        type Get = fn(&mut Run) -> &mut Client<GetParametersRequest, GetParametersResponse>;
+        let clients: [(List, Get); 3] = [
+            (|r| &mut r.params[0].list, |r| &mut r.params[0].get),
+            (|r| &mut r.params[1].list, |r| &mut r.params[1].get),
+            (|r| &mut r.params[2].list, |r| &mut r.params[2].get),
+        ];
+        let mut out = NodeValues::new();
+        for (node, (list, get)) in PARAM_NODES.into_iter().zip(clients) {
+            let all = ListParametersRequest {
+                prefixes: vec![],
+                depth: 0,
+            };
+            let service = format!("{node}/list_parameters");
+            let Some(listed) = self.call(list, &all, &service, &mut Seen::default())? else {
+                return Ok(None);
+            };
+            let names = listed.result.names;
+            let req = GetParametersRequest { names: names.clone() };
+            let service = format!("{node}/get_parameters");
+            let Some(got) = self.call(get, &req, &service, &mut Seen::default())? else {
+                return Ok(None);
+            };
+            if got.values.len() != names.len() {
+                return Err(KitError::Other(format!(
+                    "{service}: {} values for {} parameters",
+                    got.values.len(),
+                    names.len()
+                )));
+            }
+            out.insert(node.to_string(), names.into_iter().zip(got.values).collect());
+        }
+        Ok(Some(out))
+    }
+
     /// nao_sim and the learner must step on the supervisor's
     /// `control_period`: on another one every sample looks like another
     /// episode's step, nothing is answered and each attempt is aborted. So a
     /// mismatch stops the run before its first episode, saying where.
-    /// `Ok(false)`: interrupted while asking.
-    fn check_control_periods(&mut self) -> Result<bool, KitError> {
-        type ParamsClient = fn(&mut Run) -> &mut Client<GetParametersRequest, GetParametersResponse>;
-        let nodes: [(&str, ParamsClient); 2] = [
-            ("nao_sim", |r| &mut r.sim_params),
-            ("learner", |r| &mut r.learner_params),
-        ];
+    fn check_control_periods(&self, values: &NodeValues) -> Result<(), KitError> {
         let ours = self.cfg.control_period;
-        for (node, which) in nodes {
-            let req = GetParametersRequest {
-                names: vec!["control_period".into()],
-            };
-            let service = format!("{node}/get_parameters");
-            let Some(resp) = self.call(which, &req, &service, &mut Seen::default())? else {
-                return Ok(false);
-            };
-            match &resp.values[..] {
-                [v] if v.ptype == ParameterType::DOUBLE && (v.double_value - ours).abs() <= 1e-12 => {}
-                [v] if v.ptype == ParameterType::DOUBLE => {
+        for node in ["nao_sim", "learner"] {
+            match values[node].get("control_period") {
+                Some(v) if v.ptype == ParameterType::DOUBLE && (v.double_value - ours).abs() <= 1e-12 => {}
+                Some(v) if v.ptype == ParameterType::DOUBLE => {
                     return Err(KitError::Other(format!(
                         "parameter 'control_period': {node} steps every {} s, the supervisor every {ours} s; \
                          every node must use the same (set it in a `/**:` section of the params file)",
@@ -311,12 +347,12 @@ impl Run {
                 }
                 other => {
                     return Err(KitError::Other(format!(
-                        "{service}: no control_period in the answer ({other:?})"
+                        "{node}/get_parameters: no control_period in the answer ({other:?})"
                     )));
                 }
             }
         }
-        Ok(true)
+        Ok(())
     }
 
     fn bag_name(episode: u32) -> String {
@@ -855,5 +891,22 @@ fn watch(spec: &TopicSpec, bytes: &[u8], seen: &mut Seen) {
     };
     if let Err(e) = decoded {
         tracing::warn!("{}: undecodable sample: {e}", spec.name);
+    }
+}
+
+/// A parameter's value as run.json keeps it.
+fn json(v: &ParameterValue) -> serde_json::Value {
+    use serde_json::Value;
+    match v.ptype {
+        ParameterType::BOOL => Value::from(v.boolean_value),
+        ParameterType::INTEGER => Value::from(v.int_value),
+        ParameterType::DOUBLE => Value::from(v.double_value),
+        ParameterType::STRING => Value::from(v.string_value.clone()),
+        ParameterType::BYTE_ARRAY => Value::from(v.byte_array.clone()),
+        ParameterType::BOOL_ARRAY => Value::from(v.bool_array.clone()),
+        ParameterType::INTEGER_ARRAY => Value::from(v.int_array.clone()),
+        ParameterType::DOUBLE_ARRAY => Value::from(v.double_array.clone()),
+        ParameterType::STRING_ARRAY => Value::from(v.string_array.clone()),
+        _ => Value::Null,
     }
 }
