@@ -5,7 +5,9 @@
 #   launch-scripts/learn.sh                 flat ground, seed 1, 100 episodes of 30 s
 #   launch-scripts/learn.sh --seed 3 --episodes 20 --episode-secs 10
 #   launch-scripts/learn.sh --slopes 0.01:0.08:0.01 --episodes-per-slope 20 \
-#       --theta 1.3391,0.4717,3.1593,-0.6291,3.4483,3.1432,-0.6640,0.2293,0.4365
+#       --episodes 160 --theta <θ of a flat run that walks, from its summary.jsonl>
+#   (the paper's flat θ, 1.3391,0.4717,3.1593,-0.6291,3.4483,3.1432,-0.6640,
+#   0.2293,0.4365, falls within 0.3 s in this CPG: docs/results/learning.md)
 #
 # Options (all optional):
 #   --seed N               run seed (default 1)
@@ -13,9 +15,16 @@
 #   --episode-secs S       episode length limit, simulated seconds (default 30), in
 #                          whole control periods (control_period, 0.01 s by default;
 #                          rounded to the nearest)
-#   --slope RAD            one slope for the whole run (default 0)
-#   --slopes SCHEDULE      slope schedule: comma list or a:b:step (experiment 2)
-#   --episodes-per-slope N episodes per slope before the next (0 = until the learner stops: converged or its cap)
+#   --slope RAD            one slope for the whole run (default 0; the NAO stands on
+#                          slopes up to about ±0.15 rad, and falls within its first
+#                          second from about ±0.2 on)
+#   --slopes SCHEDULE      slope schedule: comma list or a:b:step (experiment 2); not
+#                          with --slope. --episodes caps the whole run: give at least
+#                          the schedule's slopes × --episodes-per-slope
+#   --episodes-per-slope N at most N episodes per slope before the next: a slope the
+#                          learner converges on moves on earlier (supervisor parameter
+#                          advance_on_convergence); 0 (the default) = until the learner
+#                          stops: converged or its cap
 #   --theta LIST           starting θ, 9 comma-separated numbers
 #   --bags DIR             where the run directory is created (default bags)
 #   --run-id ID            run directory name (default seed<N>)
@@ -89,8 +98,10 @@ while (($#)); do
     --seed) uint_le "$val" 9223372036854775807 || die "--seed needs an integer in [0, 2^63-1], got '$val'"; SEED=$((10#$val)); SET[seed]=1; shift ;;
     --episodes) uint_le "$val" 1000000 && ((10#$val > 0)) || die "--episodes needs an integer in [1, 1000000], got '$val'"; EPISODES=$((10#$val)); SET[episodes]=1; shift ;;
     --episode-secs) num_in "$val" 0.01 3600 || die "--episode-secs needs a number in [0.01, 3600] (no leading zeros), got '$val'"; SECS="$val"; SET[episode_secs]=1; shift ;;
-    --slope) num_in "$val" -0.5 0.5 || die "--slope needs a number of radians in [-0.5, 0.5] (no leading zeros), got '$val'"; SLOPES="$val"; SET[slopes]=1; shift ;;
-    --slopes) is_slopes "$val" || die "--slopes needs a comma list or a:b:step (step != 0, towards b) of at most 10000 slopes in [-0.5, 0.5] rad (no leading zeros), got '$val'"; SLOPES="$val"; SET[slopes]=1; shift ;;
+    --slope) [ -z "${SET[slopes]:-}" ] || die "give one --slope or one --slopes"
+      num_in "$val" -0.5 0.5 || die "--slope needs a number of radians in [-0.5, 0.5] (no leading zeros), got '$val'"; SLOPES="$val"; SET[slopes]=1; shift ;;
+    --slopes) [ -z "${SET[slopes]:-}" ] || die "give one --slope or one --slopes"
+      is_slopes "$val" || die "--slopes needs a comma list or a:b:step (step != 0, towards b) of at most 10000 slopes in [-0.5, 0.5] rad (no leading zeros), got '$val'"; SLOPES="$val"; SET[slopes]=1; shift ;;
     --episodes-per-slope) uint_le "$val" 1000000 || die "--episodes-per-slope needs an integer in [0, 1000000], got '$val'"; PER_SLOPE=$((10#$val)); SET[episodes_per_slope]=1; shift ;;
     --theta)
       IFS=',' read -ra T <<< "$val"

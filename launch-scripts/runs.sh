@@ -14,24 +14,32 @@
 #                    nodes as learn.sh does
 #   --seeds LIST     comma-separated seeds (default 1)
 #   --slope-runs L   one run per slope and seed (run ids slope<s>_seed<n>)
-#   --domain-base N  first ROS_DOMAIN_ID (default 10); run i uses base + i
+#   --domain-base N  first ROS_DOMAIN_ID (default 10); run i uses base + i. Two
+#                    runs.sh at once need bases whose domains do not overlap: a run
+#                    that finds another run on its domain stops
+#                    ("another run is on ROS_DOMAIN_ID")
 # Every other option is passed to learn.sh unchanged (--episodes, --bags, ...).
-# Logs go to <bags>/<run-id>.log; the exit code is non-zero if any run failed.
+# Logs go to <bags>/<run-id>.log, appended to (a resumed run keeps the earlier
+# part); the exit code is non-zero if any run failed.
 set -uo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 die() { echo "runs.sh: $*" >&2; exit 2; }
 source "$ROOT/launch-scripts/lib/args.sh"
 
-JOBS=1 SEEDS=1 SLOPE_RUNS="" BASE=10 BAGS=bags PIN=1 PASS=()
+JOBS=1 SEEDS=1 SLOPE_RUNS="" SCHEDULE=0 BASE=10 BAGS=bags PIN=1 PASS=()
 while (($#)); do
   case "$1" in
     -j) uint_le "${2-}" 1024 && ((10#$2 > 0)) || die "-j needs an integer in [1, 1024], got '${2-}'"; JOBS=$((10#$2)); shift ;;
     --seeds) [[ "${2-}" =~ ^[0-9]+(,[0-9]+)*$ ]] || die "--seeds needs a comma list of integers"; SEEDS="$2"; shift ;;
-    --slope-runs) [[ "${2-}" =~ ^[-+0-9.eE]+(,[-+0-9.eE]+)*$ ]] || die "--slope-runs needs a comma list of slopes"; SLOPE_RUNS="$2"; shift ;;
+    --slope-runs) ((SCHEDULE == 0)) || die "--slopes and --slope-runs: a run follows one schedule, and slope<s>_seed<n> names its slope"
+      [[ "${2-}" =~ ^[-+0-9.eE]+(,[-+0-9.eE]+)*$ ]] || die "--slope-runs needs a comma list of slopes"; SLOPE_RUNS="$2"; shift ;;
     --no-pin) PIN=0 ;;
     --domain-base) uint_le "${2-}" 232 || die "--domain-base needs a ROS domain id 0..232, got '${2-}'"; BASE=$((10#$2)); shift ;;
     --bags) BAGS="${2-}"; PASS+=(--bags "$BAGS"); shift ;;
-    --seed|--run-id|--domain|--slope) die "$1 is set per run by runs.sh; use --seeds / --slope-runs" ;;
+    --seed|--run-id|--slope) die "$1 is set per run by runs.sh; use --seeds / --slope-runs" ;;
+    --domain) die "--domain is set per run by runs.sh; use --domain-base" ;;
+    --slopes) [ -z "$SLOPE_RUNS" ] || die "--slopes and --slope-runs: a run follows one schedule, and slope<s>_seed<n> names its slope"
+      PASS+=("$1" "${2-}"); SCHEDULE=1; shift ;;
     -h|--help) sed -n '2,/^[^#]/{/^#/s/^# \{0,1\}//p}' "$0"; exit 0 ;;
     *) PASS+=("$1") ;;
   esac
@@ -109,8 +117,9 @@ for run in "${RUNS[@]}"; do
   cpu="$(free_cpu)" pin=() where=""
   [ -n "$cpu" ] && pin=(taskset -c "$cpu") where=", CPU $cpu"
   echo "[runs] $id on ROS_DOMAIN_ID=$domain$where (log $BAGS/$id.log)"
+  echo "[runs] $(date -u +%FT%TZ) $id starts on ROS_DOMAIN_ID=$domain$where" >> "$BAGS/$id.log"
   "${pin[@]}" bash "$ROOT/launch-scripts/learn.sh" --seed "$seed" --run-id "$id" --domain "$domain" "${extra[@]}" "${PASS[@]}" \
-    > "$BAGS/$id.log" 2>&1 &
+    >> "$BAGS/$id.log" 2>&1 &
   PIDS[$!]=$id
   [ -n "$cpu" ] && CPU_OF[$!]=$cpu
 done

@@ -7,7 +7,7 @@
 //! and npm packages on first use.
 //!
 //! Every run has its own temp directory and its own ROS_DOMAIN_ID in
-//! 201..=232; the tests run one at a time (`serial()`), and every launch
+//! 200..=232 (200: the one test of two runs on one domain); the tests run one at a time (`serial()`), and every launch
 //! script runs in its own process group, killed when the test ends, pass or
 //! fail. Other test binaries use pid-derived ids (the kit's in 10..=229), but
 //! cargo runs test binaries one after another, so they never overlap in one
@@ -1257,6 +1257,42 @@ fn a_supervisor_stopped_until_its_sockets_drop_still_records_every_sample() {
     eprintln!("{dropped} datagrams dropped while stopped; {compared} messages equal to the run left alone");
 }
 
+/// (4e) A second run started on the ROS domain of a run under way (two
+/// terminals, or two `runs.sh` with the same `--domain-base`) stops before
+/// its first episode, naming the domain, with no row; before, both runs
+/// reported success, each with the other's samples mixed into its own. The
+/// first run either finishes or, if its supervisor saw the second before an
+/// episode, stops the same way. ROS_DOMAIN_ID 200, both.
+#[test]
+fn a_second_run_on_the_same_domain_stops_instead_of_mixing_samples() {
+    let _serial = serial();
+    require_binaries();
+    let dir = tmp("same-domain");
+    let (a_bags, b_bags) = (dir.path().join("a"), dir.path().join("b"));
+    let common = ["--episodes", "3", "--episode-secs", "30", "--domain", "200"];
+    let mut a = Launch::start(
+        &[&common[..], &["--bags", a_bags.to_str().unwrap()]].concat(),
+        &dir.path().join("a.log"),
+    );
+    wait_until_recording(&mut a, &a_bags.join("seed1").join("episode_0000.mcap.part"));
+    let mut b = Launch::start(
+        &[&common[..], &["--bags", b_bags.to_str().unwrap(), "--seed", "2"]].concat(),
+        &dir.path().join("b.log"),
+    );
+    let b_rc = b.finish(RUN_LIMIT);
+    let b_log = b.log_text();
+    let a_rc = a.finish(RUN_LIMIT);
+    let a_log = a.log_text();
+    let said = "another run is on ROS_DOMAIN_ID 200";
+    assert_ne!(b_rc, 0, "{b_log}");
+    assert!(b_log.contains(said), "{b_log}");
+    assert!(read_summary(&b_bags.join("seed2")).is_empty(), "{b_log}");
+    assert!(
+        a_rc == 0 || a_log.contains(said),
+        "the first run failed otherwise\n{a_log}"
+    );
+}
+
 /// (4c) The learner stopped (SIGSTOP) mid-episode for longer than the
 /// supervisor's `episode_timeout` (2 s here), then continued: the episode is
 /// aborted and retried, every finished episode's bag holds every step of
@@ -1586,6 +1622,9 @@ fn invalid_launch_arguments_are_refused_before_anything_starts() {
         &["--slopes", "0,NaN"],
         &["--domain", "18446744073709551616"],
         &["--domain", "0300"],
+        // One slope setting: the last of the two used to win silently.
+        &["--slope", "0.02", "--slopes", "0.01,0.03"],
+        &["--slopes", "0.01,0.03", "--slope", "0.02"],
     ];
     for (i, case) in cases.iter().enumerate() {
         let bags = dir.path().join(format!("bags{i}"));
@@ -1619,6 +1658,11 @@ fn invalid_launch_arguments_are_refused_before_anything_starts() {
         &["--seeds", "1,99999999999999999999"],
         &["-j", "18446744073709551616"],
         &["--domain-base", "18446744073709551615"],
+        // A slope run follows its slope: with a schedule as well, both runs
+        // ran the schedule under names of slopes they never had.
+        &["--slope-runs", "0.02,0.05", "--slopes", "0.01,0.03"],
+        &["--slopes", "0.01,0.03", "--slope-runs", "0.02,0.05"],
+        &["--domain", "5"],
     ]
     .iter()
     .enumerate()

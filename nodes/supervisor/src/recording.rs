@@ -2,7 +2,7 @@
 //! the log time of a serialised sample (its header stamp, i.e. simulated
 //! time), which copies of a re-sent sample to keep, and in which order.
 
-use std::collections::HashMap;
+use std::collections::{HashMap, HashSet};
 
 use toddler_bag::OfferedQos;
 
@@ -166,6 +166,8 @@ pub struct Dedup {
     start: u64,
     /// Per topic: the newest stamp kept, and how many were kept.
     last: HashMap<&'static str, (u64, u64)>,
+    /// The event samples taken in this attempt, as received.
+    events: HashSet<(&'static str, Vec<u8>)>,
 }
 
 impl Dedup {
@@ -220,6 +222,16 @@ impl Dedup {
     pub fn clear(&mut self, start: u64) {
         self.start = start;
         self.last.clear();
+        self.events.clear();
+    }
+
+    /// True for an event sample not seen before in this attempt. One byte
+    /// for byte equal to one already taken is the same event again: a
+    /// durable topic gives a reader that joins late what its writer still
+    /// holds, so the decision the learner repeats for a resumed run's first
+    /// episode came twice when the run had stopped after that episode's end.
+    pub fn is_new_event(&mut self, topic: &'static str, bytes: &[u8]) -> bool {
+        self.events.insert((topic, bytes.to_vec()))
     }
 }
 

@@ -1,7 +1,7 @@
 //! One run of the experiment over DDS: the episode lifecycle of
 //! docs/protocol.md, the recorder, the run summary and the progress bar.
 
-use std::collections::{BTreeMap, HashMap};
+use std::collections::{BTreeMap, BTreeSet, HashMap};
 use std::path::Path;
 use std::time::{Duration, Instant};
 
@@ -12,6 +12,7 @@ use ros2_client::rcl_interfaces::{
     GetParametersRequest, GetParametersResponse, ListParametersRequest, ListParametersResponse,
 };
 use ros2_client::{Client, Publisher};
+use rustdds::RTPSEntity;
 use toddler_bag::EpisodeBag;
 use toddler_kit::waiter::Waiter;
 use toddler_kit::{Kit, KitError, qos};
@@ -232,6 +233,7 @@ impl Run {
         }
         self.progress.set_position(pos.done as u64);
         while let Some(slope) = self.cfg.schedule.next_slope(&pos) {
+            self.check_alone()?;
             let episode = pos.done;
             let mut attempt = 0;
             let row = loop {
@@ -253,6 +255,8 @@ impl Run {
                     }
                 }
             };
+            // An episode another run took part in is no result of this one.
+            self.check_alone()?;
             self.summary.append(&row).map_err(KitError::Other)?;
             self.cfg.schedule.advance(&mut pos, row.learning_done());
             let line = format!(
@@ -282,6 +286,16 @@ impl Run {
             self.rows.push(*row);
         }
         self.progress.finish();
+        let unvisited = self.cfg.schedule.unvisited_at_cap(&pos);
+        if !unvisited.is_empty() {
+            tracing::warn!(
+                "the episode cap ({}, learn.sh --episodes) ended the run before its slope schedule: \
+                 {} slope(s) not run, {:?} (a larger --episodes resumes the run there)",
+                self.cfg.schedule.max_episodes,
+                unvisited.len(),
+                unvisited
+            );
+        }
         tracing::info!(
             "run {} complete: {} episodes in {}",
             self.cfg.run_id,
@@ -289,6 +303,39 @@ impl Run {
             self.cfg.run_dir().display()
         );
         Ok(true)
+    }
+
+    /// A second run on this ROS domain and namespace would answer this
+    /// run's resets and take its samples and answers as its own: both runs
+    /// went on, each reporting success with the other's data. Another
+    /// participant writing `episode` (a second supervisor), as discovery
+    /// knows it, stops the run before an episode and before a finished
+    /// episode becomes a row. (Not two `joint_states` writers: a killed
+    /// nao_sim's stay in discovery until their lease ends, beside the
+    /// respawned one's.)
+    fn check_alone(&self) -> Result<(), KitError> {
+        let dp = self.kit.context().domain_participant();
+        let ours = dp.guid().prefix;
+        let topic = self.kit.names().resolve("episode")?;
+        let dds_name = format!("rt{topic}");
+        let others: BTreeSet<_> = dp
+            .discovered_writers()
+            .iter()
+            .filter(|w| w.publication_topic_data.topic_name == dds_name)
+            .map(|w| w.writer_proxy.remote_writer_guid.prefix)
+            .filter(|p| *p != ours)
+            .collect();
+        if others.is_empty() {
+            return Ok(());
+        }
+        Err(KitError::Other(format!(
+            "another run is on ROS_DOMAIN_ID {} (namespace {:?}): {} other supervisor(s) publish {topic}, \
+             and the runs would take each other's samples for their own; give each run its own domain \
+             (learn.sh --domain, runs.sh --domain-base)",
+            dp.domain_id(),
+            self.kit.names().namespace(),
+            others.len(),
+        )))
     }
 
     /// Every parameter of each of [`PARAM_NODES`], by node and name, from
@@ -717,7 +764,8 @@ impl Run {
                 let stamp = stamp_ns(spec.type_name, &bytes);
                 if spec.kind != Kind::Latched
                     && (stamp.is_some_and(|t| t < self.start_ns)
-                        || (spec.kind == Kind::PerStep && !stamp.is_some_and(|t| self.dedup.is_new(spec.name, t))))
+                        || (spec.kind == Kind::PerStep && !stamp.is_some_and(|t| self.dedup.is_new(spec.name, t)))
+                        || (spec.kind == Kind::Event && !self.dedup.is_new_event(spec.name, &bytes)))
                 {
                     continue;
                 }

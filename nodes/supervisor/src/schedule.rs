@@ -38,6 +38,18 @@ impl Schedule {
         self.slopes.get(pos.slope_index).copied()
     }
 
+    /// The slopes of the schedule that the episode cap left without a single
+    /// episode when the run is over at `pos` (empty when the schedule itself
+    /// ended, or the cap only cut the last slope's episodes short, as it
+    /// does in a one-slope run).
+    pub fn unvisited_at_cap(&self, pos: &Position) -> &[f64] {
+        if pos.done < self.max_episodes {
+            return &[];
+        }
+        let first = pos.slope_index + usize::from(pos.on_slope > 0);
+        self.slopes.get(first..).unwrap_or(&[])
+    }
+
     /// Advances after a completed episode; `learning_done` is the learner's
     /// verdict (converged, or its episode cap reached: θ is frozen on this slope).
     pub fn advance(&self, pos: &mut Position, learning_done: bool) {

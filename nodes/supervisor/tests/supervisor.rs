@@ -72,6 +72,48 @@ fn schedule_advances_by_count_or_convergence_and_stops_at_the_cap() {
         capped.advance(&mut pos, false);
     }
     assert_eq!(capped.next_slope(&pos), None);
+    assert!(
+        capped.unvisited_at_cap(&pos).is_empty(),
+        "a one-slope run ends at its cap"
+    );
+}
+
+/// `learn.sh --help`'s experiment 2 with the default cap of 100: 20 episodes
+/// on each of 8 slopes do not fit, and the supervisor names the 3 left out.
+#[test]
+fn the_episode_cap_names_the_slopes_it_left_out() {
+    let sch = Schedule {
+        slopes: (1..=8).map(|i| f64::from(i) / 100.0).collect(),
+        episodes_per_slope: 20,
+        advance_on_convergence: true,
+        max_episodes: 100,
+    };
+    let mut pos = Position::default();
+    while sch.next_slope(&pos).is_some() {
+        assert!(sch.unvisited_at_cap(&pos).is_empty(), "before the end");
+        sch.advance(&mut pos, false);
+    }
+    assert_eq!(sch.unvisited_at_cap(&pos), &[0.06, 0.07, 0.08]);
+    // Cut in the middle of a slope: that one was visited.
+    let short = Schedule {
+        max_episodes: 90,
+        ..sch.clone()
+    };
+    let mut pos = Position::default();
+    while short.next_slope(&pos).is_some() {
+        short.advance(&mut pos, false);
+    }
+    assert_eq!(short.unvisited_at_cap(&pos), &[0.06, 0.07, 0.08]);
+    // The schedule ends before the cap: nothing left out.
+    let long = Schedule {
+        max_episodes: 1000,
+        ..sch
+    };
+    let mut pos = Position::default();
+    while long.next_slope(&pos).is_some() {
+        long.advance(&mut pos, false);
+    }
+    assert!(long.unvisited_at_cap(&pos).is_empty());
 }
 
 #[test]
@@ -126,6 +168,21 @@ fn dedup_keeps_the_first_copy_of_each_stamp() {
     assert!(d.is_new("imu", 500), "the first step");
     assert!(d.is_new("imu", 510));
     assert_eq!(d.newest("imu"), Some(510));
+}
+
+#[test]
+fn dedup_takes_an_event_once_per_attempt() {
+    let mut d = Dedup::default();
+    d.clear(500);
+    assert!(d.is_new_event("policy", b"decision 2"));
+    assert!(!d.is_new_event("policy", b"decision 2"), "the same decision again");
+    assert!(
+        d.is_new_event("episode_summary", b"decision 2"),
+        "topics are independent"
+    );
+    assert!(d.is_new_event("policy", b"decision 2, retried"));
+    d.clear(500);
+    assert!(d.is_new_event("policy", b"decision 2"), "a new attempt");
 }
 
 #[test]
