@@ -15,9 +15,10 @@
 #   --episode-secs S       episode length limit, simulated seconds (default 30), in
 #                          whole control periods (control_period, 0.01 s by default;
 #                          rounded to the nearest)
-#   --slope RAD            one slope for the whole run (default 0; the NAO stands on
-#                          slopes up to about ±0.15 rad, and falls within its first
-#                          second from about ±0.2 on)
+#   --slope RAD            one slope for the whole run (default 0). Seed 1, default θ,
+#                          3 s episodes: uphill it lasts them up to 0.2 rad and tips
+#                          over within 1.3 s from 0.25; downhill it falls within 3 s
+#                          from -0.05, within 0.2 s at -0.2
 #   --slopes SCHEDULE      slope schedule: comma list or a:b:step (experiment 2); not
 #                          with --slope. --episodes caps the whole run: give at least
 #                          the schedule's slopes × --episodes-per-slope
