@@ -102,8 +102,12 @@ free_cpu() {
   done
 }
 finish_one() {
-  local done_pid
-  wait -n -p done_pid; ((failed += $? != 0))
+  local done_pid rc
+  wait -n -p done_pid; rc=$?
+  if ((rc != 0)); then
+    failed=$((failed + 1))
+    [ -n "${done_pid:-}" ] && echo "[runs] ${PIDS[$done_pid]:-a run} failed (exit $rc; log $BAGS/${PIDS[$done_pid]:-}.log)"
+  fi
   # Forget it: cleanup must not signal a pid the system has reused since.
   [ -n "${done_pid:-}" ] && unset "CPU_OF[$done_pid]" "PIDS[$done_pid]"
 }

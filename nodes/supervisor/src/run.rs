@@ -296,8 +296,14 @@ impl Run {
                 unvisited
             );
         }
+        // A resume with a larger --episodes extends only a run its cap ended.
+        let ended_by = if pos.done >= self.cfg.schedule.max_episodes {
+            "its episode cap"
+        } else {
+            "the end of its slope schedule"
+        };
         tracing::info!(
-            "run {} complete: {} episodes in {}",
+            "run {} complete: {} episodes ({ended_by}) in {}",
             self.cfg.run_id,
             self.rows.len(),
             self.cfg.run_dir().display()
