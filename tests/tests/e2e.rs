@@ -6,8 +6,9 @@
 //! does it); the bag validators of `tests/bags/run.sh` install their own venv
 //! and npm packages on first use.
 //!
-//! Every run has its own temp directory and its own ROS_DOMAIN_ID in
-//! 200..=232 (200: the one test of two runs on one domain); the tests run one at a time (`serial()`), and every launch
+//! Every run has its own temp directory and a ROS_DOMAIN_ID in 200..=232
+//! (200: the one test of two runs on one domain; a few tests share one,
+//! never at the same time); the tests run one at a time (`serial()`), and every launch
 //! script runs in its own process group, killed when the test ends, pass or
 //! fail. Other test binaries use pid-derived ids (the kit's in 10..=229), but
 //! cargo runs test binaries one after another, so they never overlap in one
@@ -1949,9 +1950,9 @@ fn a_namespaced_run_records_its_topics_and_the_global_clock() {
 
 /// (8) `runs.sh -j 2`: two seeds at once, each a full learn.sh run on its
 /// own ROS domain (212, 213) and, with two or more CPUs allowed, pinned to a
-/// CPU of its own (every node of a run shares it). Each run is the same run
-/// as learn.sh alone gives for its seed (seed 1 once more on domain 214),
-/// and the two seeds' runs differ.
+/// CPU of its own (every node of a run shares it). Seed 1's run is the same
+/// run as learn.sh alone gives (seed 1 once more on domain 214), and the two
+/// seeds' runs differ.
 #[test]
 fn runs_sh_runs_seeds_in_parallel_on_their_own_domains_and_cpus() {
     let _serial = serial();
