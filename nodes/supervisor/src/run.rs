@@ -93,6 +93,16 @@ struct NodeParams {
     get: Client<GetParametersRequest, GetParametersResponse>,
 }
 
+impl NodeParams {
+    fn new(kit: &mut Kit, waiter: &mut Waiter, node: &str) -> Result<Self, KitError> {
+        let mut list = kit.client(&format!("{node}/list_parameters"), "rcl_interfaces/srv/ListParameters")?;
+        waiter.register(&mut list)?;
+        let mut get = kit.client(&format!("{node}/get_parameters"), "rcl_interfaces/srv/GetParameters")?;
+        waiter.register(&mut get)?;
+        Ok(NodeParams { list, get })
+    }
+}
+
 type NodeValues = BTreeMap<String, BTreeMap<String, ParameterValue>>;
 
 /// Field order is drop order: every reader and writer goes before the
@@ -135,15 +145,12 @@ impl Run {
         let events = kit.publisher("episode", qos::event())?;
         let mut reset = kit.client("nao_sim/reset", "toddler_msgs/srv/Reset")?;
         waiter.register(&mut reset)?;
-        let mut params = Vec::new();
-        for node in PARAM_NODES {
-            let mut list = kit.client(&format!("{node}/list_parameters"), "rcl_interfaces/srv/ListParameters")?;
-            waiter.register(&mut list)?;
-            let mut get = kit.client(&format!("{node}/get_parameters"), "rcl_interfaces/srv/GetParameters")?;
-            waiter.register(&mut get)?;
-            params.push(NodeParams { list, get });
-        }
-        let params: [NodeParams; 3] = params.try_into().map_err(|_| KitError::Other("three nodes".into()))?;
+        let [a, b, c] = PARAM_NODES;
+        let params = [
+            NodeParams::new(&mut kit, &mut waiter, a)?,
+            NodeParams::new(&mut kit, &mut waiter, b)?,
+            NodeParams::new(&mut kit, &mut waiter, c)?,
+        ];
         let mut readers = Vec::new();
         // The supervisor writes its own `episode` events into the bag itself.
         // Without recording there is no recorder: more readers would only
