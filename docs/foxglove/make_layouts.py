@@ -21,6 +21,8 @@ from pathlib import Path
 
 FIXED_FRAME = "world"
 FOLLOW_FRAME = "base_link"
+# nao_sim's world -> ground on /tf_static: the grid lies on the (tilted) ground.
+GRID_FRAME = "ground"
 
 # (panel id, title, [(message path, label)]): every plot of the layout.
 PLOTS: list[tuple[str, str, list[tuple[str, str]]]] = [
@@ -67,7 +69,7 @@ def foxglove_layout() -> str:
             topics={"/robot_description": L.BaseRendererUrdfTopicSettings(visible=True, control_mode="transforms", display_mode="visual")},
             layers={
                 "grid": L.BaseRendererGridLayerSettings(
-                    visible=True, layer_id="foxglove.Grid", frame_id=FIXED_FRAME, size=4, divisions=40, line_width=1, color="#248eff80"
+                    visible=True, layer_id="foxglove.Grid", frame_id=GRID_FRAME, size=4, divisions=40, line_width=1, color="#248eff80"
                 )
             },
             camera_state=L.ThreeDeeCameraState(distance=1.6, perspective=True, phi=65, theta_offset=45, target_offset=(0, 0, 0)),
@@ -133,7 +135,7 @@ def lichtblick_layout() -> str:
                     "label": "Grid",
                     "instanceId": "grid",
                     "layerId": "foxglove.Grid",
-                    "frameId": FIXED_FRAME,
+                    "frameId": GRID_FRAME,
                     "size": 4,
                     "divisions": 40,
                     "lineWidth": 1,

@@ -25,4 +25,4 @@ pub use error::SimError;
 pub use pose::STAND_INIT;
 pub use sensors::{Foot, GroundTruth, Imu, JointSensors, Sensors};
 pub use sim::NaoSim;
-pub use transforms::{LinkTransform, WORLD_FRAME};
+pub use transforms::{GROUND_FRAME, LinkTransform, WORLD_FRAME};

@@ -8,7 +8,7 @@ use crate::model::Model;
 use crate::pose::stand_init;
 use crate::sensors::{SensorRig, Sensors, link_pose};
 use crate::servo::Servos;
-use crate::transforms::{LinkTransform, link_transforms};
+use crate::transforms::{GROUND_FRAME, LinkTransform, WORLD_FRAME, link_transforms};
 use crate::world::World;
 use std::time::Instant;
 
@@ -200,6 +200,11 @@ impl NaoSim {
     pub fn transforms(&self) -> Vec<LinkTransform> {
         let root = link_pose(&self.world, &self.layout, self.model.root);
         link_transforms(&self.model, root, &self.angles)
+    }
+
+    /// world → ground: the ground plane's frame at this episode's slope.
+    pub fn ground_transform(&self) -> LinkTransform {
+        LinkTransform::new(WORLD_FRAME, GROUND_FRAME, self.world.ground_frame)
     }
 
     /// Applies a constant external force, N (world frame), at the torso body's centre of mass

@@ -7,6 +7,10 @@ use crate::model::Model;
 /// Name of the fixed world frame the root link is given in.
 pub const WORLD_FRAME: &str = "world";
 
+/// Name of the ground's frame: x uphill, z the ground's normal (world's
+/// frame tilted by the slope), for a viewer's grid to lie on the ground.
+pub const GROUND_FRAME: &str = "ground";
+
 /// `child` frame expressed in `parent`: translation, m, and rotation `[x, y, z, w]`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct LinkTransform {
@@ -17,7 +21,7 @@ pub struct LinkTransform {
 }
 
 impl LinkTransform {
-    fn new(parent: &str, child: &str, f: Frame) -> Self {
+    pub(crate) fn new(parent: &str, child: &str, f: Frame) -> Self {
         LinkTransform {
             parent: parent.to_string(),
             child: child.to_string(),

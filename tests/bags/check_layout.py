@@ -11,7 +11,8 @@ older `configById`/`layout`):
   (taken from the bag's schema), with in-range indexes on fixed-size arrays
   and a numeric leaf;
 - every 3D panel shows /robot_description (visible: true; Lichtblick hides
-  it by default) and its frames (followTf, fixedFrame) are TF frames of the bag.
+  it by default) and its frames (followTf, fixedFrame, each layer's frameId)
+  are TF frames of the bag.
 """
 
 from __future__ import annotations
@@ -169,6 +170,9 @@ def main() -> None:
                 for key in ("followTf", "fixedFrame"):
                     if key in cfg and cfg[key] not in frames:
                         problems.append(f"3D panel: {key} {cfg[key]!r} is not a TF frame of the bag")
+                for name, layer in cfg.get("layers", {}).items():
+                    if "frameId" in layer and layer["frameId"] not in frames:
+                        problems.append(f"3D panel: layer {name} frameId {layer['frameId']!r} is not a TF frame of the bag")
             elif kind == "Plot":
                 nplot += 1
                 for s in cfg.get("paths", []):

@@ -147,6 +147,8 @@ sed 's#"/cpg_state.z\[3\]"#"/cpg_state.z[4]"#' "${layouts[0]}" >"$tmp/bad_index.
 must_fail "layout with an out-of-range index" "$py" "$here/check_layout.py" --bag "$bag" "$tmp/bad_index.layout.json"
 "$py" -c "import json,sys; d=json.load(open(sys.argv[1])); d['configById']['3D!toddler']['topics']['/robot_description']['visible']=False; json.dump(d,open(sys.argv[2],'w'))" "${layouts[1]}" "$tmp/hidden_urdf.layout.json"
 must_fail "layout with /robot_description hidden" "$py" "$here/check_layout.py" --bag "$bag" "$tmp/hidden_urdf.layout.json"
+sed 's#"frameId": "ground"#"frameId": "floor"#' "${layouts[0]}" >"$tmp/bad_grid_frame.layout.json"
+must_fail "layout with its grid on a frame the bag lacks" "$py" "$here/check_layout.py" --bag "$bag" "$tmp/bad_grid_frame.layout.json"
 echo '{"configById": ' >"$tmp/broken.layout.json"
 must_fail "layout that is not JSON" "$py" "$here/check_layout.py" --bag "$bag" "$tmp/broken.layout.json"
 

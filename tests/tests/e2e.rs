@@ -1399,7 +1399,8 @@ fn a_learner_stopped_and_continued_mid_episode_costs_one_retry_and_no_sample() {
 /// START event and every `ground_truth` sample carry the episode's slope;
 /// the summary's distance is the last ground-truth distance along that
 /// slope; the learner started from the given θ (its `policy` says so, and
-/// no update can happen this early). ROS_DOMAIN_ID 211.
+/// no update can happen this early); every bag's one `tf_static` holds
+/// world → ground at its slope (where Foxglove's grid lies). ROS_DOMAIN_ID 211.
 #[test]
 fn a_slope_run_starts_from_the_given_theta_and_steepens() {
     let _serial = serial();
@@ -1436,6 +1437,22 @@ fn a_slope_run_starts_from_the_given_theta_and_steepens() {
         let by_topic = bag.by_topic();
         let start: EpisodeEvent = from_cdr(&by_topic["/episode"][0].1).unwrap();
         assert_eq!((start.phase, start.slope), (EpisodeEvent::PHASE_START, slope));
+        let statics = &by_topic["/tf_static"];
+        assert_eq!(statics.len(), 1, "one tf_static");
+        let tf: toddler_msgs::ros::TFMessage = from_cdr(&statics[0].1).unwrap();
+        let ground = tf
+            .transforms
+            .iter()
+            .find(|t| (t.header.frame_id.as_str(), t.child_frame_id.as_str()) == ("world", "ground"))
+            .expect("world → ground on tf_static");
+        // A rotation about y by −slope: +x uphill.
+        let q = &ground.transform.rotation;
+        let tilt = -2.0 * q.y.atan2(q.w);
+        assert!(
+            (tilt - slope).abs() < 1e-9 && q.x == 0.0 && q.z == 0.0,
+            "{}: ground at {tilt} rad ({q:?}), the episode's slope {slope}",
+            bag.path.display()
+        );
         let truth: Vec<toddler_msgs::GroundTruth> = by_topic["/ground_truth"]
             .iter()
             .map(|(_, b)| from_cdr(b).unwrap())

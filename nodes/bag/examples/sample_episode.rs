@@ -17,7 +17,7 @@
 //! (END), `/episode_summary`, `/policy`.
 //!
 //! The transforms are what robot_state_publisher would publish for the URDF in
-//! `sim/urdf/nao.urdf` (read at run time): fixed joints once on `/tf_static`,
+//! `sim/urdf/nao.urdf` (read at run time): fixed joints and world → ground once on `/tf_static`,
 //! `world → base_link` plus every movable joint on `/tf` each step, with the
 //! joint angles of that step's `/joint_states`.
 
@@ -234,10 +234,18 @@ fn main() {
         T0_NS,
         &StringMsg { data: urdf.clone() },
     );
+    // As nao_sim: the fixed joints, then world → ground (about y by −slope).
     let statics: Vec<TransformStamped> = joints
         .iter()
         .filter(|j| j.fixed)
         .map(|j| tf(stamp0, &j.parent, &j.child, j.xyz, rpy_quat(j.rpy)))
+        .chain([tf(
+            stamp0,
+            "world",
+            "ground",
+            [0.0; 3],
+            axis_angle([0.0, 1.0, 0.0], -SLOPE),
+        )])
         .collect();
     rec.put(
         "/tf_static",

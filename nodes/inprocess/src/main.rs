@@ -235,7 +235,6 @@ fn main() {
     let mut stepper = Stepper::new(sim, &urdf, Duration::from_millis(50), 0.2, 100).expect("stepper");
     let mut learner = learner_node(a.seed, run_dir, &a.learner_params);
     let mut indicator = IndicatorNode::new(IndicatorConfig::default());
-    let latched = (to_cdr(&stepper.robot_description()), to_cdr(&stepper.tf_static()));
     let mut summary_file = a
         .summary
         .as_ref()
@@ -262,28 +261,27 @@ fn main() {
                 ("episode".to_string(), episode.to_string()),
                 ("seed".to_string(), seed.to_string()),
             ]);
-            let mut bag = EpisodeBag::create(&dir.join(format!("episode_{episode:04}.mcap")), &meta).expect("bag");
-            let (d, s) = (Recorder::spec("robot_description"), Recorder::spec("tf_static"));
-            let t = sup.episode_start(episode).as_nanos();
-            bag.write("/robot_description", d.type_name, d.qos, t, &latched.0)
-                .expect("bag write");
-            bag.write("/tf_static", s.type_name, s.qos, t, &latched.1)
-                .expect("bag write");
+            let bag = EpisodeBag::create(&dir.join(format!("episode_{episode:04}.mcap")), &meta).expect("bag");
             Recorder { bag }
         });
 
         // Supervisor: announce, then reset the simulator.
         let start_time = sup.episode_start(episode);
         let start = sup.event(episode, ATTEMPT, slope, EpisodeEvent::PHASE_START, start_time, 0, "");
-        if let Some(r) = &mut rec {
-            r.write("episode", start_time.as_nanos(), &start);
-        }
         assert!(indicator.on_event(&start).is_none());
         assert!(learner.on_event(&start).expect("learner").is_none());
         let req = sup.reset_request(episode, ATTEMPT, slope);
         let t0 = Instant::now();
         let (resp, fresh) = stepper.reset(&req);
         assert!(resp.success && fresh, "{}", resp.message);
+        // As the supervisor's bags: the latched samples with this slope's
+        // ground, then the start event.
+        if let Some(r) = &mut rec {
+            let t = start_time.as_nanos();
+            r.write("robot_description", t, &stepper.robot_description());
+            r.write("tf_static", t, &stepper.tf_static());
+            r.write("episode", t, &start);
+        }
         let mut pending: Option<StepMessages> = None;
         let mut sent = |m: &StepMessages| -> Result<(), ()> {
             pending = Some(m.clone());

@@ -105,8 +105,9 @@ fn stamped(t: &LinkTransform, stamp: Time) -> TransformStamped {
 }
 
 /// Splits the simulator's transforms as robot_state_publisher does: the
-/// URDF's fixed joints once on `tf_static`, the moving ones (and
-/// world → base_link) on `tf` every step.
+/// URDF's fixed joints on `tf_static`, the moving ones (and
+/// world → base_link) on `tf` every step. `tf_static` also carries
+/// world → ground, which changes only with the slope at a reset.
 #[derive(Debug, Clone)]
 pub struct TfSplit {
     fixed_children: HashSet<String>,
@@ -134,11 +135,13 @@ impl TfSplit {
         }
     }
 
-    pub fn fixed(&self, all: &[LinkTransform], stamp: Time) -> TFMessage {
+    /// The fixed joints of `all`, then `ground`.
+    pub fn fixed(&self, all: &[LinkTransform], ground: &LinkTransform, stamp: Time) -> TFMessage {
         TFMessage {
             transforms: all
                 .iter()
                 .filter(|t| self.fixed_children.contains(&t.child))
+                .chain([ground])
                 .map(|t| stamped(t, stamp))
                 .collect(),
         }

@@ -180,7 +180,8 @@ fn main() -> ExitCode {
         let tf_static = kit.publisher("tf_static", qos::latched())?;
         let dds = |e: &dyn std::fmt::Display| KitError::Dds(e.to_string());
         description.publish(stepper.robot_description()).map_err(|e| dds(&e))?;
-        tf_static.publish(stepper.tf_static()).map_err(|e| dds(&e))?;
+        let mut statics = stepper.tf_static();
+        tf_static.publish(statics.clone()).map_err(|e| dds(&e))?;
 
         let mut commands = kit.subscription("joint_commands", qos::lockstep_input())?;
         let mut rewards = kit.subscription("reward", qos::lockstep_input())?;
@@ -200,6 +201,12 @@ fn main() -> ExitCode {
                 let (resp, fresh) = stepper.reset(&req);
                 if !resp.success {
                     tracing::warn!("{}", resp.message);
+                }
+                // Another slope moves the ground frame: published before the
+                // answer, so the supervisor's bag of this episode opens with it.
+                if fresh && stepper.tf_static() != statics {
+                    statics = stepper.tf_static();
+                    tf_static.publish(statics.clone()).map_err(|e| dds(&e))?;
                 }
                 reset
                     .send_response(id, resp)

@@ -132,9 +132,11 @@ impl Stepper {
         }
     }
 
-    /// The URDF's fixed joints (stamp 0: they never change).
+    /// The URDF's fixed joints and world → ground at the slope of the last
+    /// reset (stamp 0: static transforms hold at every time, as in tf2).
     pub fn tf_static(&self) -> TFMessage {
-        self.tf.fixed(&self.sim.transforms(), Time::default())
+        self.tf
+            .fixed(&self.sim.transforms(), &self.sim.ground_transform(), Time::default())
     }
 
     pub fn running(&self) -> bool {

@@ -239,3 +239,41 @@ fn step_wall_time_runs_from_a_steps_start_to_its_answers_complete() {
     assert!(near(w.p99_us, 70), "p99 {w:?}");
     assert!(w.to_string().starts_with("step wall time p50 "), "{w}");
 }
+
+/// `tf_static`: every fixed URDF joint once, then world → ground at the
+/// slope of the last reset (a rotation about y by −slope: +x uphill), all
+/// stamped 0.
+#[test]
+fn tf_static_holds_the_fixed_joints_and_the_ground_at_the_reset_slope() {
+    let urdf = urdf_rs::read_from_string(NaoSim::default_urdf()).unwrap();
+    let fixed: Vec<&str> = urdf
+        .joints
+        .iter()
+        .filter(|j| matches!(j.joint_type, urdf_rs::JointType::Fixed))
+        .map(|j| j.child.link.as_str())
+        .collect();
+    assert!(!fixed.is_empty());
+    let mut st = stepper(Duration::from_secs(60));
+    for (episode, slope) in [0.0, 0.05, -0.08].into_iter().enumerate() {
+        let (resp, fresh) = st.reset(&ResetRequest {
+            slope,
+            ..reset_req(episode as u32, 0, 10, 0)
+        });
+        assert!(resp.success && fresh);
+        let tf = st.tf_static();
+        let children: Vec<&str> = tf.transforms.iter().map(|t| t.child_frame_id.as_str()).collect();
+        assert_eq!(children[..children.len() - 1], fixed[..], "slope {slope}");
+        let g = tf.transforms.last().unwrap();
+        assert_eq!(
+            (g.header.frame_id.as_str(), g.child_frame_id.as_str()),
+            ("world", "ground")
+        );
+        let q = &g.transform.rotation;
+        let half = -slope / 2.0;
+        assert!(
+            (q.y - half.sin()).abs() < 1e-12 && (q.w - half.cos()).abs() < 1e-12 && q.x == 0.0 && q.z == 0.0,
+            "slope {slope}: {q:?}"
+        );
+        assert!(tf.transforms.iter().all(|t| t.header.stamp == Time::default()));
+    }
+}

@@ -5,6 +5,8 @@
 use std::collections::{HashMap, HashSet};
 
 use toddler_bag::OfferedQos;
+use toddler_msgs::cdr::from_cdr;
+use toddler_msgs::ros::TFMessage;
 
 /// How a topic is recorded.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -148,6 +150,25 @@ pub fn stamp_ns(type_name: &str, cdr: &[u8]) -> Option<u64> {
         }
         _ => at(4),
     }
+}
+
+/// Whether a serialised `tf_static` (tf2_msgs/msg/TFMessage) holds
+/// world → ground at `slope`: nao_sim's ground frame, a rotation about y by
+/// −slope (+x uphill). A viewer's grid on that frame lies on the ground.
+pub fn shows_ground_at(tf_static: &[u8], slope: f64) -> bool {
+    let Ok(tf) = from_cdr::<TFMessage>(tf_static) else {
+        return false;
+    };
+    let half = -slope / 2.0;
+    tf.transforms.iter().any(|t| {
+        let q = &t.transform.rotation;
+        t.header.frame_id == "world"
+            && t.child_frame_id == "ground"
+            && (q.y - half.sin()).abs() < 1e-12
+            && (q.w - half.cos()).abs() < 1e-12
+            && q.x == 0.0
+            && q.z == 0.0
+    })
 }
 
 impl TopicSpec {
@@ -345,6 +366,41 @@ mod tests {
             p.durability == Durability::TransientLocal,
             depth,
         )
+    }
+
+    fn tf(frame: &str, child: &str, slope: f64) -> Vec<u8> {
+        use toddler_msgs::ros::{Header, Quaternion, Time, Transform, TransformStamped};
+        let half = -slope / 2.0;
+        let t = TransformStamped {
+            header: Header::new(Time::default(), frame),
+            child_frame_id: child.to_string(),
+            transform: Transform {
+                rotation: Quaternion {
+                    x: 0.0,
+                    y: half.sin(),
+                    z: 0.0,
+                    w: half.cos(),
+                },
+                ..Default::default()
+            },
+        };
+        toddler_msgs::cdr::to_cdr(&TFMessage { transforms: vec![t] })
+    }
+
+    /// The supervisor writes a bag's tf_static only once it shows the
+    /// episode's ground: the slope must match, on world → ground.
+    #[test]
+    fn tf_static_shows_the_ground_only_at_its_own_slope() {
+        assert!(shows_ground_at(&tf("world", "ground", 0.05), 0.05));
+        assert!(shows_ground_at(&tf("world", "ground", 0.0), 0.0));
+        assert!(!shows_ground_at(&tf("world", "ground", 0.0), 0.05), "the slope before");
+        assert!(
+            !shows_ground_at(&tf("world", "ground", 0.05), -0.05),
+            "downhill is not uphill"
+        );
+        assert!(!shows_ground_at(&tf("world", "LHip", 0.05), 0.05), "another frame");
+        assert!(!shows_ground_at(&tf("map", "ground", 0.05), 0.05), "another parent");
+        assert!(!shows_ground_at(&[0, 1, 0, 0, 9], 0.0), "not a TFMessage");
     }
 
     /// The bags state the QoS the nodes' writers really offer.

@@ -17,9 +17,10 @@ use toddler_bag::EpisodeBag;
 use toddler_kit::waiter::Waiter;
 use toddler_kit::{Kit, KitError, qos};
 use toddler_msgs::cdr::{from_cdr, to_cdr};
+use toddler_msgs::ros::Time;
 use toddler_msgs::{EpisodeEvent, EpisodeSummary, GroundTruth, PolicyUpdate, ResetRequest, ResetResponse, StepReward};
 use toddler_supervisor::SupervisorConfig;
-use toddler_supervisor::recording::{Dedup, Kind, Reorder, TOPICS, TopicSpec, stamp_ns};
+use toddler_supervisor::recording::{Dedup, Kind, Reorder, TOPICS, TopicSpec, shows_ground_at, stamp_ns};
 use toddler_supervisor::schedule::Position;
 use toddler_supervisor::settings::RunSettings;
 use toddler_supervisor::summary::{EpisodeRow, RunSummary};
@@ -129,6 +130,10 @@ pub struct Run {
     /// Log time for recorded messages without a stamp (the episode's start).
     start_ns: u64,
     bag: Option<EpisodeBag>,
+    /// The open bag still lacks `robot_description` and `tf_static`: they
+    /// are written once nao_sim's `tf_static` shows this episode's ground
+    /// (after the reset), and nothing is written before them.
+    latched_due: bool,
     summary: RunSummary,
     rows: Vec<EpisodeRow>,
     progress: ProgressBar,
@@ -197,6 +202,7 @@ impl Run {
             held: Reorder::default(),
             start_ns: 0,
             bag: None,
+            latched_due: false,
             summary,
             rows,
             progress,
@@ -444,6 +450,27 @@ impl Run {
             Some(resp) => return Err(KitError::Other(format!("nao_sim refused the reset: {}", resp.message))),
             None => return Ok(self.interrupted()),
         }
+        if self.latched_due {
+            let since = Instant::now();
+            loop {
+                self.drain(&mut seen)?;
+                if self.latched.get("tf_static").is_some_and(|b| shows_ground_at(b, slope)) {
+                    self.write_latched()?;
+                    break;
+                }
+                if self.kit.shutdown().requested() {
+                    return Ok(self.interrupted());
+                }
+                if since.elapsed().as_secs_f64() > self.cfg.episode_timeout {
+                    let why = format!(
+                        "nao_sim's tf_static did not show the ground at slope {slope} within {:.1} s of the reset",
+                        self.cfg.episode_timeout
+                    );
+                    return self.abort(episode, attempt, slope, start_time, 0, why);
+                }
+                self.waiter.wait(WATCH_POLL)?;
+            }
+        }
 
         // Watch the episode until its last reward.
         let mut progress_at = Instant::now();
@@ -470,12 +497,7 @@ impl Run {
                     });
                 let why = format!("no progress for {:.1} s {at} (a node died?)", self.cfg.episode_timeout);
                 let stamp = seen.last_reward.as_ref().map_or(start_time, |r| r.header.stamp);
-                let abort = self
-                    .cfg
-                    .event(episode, attempt, slope, EpisodeEvent::PHASE_ABORT, stamp, 0, &why);
-                self.publish_event(abort)?;
-                self.close_aborted(episode, attempt, &why)?;
-                return Ok(Outcome::Aborted(why));
+                return self.abort(episode, attempt, slope, stamp, 0, why);
             }
             self.waiter.wait(WATCH_POLL)?;
         };
@@ -504,18 +526,7 @@ impl Run {
                     _ => "the episode summary",
                 };
                 let why = format!("no answer with {missing} within {:.1} s", self.cfg.episode_timeout);
-                let abort = self.cfg.event(
-                    episode,
-                    attempt,
-                    slope,
-                    EpisodeEvent::PHASE_ABORT,
-                    last.header.stamp,
-                    steps,
-                    &why,
-                );
-                self.publish_event(abort)?;
-                self.close_aborted(episode, attempt, &why)?;
-                return Ok(Outcome::Aborted(why));
+                return self.abort(episode, attempt, slope, last.header.stamp, steps, why);
             }
             self.waiter.wait(Duration::from_millis(100))?;
         }
@@ -594,7 +605,18 @@ impl Run {
         ]);
         let path = self.cfg.run_dir().join(Self::bag_name(episode));
         Self::keep_interrupted(&path)?;
-        let mut bag = EpisodeBag::create(&path, &meta).map_err(|e| KitError::Other(e.to_string()))?;
+        self.bag = Some(EpisodeBag::create(&path, &meta).map_err(|e| KitError::Other(e.to_string()))?);
+        self.latched_due = true;
+        Ok(())
+    }
+
+    /// Writes the latched samples held now into the open bag, first of all
+    /// its messages (log time: the episode's start), unless they are in.
+    fn write_latched(&mut self) -> Result<(), KitError> {
+        let Some(bag) = self.bag.as_mut().filter(|_| self.latched_due) else {
+            return Ok(());
+        };
+        self.latched_due = false;
         for spec in TOPICS.iter().filter(|t| t.kind == Kind::Latched) {
             let (_, topic, _) = self
                 .readers
@@ -605,12 +627,14 @@ impl Run {
             bag.write(topic, spec.type_name, spec.qos, self.start_ns, bytes)
                 .map_err(|e| KitError::Other(e.to_string()))?;
         }
-        self.bag = Some(bag);
         Ok(())
     }
 
     /// Writes the held samples logged before `before` (all of them: `None`).
     fn write_held(&mut self, before: Option<u64>) -> Result<(), KitError> {
+        if self.latched_due {
+            return Ok(());
+        }
         let Some(bag) = &mut self.bag else { return Ok(()) };
         let out = match before {
             Some(t) => self.held.release_before(t),
@@ -629,7 +653,9 @@ impl Run {
     /// `complete: false`, the error in `write_error`) and named; the write's
     /// error is then the result.
     fn finish_bag(&mut self, end: &BTreeMap<String, String>, close: Close) -> Result<(), KitError> {
-        let held = self.write_held(None);
+        // An attempt that ends before the reset's answer: its bag still
+        // opens on its own, with the ground of the slope before.
+        let held = self.write_latched().and_then(|()| self.write_held(None));
         let Some(bag) = self.bag.take() else { return held };
         let late = self.held.take_late();
         if late > 0 {
@@ -886,6 +912,25 @@ impl Run {
     }
 
     /// An aborted attempt's bag is kept, marked incomplete, under its own name.
+    /// Aborts the attempt for `why`: an abort event stamped `stamp` after
+    /// `steps` steps, and its bag finished under the attempt's name.
+    fn abort(
+        &mut self,
+        episode: u32,
+        attempt: u32,
+        slope: f64,
+        stamp: Time,
+        steps: u32,
+        why: String,
+    ) -> Result<Outcome, KitError> {
+        let abort = self
+            .cfg
+            .event(episode, attempt, slope, EpisodeEvent::PHASE_ABORT, stamp, steps, &why);
+        self.publish_event(abort)?;
+        self.close_aborted(episode, attempt, &why)?;
+        Ok(Outcome::Aborted(why))
+    }
+
     fn close_aborted(&mut self, episode: u32, attempt: u32, why: &str) -> Result<(), KitError> {
         let end = BTreeMap::from([
             ("complete".to_string(), "false".to_string()),
