@@ -911,7 +911,6 @@ impl Run {
         Ok(())
     }
 
-    /// An aborted attempt's bag is kept, marked incomplete, under its own name.
     /// Aborts the attempt for `why`: an abort event stamped `stamp` after
     /// `steps` steps, and its bag finished under the attempt's name.
     fn abort(
@@ -931,6 +930,7 @@ impl Run {
         Ok(Outcome::Aborted(why))
     }
 
+    /// An aborted attempt's bag is kept, marked incomplete, under its own name.
     fn close_aborted(&mut self, episode: u32, attempt: u32, why: &str) -> Result<(), KitError> {
         let end = BTreeMap::from([
             ("complete".to_string(), "false".to_string()),
