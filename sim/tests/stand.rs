@@ -62,7 +62,8 @@ fn rotate(q: [f64; 4], v: [f64; 3]) -> [f64; 3] {
 
 /// world → ground (what a viewer's grid is put on): +x tilted uphill by the
 /// slope, and the robot starts the same height above that plane on every
-/// slope, so the frame is where the simulated ground is.
+/// slope (it is placed on the ground's frame, so this checks that the frame
+/// published is that one, origin included).
 #[test]
 fn ground_frame_is_the_tilted_ground() {
     let mut sim = sim();

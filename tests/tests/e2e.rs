@@ -1399,8 +1399,9 @@ fn a_learner_stopped_and_continued_mid_episode_costs_one_retry_and_no_sample() {
 /// START event and every `ground_truth` sample carry the episode's slope;
 /// the summary's distance is the last ground-truth distance along that
 /// slope; the learner started from the given θ (its `policy` says so, and
-/// no update can happen this early); every bag's one `tf_static` holds
-/// world → ground at its slope (where Foxglove's grid lies). ROS_DOMAIN_ID 211.
+/// no update can happen this early); every bag opens with
+/// `robot_description` and its one `tf_static`, which holds world → ground
+/// at its slope (where Foxglove's grid lies). ROS_DOMAIN_ID 211.
 #[test]
 fn a_slope_run_starts_from_the_given_theta_and_steepens() {
     let _serial = serial();
@@ -1437,6 +1438,13 @@ fn a_slope_run_starts_from_the_given_theta_and_steepens() {
         let by_topic = bag.by_topic();
         let start: EpisodeEvent = from_cdr(&by_topic["/episode"][0].1).unwrap();
         assert_eq!((start.phase, start.slope), (EpisodeEvent::PHASE_START, slope));
+        let first: Vec<String> = bag.messages().into_iter().take(2).map(|(t, ..)| t).collect();
+        assert_eq!(
+            first,
+            ["/robot_description", "/tf_static"],
+            "{}: opens with the latched samples",
+            bag.path.display()
+        );
         let statics = &by_topic["/tf_static"];
         assert_eq!(statics.len(), 1, "one tf_static");
         let tf: toddler_msgs::ros::TFMessage = from_cdr(&statics[0].1).unwrap();

@@ -73,7 +73,7 @@ impl SupervisorConfig {
             ParamDecl::double(
                 "episode_timeout",
                 10.0,
-                "Wall seconds without progress before an episode is aborted",
+                "Wall seconds without progress before an episode is aborted (no step, no answer, or no tf_static of the episode's slope after the reset)",
             )
             .range(0.1, 3600.0),
             ParamDecl::bool("progress", true, "Show a progress bar on a terminal"),

@@ -466,7 +466,8 @@ impl Run {
                         "nao_sim's tf_static did not show the ground at slope {slope} within {:.1} s of the reset",
                         self.cfg.episode_timeout
                     );
-                    return self.abort(episode, attempt, slope, start_time, 0, why);
+                    let stamp = seen.last_reward.as_ref().map_or(start_time, |r| r.header.stamp);
+                    return self.abort(episode, attempt, slope, stamp, 0, why);
                 }
                 self.waiter.wait(WATCH_POLL)?;
             }
@@ -814,7 +815,7 @@ impl Run {
                 }
             }
         }
-        if self.held.held_bytes() > HOLD_MAX_BYTES {
+        if self.held.held_bytes() > HOLD_MAX_BYTES && !self.latched_due {
             let fastest = self.dedup.any_reached().map_or(u64::MAX, |t| t.saturating_sub(lag));
             tracing::warn!(
                 "recorder: {} MB held waiting for a per-step topic that fell behind; writing what the others have passed",
