@@ -10,6 +10,11 @@
     and compares it with the REP-2011 type hash rosbags computes for its type
     (standard types from rosbags' own Jazzy definitions, toddler_msgs from the
     .msg files): `typehash=RIHS01_<sha256>;`, as rmw_dds_common writes it.
+(f) with INTEROP_RECORDER_NODE set (the supervisor, run beside the interop
+    node): every topic reader of that node's participant, the recorder's raw
+    readers included, is listed under the node in ros_discovery_info, as
+    `ros2 node info` and `ros2 topic info -v` need (an unlisted one shows as
+    `_NODE_NAME_UNKNOWN_`).
 Prints one PASS/FAIL line per check, then "N passed, M failed".
 """
 
@@ -37,6 +42,9 @@ TIMEOUT = float(os.environ.get("INTEROP_TIMEOUT", "20"))
 
 RELIABLE = Qos(Policy.Reliability.Reliable(max_blocking_time=1_000_000_000), Policy.Durability.Volatile, Policy.History.KeepLast(10))
 LATCHED = Qos(Policy.Reliability.Reliable(max_blocking_time=1_000_000_000), Policy.Durability.TransientLocal, Policy.History.KeepLast(1))
+# ros_discovery_info is keyless: a reader that keeps one sample keeps only
+# the last participant's, so keep one per participant on the domain.
+DISCOVERY = Qos(Policy.Reliability.Reliable(max_blocking_time=1_000_000_000), Policy.Durability.TransientLocal, Policy.History.KeepLast(64))
 
 results = []
 
@@ -133,16 +141,30 @@ def main():
         gid: Gid
         node_entities_info_seq: t.sequence[NodeEntitiesInfo]
 
-    info_r = DataReader(dp, Topic(dp, "ros_discovery_info", ParticipantEntitiesInfo), qos=LATCHED)
+    info_r = DataReader(dp, Topic(dp, "ros_discovery_info", ParticipantEntitiesInfo), qos=DISCOVERY)
+    latest = {}  # participant gid -> its newest ParticipantEntitiesInfo
 
-    def ours(s):
-        return any(n.node_namespace == NS and n.node_name == NODE for n in s.node_entities_info_seq)
+    def node_info(ns, name, good):
+        """The node's entry in its participant's newest info, once `good`
+        holds for it (or the last one seen at the timeout): (info, node)."""
+        found, end = None, time.monotonic() + TIMEOUT
+        while time.monotonic() < end:
+            for s in info_r.take(N=64):
+                latest[bytes(s.gid.data)] = s
+            for s in latest.values():
+                for n in s.node_entities_info_seq:
+                    if (n.node_namespace, n.node_name) == (ns, name):
+                        found = (s, n)
+                        if good(n):
+                            return found
+            time.sleep(0.05)
+        return found
 
-    info = first_sample(info_r, accept=ours)
-    if info is None:
+    got = node_info(NS, NODE, lambda n: len(n.writer_gid_seq) >= len(readers))
+    if got is None:
         check("ros_discovery_info lists our node", False, f"{NS} {NODE} not found")
     else:
-        n = next(n for n in info.node_entities_info_seq if n.node_name == NODE)
+        n = got[1]
         check("ros_discovery_info lists our node", len(n.writer_gid_seq) >= len(readers),
               f"ns={n.node_namespace} name={n.node_name} readers={len(n.reader_gid_seq)} writers={len(n.writer_gid_seq)}")
 
@@ -179,6 +201,32 @@ def main():
     cmd = topic(NS, "interop/py_cmd")
     subs = endpoints(BuiltinTopicDcpsSubscription, {cmd})
     check_hash(f"reader {cmd} (sensor_msgs/msg/JointState)", subs.get(cmd), "sensor_msgs/msg/JointState")
+
+    # (f) the recorder's readers in ros_discovery_info
+    recorder = os.environ.get("INTEROP_RECORDER_NODE")
+    if recorder:
+        # Its participant, then its topic readers as discovery shows them,
+        # until all the recorder makes are there (14: every recorded topic
+        # but its own `episode`).
+        got = node_info("/", recorder, lambda n: True)
+        subs = {}
+        if got is not None:
+            participant = bytes(got[0].gid.data)
+            reader, end = BuiltinDataReader(dp, BuiltinTopicDcpsSubscription), time.monotonic() + TIMEOUT
+            while len(subs) < 14 and time.monotonic() < end:
+                for e in reader.take(N=256):
+                    if e.participant_key.bytes == participant and e.topic_name.startswith("rt/"):
+                        subs[e.key.bytes] = e.topic_name
+                time.sleep(0.05)
+            got = node_info("/", recorder, lambda n: set(subs) <= {bytes(g.data) for g in n.reader_gid_seq})
+        if got is None:
+            check(f"ros_discovery_info lists /{recorder}", False, "not found")
+        else:
+            listed = {bytes(g.data) for g in got[1].reader_gid_seq}
+            missing = sorted(name for key, name in subs.items() if key not in listed)
+            check(f"every topic reader of /{recorder} is listed under it in ros_discovery_info",
+                  len(subs) >= 14 and not missing,
+                  f"{len(subs)} readers, unlisted: {', '.join(missing) or 'none'}")
 
     passed = sum(results)
     print(f"{passed} passed, {len(results) - passed} failed")

@@ -25,9 +25,16 @@ export INTEROP_NS=/interop INTEROP_NODE=interop_node
 log="$(mktemp)"
 "$node_bin" --ros-args -r __ns:=$INTEROP_NS -r __node:=$INTEROP_NODE >"$log" 2>&1 &
 node_pid=$!
+# The supervisor beside it, for check (f): its recorder's readers must be
+# listed under it in ros_discovery_info. Alone it only waits for nao_sim.
+sup_dir="$(mktemp -d)"
+"$target/debug/supervisor" --ros-args -p "bags_dir:=$sup_dir" -p progress:=false >"$sup_dir/log" 2>&1 &
+sup_pid=$!
+export INTEROP_RECORDER_NODE=supervisor
 cleanup() {
-  kill "$node_pid" 2>/dev/null && wait "$node_pid" 2>/dev/null
-  rm -f "$log"
+  kill "$node_pid" "$sup_pid" 2>/dev/null
+  wait "$node_pid" "$sup_pid" 2>/dev/null
+  rm -rf "$log" "$sup_dir"
 }
 trap cleanup EXIT INT TERM
 
@@ -36,5 +43,6 @@ echo "interop: ROS_DOMAIN_ID=$ROS_DOMAIN_ID, Rust node pid $node_pid, Cyclone co
 rc=$?
 if [ $rc -ne 0 ]; then
   echo "--- Rust interop node log ---"; tail -n 20 "$log"
+  echo "--- supervisor log ---"; tail -n 10 "$sup_dir/log"
 fi
 exit $rc

@@ -43,8 +43,10 @@ impl DefaultDecoder<Vec<u8>> for RawAdapter {
 pub type RawReader = SimpleDataReader<Vec<u8>, RawAdapter>;
 
 /// A raw reader on the relative topic `name` of ROS type `type_name`
-/// (`pkg/msg/Type`), with the same QoS the publisher offers.
-pub fn raw_reader(kit: &Kit, name: &str, type_name: &str, qos: &QosProfile) -> Result<RawReader, KitError> {
+/// (`pkg/msg/Type`), with the same QoS the publisher offers. It is listed
+/// under the node in `ros_discovery_info` (`ros2 node info`, `ros2 topic
+/// info -v`), as rosbag2's recorder's subscriptions are.
+pub fn raw_reader(kit: &mut Kit, name: &str, type_name: &str, qos: &QosProfile) -> Result<RawReader, KitError> {
     let dds_err = |e: &dyn std::fmt::Display| KitError::Dds(format!("recorder reader {name}: {e}"));
     let (pkg, ty) = type_name
         .split_once("/msg/")
@@ -57,7 +59,9 @@ pub fn raw_reader(kit: &Kit, name: &str, type_name: &str, qos: &QosProfile) -> R
         .create_topic(topic_name, dds_type, &policies, TopicKind::NoKey)
         .map_err(|e| dds_err(&e))?;
     let subscriber = participant.create_subscriber(&policies).map_err(|e| dds_err(&e))?;
-    subscriber
+    let reader = subscriber
         .create_simple_datareader_no_key::<Vec<u8>, RawAdapter>(&topic, Some(policies))
-        .map_err(|e| dds_err(&e))
+        .map_err(|e| dds_err(&e))?;
+    kit.node_mut().add_reader(reader.guid().into());
+    Ok(reader)
 }

@@ -171,7 +171,7 @@ impl Run {
                 Kind::PerStep if spec.name == "/clock" => qos::clock().history(deep),
                 Kind::PerStep => qos::sensor().history(deep),
             };
-            let mut reader = raw_reader(&kit, spec.name, spec.type_name, &profile)?;
+            let mut reader = raw_reader(&mut kit, spec.name, spec.type_name, &profile)?;
             if spec.kind != Kind::PerStep {
                 waiter.register(&mut reader)?;
             }
