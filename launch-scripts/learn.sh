@@ -222,15 +222,19 @@ fi
 
 declare -A PID STARTED RESPAWNS
 STOPPING=0
+# A node's log lines, prefixed with its name. The prefixer ignores SIGINT and
+# SIGTERM (a terminal's Ctrl-C reaches the whole process group): it ends when
+# its node's output closes, after the node's last lines, not before them.
+prefix() { trap '' INT TERM; exec sed -u "s/^/[$1] /"; }
 start() {
   local n="$1" pin=()
   args_for "$n"
   [ -n "${CPU_OF[$n]:-}" ] && pin=(taskset -c "${CPU_OF[$n]}")
   if [ "$n" = supervisor ] && [ -t 2 ]; then
     # Its progress bar needs the terminal: stderr unprefixed.
-    "${pin[@]}" "$BIN/$n" "${ARGS[@]}" > >(sed -u "s/^/[$n] /") &
+    "${pin[@]}" "$BIN/$n" "${ARGS[@]}" > >(prefix "$n") &
   else
-    "${pin[@]}" "$BIN/$n" "${ARGS[@]}" > >(sed -u "s/^/[$n] /") 2> >(sed -u "s/^/[$n] /" >&2) &
+    "${pin[@]}" "$BIN/$n" "${ARGS[@]}" > >(prefix "$n") 2> >(prefix "$n" >&2) &
   fi
   PID[$n]=$!
   STARTED[$n]=$SECONDS

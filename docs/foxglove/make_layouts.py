@@ -41,7 +41,10 @@ PLOTS: list[tuple[str, str, list[tuple[str, str]]]] = [
         "AR / GAR",
         [("/policy.ar", "AR (policy)"), ("/policy.gar", "GAR"), ("/episode_summary.ar", "AR (summary)")],
     ),
-    ("theta", "θ", [(f"/policy.theta[{i}]", f"θ{i + 1}") for i in range(9)]),
+    # The actor's θ; the critic's θ9 grows to ~1e5 and would flatten them.
+    ("theta", "θ (actor)", [(f"/policy.theta[{i}]", n) for i, n in enumerate(["θ1", "θ2", "θ3", "θ4", "θ5", "θ6", "θp1", "θp2"])]),
+    ("critic", "θ9 (critic, terminal basis)", [("/policy.theta[8]", "θ9")]),
+    ("distance", "Distance walked along the slope (m)", [("/ground_truth.distance", "distance")]),
     ("cpg_z", "CPG outputs z", [(f"/cpg_state.z[{i}]", n) for i, n in enumerate(["L flexor", "L extensor", "R flexor", "R extensor"])]),
     (
         "cpg_offsets",
@@ -53,7 +56,7 @@ PLOTS: list[tuple[str, str, list[tuple[str, str]]]] = [
     ),
 ]
 # The plots, two per row: (left, right) panel ids.
-ROWS = [("reward", "foot"), ("ar", "theta"), ("cpg_z", "cpg_offsets")]
+ROWS = [("reward", "foot"), ("ar", "theta"), ("critic", "distance"), ("cpg_z", "cpg_offsets")]
 COLORS = ["#4e98e2", "#f5774d", "#61cbff", "#b5cc37", "#c17ef2", "#f7df71", "#5cd6a9", "#e36b9b", "#a0a0a0", "#ffa600"]
 
 
@@ -174,7 +177,14 @@ def lichtblick_layout() -> str:
             "sidebarDimension": 240,
         }
     rows = [{"first": f"Plot!{a}", "second": f"Plot!{b}", "direction": "row", "splitPercentage": 50} for a, b in ROWS]
-    plots = {"first": rows[0], "second": {"first": rows[1], "second": rows[2], "direction": "column", "splitPercentage": 50}, "direction": "column", "splitPercentage": 33.3}
+
+    def column(items: list) -> dict:
+        """Equal-height rows as nested two-way splits (the mosaic's form)."""
+        if len(items) == 1:
+            return items[0]
+        return {"first": items[0], "second": column(items[1:]), "direction": "column", "splitPercentage": round(100 / len(items), 1)}
+
+    plots = column(rows)
     layout = {
         "configById": config,
         "globalVariables": {},

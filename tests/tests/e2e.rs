@@ -589,7 +589,9 @@ fn same_seed_gives_identical_bags_and_summary() {
 /// as a terminal sends it): the script and all four nodes are gone within
 /// 5 s; the open episode's bag is finished (from .mcap.part) as
 /// `episode_0000.interrupted.mcap`, has a summary section and says
-/// `complete: false`. ROS_DOMAIN_ID 204.
+/// `complete: false`; the nodes' last log lines, written after the signal,
+/// are in the log (the prefixers, in the same group, outlive them).
+/// ROS_DOMAIN_ID 204.
 #[test]
 fn ctrl_c_during_an_episode_stops_everything_and_finishes_the_bag() {
     let _serial = serial();
@@ -653,6 +655,13 @@ fn ctrl_c_during_an_episode_stops_everything_and_finishes_the_bag() {
         took.as_secs_f64()
     );
     assert_eq!(code, Some(130), "learn.sh exit status after SIGINT\n{}", run.log_text());
+    let log = run.log_text();
+    for last in ["[supervisor] ", "[nao_sim] ", "[learner] ", "[stability_indicator] "] {
+        assert!(
+            log.lines().any(|l| l.starts_with(last) && l.contains("shutting down")),
+            "no last line of {last}after SIGINT\n{log}"
+        );
+    }
 
     let bag = assert_interrupted_bag(&run_dir);
     let summary = bag.summary();

@@ -221,7 +221,8 @@ impl Kit {
 impl Drop for Kit {
     fn drop(&mut self) {
         logging::detach();
-        tracing::debug!("node {} shutting down", self.names.fully_qualified_node_name());
+        // Each node's last line: a launch log shows it stopped, not died.
+        tracing::info!("node {} shutting down", self.names.fully_qualified_node_name());
     }
 }
 
