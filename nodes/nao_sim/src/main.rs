@@ -204,9 +204,12 @@ fn main() -> ExitCode {
                 }
                 // Another slope moves the ground frame: published before the
                 // answer, so the supervisor's bag of this episode opens with it.
-                if fresh && stepper.tf_static() != statics {
-                    statics = stepper.tf_static();
-                    tf_static.publish(statics.clone()).map_err(|e| dds(&e))?;
+                if fresh {
+                    let now = stepper.tf_static();
+                    if now != statics {
+                        statics = now;
+                        tf_static.publish(statics.clone()).map_err(|e| dds(&e))?;
+                    }
                 }
                 reset
                     .send_response(id, resp)
