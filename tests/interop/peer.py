@@ -15,12 +15,18 @@
     readers included, is listed under the node in ros_discovery_info, as
     `ros2 node info` and `ros2 topic info -v` need (an unlisted one shows as
     `_NODE_NAME_UNKNOWN_`).
+(g) with INTEROP_RUN_DOMAIN set: an observer that is on that domain before
+    `launch-scripts/learn.sh` starts a short run there is told of all four
+    nodes in ros_discovery_info.
 Prints one PASS/FAIL line per check, then "N passed, M failed".
 """
 
 import dataclasses
 import os
+import signal
+import subprocess
 import sys
+import tempfile
 import time
 
 from cyclonedds.builtin import BuiltinDataReader, BuiltinTopicDcpsPublication, BuiltinTopicDcpsSubscription
@@ -42,9 +48,11 @@ TIMEOUT = float(os.environ.get("INTEROP_TIMEOUT", "20"))
 
 RELIABLE = Qos(Policy.Reliability.Reliable(max_blocking_time=1_000_000_000), Policy.Durability.Volatile, Policy.History.KeepLast(10))
 LATCHED = Qos(Policy.Reliability.Reliable(max_blocking_time=1_000_000_000), Policy.Durability.TransientLocal, Policy.History.KeepLast(1))
-# ros_discovery_info is keyless: a reader that keeps one sample keeps only
-# the last participant's, so keep one per participant on the domain.
-DISCOVERY = Qos(Policy.Reliability.Reliable(max_blocking_time=1_000_000_000), Policy.Durability.TransientLocal, Policy.History.KeepLast(64))
+# ros_discovery_info is keyless, so a KeepLast(N) reader keeps the last N
+# samples of all participants together, and a node publishes one per endpoint
+# it creates (20-30 at start-up): such a reader that has not read yet loses
+# whole nodes. rmw_cyclonedds reads this topic with KEEP_ALL; so does this.
+DISCOVERY = Qos(Policy.Reliability.Reliable(max_blocking_time=1_000_000_000), Policy.Durability.TransientLocal, Policy.History.KeepAll)
 
 results = []
 
@@ -227,6 +235,34 @@ def main():
             check(f"every topic reader of /{recorder} is listed under it in ros_discovery_info",
                   len(subs) >= 14 and not missing,
                   f"{len(subs)} readers, unlisted: {', '.join(missing) or 'none'}")
+
+    # (g) an observer on the domain before a run starts (a `ros2 daemon`
+    # left running) gets every node's ros_discovery_info through the burst
+    # of start-up samples: a short run of the real launch script on a domain
+    # of its own.
+    run_domain = os.environ.get("INTEROP_RUN_DOMAIN")
+    if run_domain:
+        dp_run = DomainParticipant(int(run_domain))
+        run_r = DataReader(dp_run, Topic(dp_run, "ros_discovery_info", ParticipantEntitiesInfo), qos=DISCOVERY)
+        want = {"nao_sim", "learner", "stability_indicator", "supervisor"}
+        with tempfile.TemporaryDirectory() as bags:
+            run = subprocess.Popen(
+                [str(ROOT.parent / "launch-scripts" / "learn.sh"), "--episodes", "1", "--episode-secs", "1",
+                 "--no-idle-poll", "--bags", bags, "--domain", run_domain],
+                stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+            listed, end = set(), time.monotonic() + 4 * TIMEOUT
+            try:
+                while run.poll() is None and time.monotonic() < end:
+                    for s in run_r.take(N=64):
+                        listed |= {n.node_name for n in s.node_entities_info_seq}
+                    time.sleep(0.02)
+            finally:
+                if run.poll() is None:
+                    os.killpg(run.pid, signal.SIGTERM)
+                run.wait()
+        check("an observer there before a run starts gets every node's ros_discovery_info",
+              want <= listed and run.returncode == 0,
+              f"run exit {run.returncode}, listed {sorted(listed)}")
 
     passed = sum(results)
     print(f"{passed} passed, {len(results) - passed} failed")
