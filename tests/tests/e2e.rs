@@ -714,7 +714,8 @@ fn assert_interrupted_bag(run_dir: &Path) -> Bag {
 /// `episode_timeout` at 5 s (it applies to every episode, so it stays well
 /// above a stall of a loaded machine), waits until nao_sim has been up long
 /// enough for learn.sh to respawn it and an episode numbered `from` or later
-/// is recording (first chunk flushed, so it is mid-episode), SIGKILLs nao_sim,
+/// is recording (its bag past the first chunk and under half the size of an
+/// earlier, finished one, so it is still stepping), SIGKILLs nao_sim,
 /// and waits for the run to complete. Which episode that is depends on the
 /// machine's speed, so it is returned with the run directory and the launch
 /// log; the run must have episodes enough after `from` at any speed.
@@ -763,7 +764,13 @@ fn run_and_kill_sim(
         if !sim_pid().and_then(process_age_secs).is_some_and(|a| a > 3.2) {
             return false;
         }
-        episode = (from..=last).find(|&e| file_size(&part(e)) > 100_000);
+        // Early enough that the episode is still stepping: a kill after its
+        // last step, while its bag is being finished, aborts nothing.
+        let whole = (0..from)
+            .map(|e| file_size(&run_dir.join(format!("episode_{e:04}.mcap"))))
+            .max()
+            .unwrap_or(0);
+        episode = (from..=last).find(|&e| (100_000..whole / 2).contains(&file_size(&part(e))));
         episode.is_some()
     });
     let Some(episode) = episode.filter(|_| ready) else {
@@ -779,6 +786,11 @@ fn run_and_kill_sim(
     }
     let killed_at = file_size(&part);
     eprintln!("SIGKILL nao_sim (pid {pid}) during episode {episode} ({killed_at} bytes recorded)");
+    assert!(
+        killed_at > 0,
+        "episode {episode} ended before the kill\n{}",
+        run.log_text()
+    );
     let code = run.finish(RUN_LIMIT);
     let log = run.log_text();
     assert_eq!(code, 0, "the run did not complete after nao_sim was killed\n{log}");
