@@ -712,10 +712,11 @@ fn assert_interrupted_bag(run_dir: &Path) -> Bag {
 
 /// Shared by both simulator-kill tests: starts a run with the supervisor's
 /// `episode_timeout` at 5 s (it applies to every episode, so it stays well
-/// above a stall of a loaded machine), waits until nao_sim has been up long
-/// enough for learn.sh to respawn it and an episode numbered `from` or later
-/// is recording (its bag past the first chunk and under half the size of an
-/// earlier, finished one, so it is still stepping), SIGKILLs nao_sim,
+/// above a stall of a loaded machine), catches an episode numbered `from` or
+/// later mid-episode (nao_sim stopped while its bag is past the first chunk
+/// and under half the size of an earlier, finished one, and the learner has
+/// not decided it), waits until nao_sim has been up long enough for learn.sh
+/// to respawn it, SIGKILLs nao_sim,
 /// and waits for the run to complete. Which episode that is depends on the
 /// machine's speed, so it is returned with the run directory and the launch
 /// log; the run must have episodes enough after `from` at any speed.
@@ -755,42 +756,63 @@ fn run_and_kill_sim(
             .find(|(n, _)| n == "nao_sim")
             .map(|(_, p)| p)
     };
-    let mut episode = None;
-    // learn.sh respawns a node only if it was up for 2 s (SECONDS, whole seconds).
+    let whole = || {
+        (0..from)
+            .map(|e| file_size(&run_dir.join(format!("episode_{e:04}.mcap"))))
+            .max()
+            .unwrap_or(0)
+    };
+    // The learner logs "episode K: <decision> AR ..." once K's last step is in.
+    let decided = |e: u32| {
+        run.log_text()
+            .lines()
+            .any(|l| l.starts_with("[learner]") && l.contains(&format!("episode {e}: ")) && l.contains(" AR "))
+    };
+    let mut skipped = None;
+    let mut target = None;
     let ready = wait_for(Duration::from_secs(90), || {
         if run_dir.join(format!("episode_{last:04}.mcap")).exists() {
             return true; // too late: the run is over
         }
-        if !sim_pid().and_then(process_age_secs).is_some_and(|a| a > 3.2) {
+        // A bag past its first chunk and under half a finished one's size is
+        // mid-episode, but the test may look too late: nao_sim is stopped,
+        // and killed only if the episode is then still undecided, so the kill
+        // never lands after the last step (that aborts nothing).
+        let whole = whole();
+        let Some(e) = (from..=last)
+            .filter(|&e| Some(e) != skipped)
+            .find(|&e| (100_000..whole / 2).contains(&file_size(&part(e))))
+        else {
             return false;
+        };
+        let Some(pid) = sim_pid() else { return false };
+        unsafe {
+            libc::kill(pid, libc::SIGSTOP);
         }
-        // Early enough that the episode is still stepping: a kill after its
-        // last step, while its bag is being finished, aborts nothing.
-        let whole = (0..from)
-            .map(|e| file_size(&run_dir.join(format!("episode_{e:04}.mcap"))))
-            .max()
-            .unwrap_or(0);
-        episode = (from..=last).find(|&e| (100_000..whole / 2).contains(&file_size(&part(e))));
-        episode.is_some()
+        std::thread::sleep(Duration::from_millis(300));
+        if part(e).exists() && !decided(e) {
+            target = Some((e, pid));
+            return true;
+        }
+        unsafe {
+            libc::kill(pid, libc::SIGCONT);
+        }
+        skipped = Some(e);
+        false
     });
-    let Some(episode) = episode.filter(|_| ready) else {
-        panic!(
-            "no episode from {from} on was recording once nao_sim could be respawned\n{}",
-            run.log_text()
-        );
+    let Some((episode, pid)) = target.filter(|_| ready) else {
+        panic!("no episode from {from} on was caught mid-episode\n{}", run.log_text());
     };
-    let part = part(episode);
-    let pid = sim_pid().expect("nao_sim running");
+    // learn.sh respawns a node only if it was up for 2 s (SECONDS, whole
+    // seconds); the supervisor's episode_timeout (5 s) outlasts this wait.
+    wait_for(Duration::from_secs(4), || {
+        process_age_secs(pid).is_some_and(|a| a > 3.2)
+    });
     unsafe {
         libc::kill(pid, libc::SIGKILL);
     }
-    let killed_at = file_size(&part);
+    let killed_at = file_size(&part(episode));
     eprintln!("SIGKILL nao_sim (pid {pid}) during episode {episode} ({killed_at} bytes recorded)");
-    assert!(
-        killed_at > 0,
-        "episode {episode} ended before the kill\n{}",
-        run.log_text()
-    );
     let code = run.finish(RUN_LIMIT);
     let log = run.log_text();
     assert_eq!(code, 0, "the run did not complete after nao_sim was killed\n{log}");
@@ -1014,6 +1036,7 @@ fn theta_changes_exactly_on_accepted_episodes() {
 /// but that the functions are harmless.
 #[test]
 fn stopping_the_idle_poll_holder_never_runs_the_callers_exit_trap() {
+    let _serial = serial(); // 300 fork-exec-kill rounds: not beside a timed run
     let dir = tmp("idle-poll-trap");
     let script = format!(
         r#"source "{}/launch-scripts/lib/idle_poll.sh"
@@ -1134,12 +1157,14 @@ fn a_killed_supervisors_unfinished_bag_is_kept_by_the_resumed_run() {
 }
 
 /// (5a) Stopping a run and running the same command again resumes it: seed 1,
-/// 14 episodes of 1 s, the learner's first update possible after episode 9.
+/// 20 episodes of 1 s, the learner's first update possible after episode 9.
 /// The first command completes 11 episodes (`--episodes 11`), the second
-/// (`--episodes 14`) is stopped by SIGINT during episode 11 or 12, the third
+/// (`--episodes 20`) is stopped by SIGINT during episode 11 or a later one (9
+/// episodes of margin for a test thread that is not scheduled for a while),
+/// the third
 /// finishes the run. The run then has every episode once, its rows equal an
-/// uninterrupted 14-episode run's but for wall time, every bag holds the same
-/// messages as that run's, the checkpoint counts 14 episodes, and the
+/// uninterrupted 20-episode run's but for wall time, every bag holds the same
+/// messages as that run's, the checkpoint counts 20 episodes, and the
 /// recording of the stopped episode is kept as `episode_NNNN.interrupted.mcap`
 /// (complete: false). ROS_DOMAIN_ID 219 (the uninterrupted run: 220).
 #[test]
@@ -1161,13 +1186,13 @@ fn a_stopped_run_resumes_and_ends_as_an_uninterrupted_run_does() {
         ]
     };
     let clean_dir = tmp("resume-clean");
-    let clean = run_ok(clean_dir.path(), &args("14", "220"), "seed1");
+    let clean = run_ok(clean_dir.path(), &args("20", "220"), "seed1");
 
     let run = run_ok(dir.path(), &args("11", "219"), "seed1");
     assert_eq!(read_summary(&run).len(), 11);
     let bags = dir.path().join("bags");
     let mut all = vec!["--bags", bags.to_str().unwrap()];
-    all.extend(args("14", "219"));
+    all.extend(args("20", "219"));
     let mut second = Launch::start(&all, &dir.path().join("launch2.log"));
     let in_episode = wait_for(RUN_LIMIT, || {
         second.try_wait().is_some() || file_names(&run).iter().any(|n| n.ends_with(".mcap.part"))
@@ -1180,7 +1205,7 @@ fn a_stopped_run_resumes_and_ends_as_an_uninterrupted_run_does() {
     second.signal_group(libc::SIGINT);
     assert_eq!(second.finish(Duration::from_secs(10)), 130, "{}", second.log_text());
     let stopped_at = read_summary(&run).len();
-    assert!((11..14).contains(&stopped_at), "stopped after {stopped_at} rows");
+    assert!((11..20).contains(&stopped_at), "stopped after {stopped_at} rows");
     let kept = format!("episode_{stopped_at:04}.interrupted.mcap");
     let names = file_names(&run);
     assert!(
@@ -1190,17 +1215,17 @@ fn a_stopped_run_resumes_and_ends_as_an_uninterrupted_run_does() {
     let log = second.log_text();
     assert!(log.contains("resuming run seed1 after 11 episodes"), "{log}");
 
-    let run = run_ok(dir.path(), &args("14", "219"), "seed1");
+    let run = run_ok(dir.path(), &args("20", "219"), "seed1");
     let rows = read_summary(&run);
     let eps: Vec<u64> = rows.iter().map(|r| r["episode"].as_u64().unwrap()).collect();
-    assert_eq!(eps, (0..14).collect::<Vec<u64>>(), "summary episodes");
+    assert_eq!(eps, (0..20).collect::<Vec<u64>>(), "summary episodes");
     assert_eq!(
         without(rows.clone(), &["wall_secs"]),
         without(read_summary(&clean), &["wall_secs"]),
         "the resumed run's summary differs from the uninterrupted run's"
     );
     let (accepted, _) = assert_learning_consistent(&run, &rows);
-    assert!(accepted >= 1, "no update in 14 episodes: nothing resumed mid-learning");
+    assert!(accepted >= 1, "no update in 20 episodes: nothing resumed mid-learning");
     assert_checkpoint_counts(&run, &rows);
     for row in &rows {
         let name = row["bag"].as_str().unwrap();
@@ -1244,7 +1269,17 @@ fn a_supervisor_stopped_until_its_sockets_drop_still_records_every_sample() {
 
     let dir = tmp("stop-supervisor");
     let bags = dir.path().join("bags");
-    let mut all = vec!["--bags", bags.to_str().unwrap()];
+    // A slow machine may take longer than the default 10 s to drop enough.
+    let params = params_file(
+        dir.path(),
+        "supervisor:\n  ros__parameters:\n    episode_timeout: 30.0\n",
+    );
+    let mut all = vec![
+        "--bags",
+        bags.to_str().unwrap(),
+        "--params-file",
+        params.to_str().unwrap(),
+    ];
     all.extend(args("231"));
     let mut run = Launch::start(&all, &dir.path().join("launch.log"));
     let run_dir = bags.join("seed1");
@@ -1260,9 +1295,9 @@ fn a_supervisor_stopped_until_its_sockets_drop_still_records_every_sample() {
     unsafe {
         libc::kill(supervisor, libc::SIGSTOP);
     }
-    // Well inside the supervisor's 10 s episode_timeout; nao_sim goes on
-    // until its writers' reliable windows are full.
-    wait_for(Duration::from_secs(8), || udp_drops(supervisor) >= before + DROPS);
+    // Well inside the supervisor's episode_timeout; nao_sim goes on until
+    // its writers' reliable windows are full.
+    wait_for(Duration::from_secs(20), || udp_drops(supervisor) >= before + DROPS);
     unsafe {
         libc::kill(supervisor, libc::SIGCONT);
     }
@@ -1368,9 +1403,11 @@ fn a_learner_stopped_and_continued_mid_episode_costs_one_retry_and_no_sample() {
     unsafe {
         libc::kill(learner, libc::SIGSTOP);
     }
-    // Past the 2 s timeout with room for a loaded machine; continued soon
-    // after the retry starts.
-    std::thread::sleep(Duration::from_secs(3));
+    // Until the supervisor's 2 s timeout has aborted the attempt (a starved
+    // supervisor may take longer); continued soon after the retry starts.
+    wait_for(Duration::from_secs(15), || {
+        run.log_text().contains("episode 1 attempt 0 aborted")
+    });
     unsafe {
         libc::kill(learner, libc::SIGCONT);
     }
@@ -2170,10 +2207,15 @@ fn learn_sh_holds_idle_poll_while_its_run_lasts_and_no_idle_poll_holds_none() {
         let mut seen = Vec::new();
         let since = Instant::now();
         while run.try_wait().is_none() && since.elapsed() < RUN_LIMIT {
-            if run.node_pids().len() == 4 {
+            let nodes = run.node_pids();
+            if nodes.len() == 4 {
                 let h = holders(&run);
                 let target = (writable && !h.is_empty()).then(effective);
-                seen.push((h, target));
+                // Kept only if the same nodes still run: at the run's end the
+                // holder goes a few ms after the last node.
+                if run.node_pids() == nodes {
+                    seen.push((h, target));
+                }
             }
             std::thread::sleep(Duration::from_millis(20));
         }
