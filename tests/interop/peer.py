@@ -158,7 +158,8 @@ def main():
         found, end = None, time.monotonic() + TIMEOUT
         while time.monotonic() < end:
             for s in info_r.take(N=64):
-                latest[bytes(s.gid.data)] = s
+                if isinstance(s, ParticipantEntitiesInfo):  # not a writer-gone notice
+                    latest[bytes(s.gid.data)] = s
             for s in latest.values():
                 for n in s.node_entities_info_seq:
                     if (n.node_namespace, n.node_name) == (ns, name):
@@ -254,7 +255,8 @@ def main():
             try:
                 while run.poll() is None and time.monotonic() < end:
                     for s in run_r.take(N=64):
-                        listed |= {n.node_name for n in s.node_entities_info_seq}
+                        if isinstance(s, ParticipantEntitiesInfo):  # not a writer-gone notice
+                            listed |= {n.node_name for n in s.node_entities_info_seq}
                     time.sleep(0.02)
             finally:
                 if run.poll() is None:

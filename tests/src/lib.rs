@@ -6,6 +6,7 @@
 
 use std::collections::BTreeMap;
 use std::fs::File;
+use std::os::fd::AsRawFd;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, ExitStatus, Stdio};
 use std::sync::{Mutex, MutexGuard};
@@ -42,9 +43,30 @@ pub fn require_binaries() -> PathBuf {
 
 /// One test at a time: the runs share two cores with whatever else is
 /// running, and every test but the argument check drives a full lockstep loop.
-pub fn serial() -> MutexGuard<'static, ()> {
+/// Machine-wide too (an `flock` on a file in the temp directory): the tests'
+/// ROS domains are fixed, so two checkouts' suites at once would share them.
+pub fn serial() -> Serial {
     static LOCK: Mutex<()> = Mutex::new(());
-    LOCK.lock().unwrap_or_else(|e| e.into_inner())
+    let guard = LOCK.lock().unwrap_or_else(|e| e.into_inner());
+    let file = std::fs::OpenOptions::new()
+        .create(true)
+        .truncate(false)
+        .write(true)
+        .open(std::env::temp_dir().join("toddler-e2e.lock"))
+        .expect("open the e2e lock file");
+    // SAFETY: flock on a descriptor this function owns.
+    let rc = unsafe { libc::flock(file.as_raw_fd(), libc::LOCK_EX) };
+    assert_eq!(rc, 0, "flock: {}", std::io::Error::last_os_error());
+    Serial {
+        _file: file,
+        _guard: guard,
+    }
+}
+
+/// Held while a test runs; the machine-wide lock goes with the file.
+pub struct Serial {
+    _file: File,
+    _guard: MutexGuard<'static, ()>,
 }
 
 /// A launch script (`launch-scripts/learn.sh` unless said otherwise) running in its own process group (so a signal

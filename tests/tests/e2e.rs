@@ -1318,15 +1318,17 @@ fn a_supervisor_stopped_until_its_sockets_drop_still_records_every_sample() {
 /// terminals, or two `runs.sh` with the same `--domain-base`) stops before
 /// its first episode, naming the domain, with no row; before, both runs
 /// reported success, each with the other's samples mixed into its own. The
-/// first run either finishes or, if its supervisor saw the second before an
-/// episode, stops the same way. ROS_DOMAIN_ID 200, both.
+/// first run (one long episode) is then stopped with Ctrl-C, or has stopped
+/// the same way if its supervisor saw the second first. ROS_DOMAIN_ID 200,
+/// both.
 #[test]
 fn a_second_run_on_the_same_domain_stops_instead_of_mixing_samples() {
     let _serial = serial();
     require_binaries();
     let dir = tmp("same-domain");
     let (a_bags, b_bags) = (dir.path().join("a"), dir.path().join("b"));
-    let common = ["--episodes", "3", "--episode-secs", "30", "--domain", "200"];
+    // The first run lasts until stopped, so the second meets it on any machine.
+    let common = ["--episodes", "1", "--episode-secs", "3600", "--domain", "200"];
     let mut a = Launch::start(
         &[&common[..], &["--bags", a_bags.to_str().unwrap()]].concat(),
         &dir.path().join("a.log"),
@@ -1338,6 +1340,7 @@ fn a_second_run_on_the_same_domain_stops_instead_of_mixing_samples() {
     );
     let b_rc = b.finish(RUN_LIMIT);
     let b_log = b.log_text();
+    a.signal_group(libc::SIGINT);
     let a_rc = a.finish(RUN_LIMIT);
     let a_log = a.log_text();
     let said = "another run is on ROS_DOMAIN_ID 200";
@@ -1345,8 +1348,8 @@ fn a_second_run_on_the_same_domain_stops_instead_of_mixing_samples() {
     assert!(b_log.contains(said), "{b_log}");
     assert!(read_summary(&b_bags.join("seed2")).is_empty(), "{b_log}");
     assert!(
-        a_rc == 0 || a_log.contains(said),
-        "the first run failed otherwise\n{a_log}"
+        a_rc == 130 || a_log.contains(said),
+        "the first run failed otherwise (exit {a_rc})\n{a_log}"
     );
 }
 
