@@ -93,15 +93,26 @@ impl Launch {
         let out = File::create(log).unwrap_or_else(|e| panic!("{}: {e}", log.display()));
         let err = out.try_clone().expect("clone log file");
         use std::os::unix::process::CommandExt;
-        let child = Command::new("bash")
-            .arg(root().join("launch-scripts").join(script))
+        let mut cmd = Command::new("bash");
+        cmd.arg(root().join("launch-scripts").join(script))
             .args(args)
             .env("TODDLER_BIN", &bin)
             .env_remove("ROS_AUTOMATIC_DISCOVERY_RANGE")
             .stdin(Stdio::null())
             .stdout(out)
             .stderr(err)
-            .process_group(0)
+            .process_group(0);
+        // Out of the harness's process group, the run would outlive a test
+        // binary that is killed (not unwound): the script gets SIGTERM then
+        // and stops its nodes.
+        // SAFETY: prctl is async-signal-safe.
+        unsafe {
+            cmd.pre_exec(|| {
+                libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGTERM);
+                Ok(())
+            });
+        }
+        let child = cmd
             .spawn()
             .unwrap_or_else(|e| panic!("start launch-scripts/{script}: {e}"));
         let pgid = child.id() as i32;
