@@ -26,7 +26,8 @@
 #                          learner converges on moves on earlier (supervisor parameter
 #                          advance_on_convergence); 0 (the default) = until the learner
 #                          stops: converged or its cap
-#   --theta LIST           starting θ, 9 comma-separated numbers
+#   --theta LIST           starting θ, 9 comma-separated numbers: θ1..θ6, θp1, θp2 in
+#                          [-100, 100], the critic's θ9 in [-1e12, 1e12]
 #   --bags DIR             where the run directory is created (default bags)
 #   --run-id ID            run directory name (default seed<N>)
 #   --domain N             ROS_DOMAIN_ID (default: $ROS_DOMAIN_ID, else 0)
@@ -108,9 +109,11 @@ while (($#)); do
       IFS=',' read -ra T <<< "$val"
       # read drops a trailing empty field: "1,...,9," would pass as nine.
       [[ "$val" != *, ]] && ((${#T[@]} == 9)) || die "--theta needs 9 comma-separated numbers, got '$val'"
-      for x in "${T[@]}"; do
+      for x in "${T[@]:0:8}"; do
         num_in "$x" -100 100 || die "--theta: '$x' is not a number in [-100, 100] (no leading zeros)"
       done
+      # θ9, the critic's weight: a learned run's is ~1e5-1e6.
+      num_in "${T[8]}" -1e12 1e12 || die "--theta: θ9 '${T[8]}' is not a number in [-1e12, 1e12] (no leading zeros)"
       THETA="[$val]"; SET[theta_init]=1; shift ;;
     --bags) [ -n "$val" ] && [[ "$val" != *$'\n'* ]] || die "--bags needs a directory (one line)"; BAGS="$val"; shift ;;
     --run-id) [[ "$val" =~ ^[A-Za-z0-9_.-]+$ && "$val" != .* ]] || die "--run-id needs a plain name ([A-Za-z0-9_.-]), got '$val'"; RUN_ID="$val"; shift ;;
@@ -159,6 +162,10 @@ mkdir -p "$BAGS" || die "cannot create $BAGS"
 BAGS="$(cd "$BAGS" && pwd)"
 RUN_DIR="$BAGS/$RUN_ID"
 mkdir -p "$RUN_DIR" || die "cannot create $RUN_DIR"
+# Before any node starts: a read-only or full run directory would stop the
+# supervisor only after all four are up.
+probe="$(mktemp -p "$RUN_DIR" .write-probe.XXXXXX 2>/dev/null)" && rm -f "$probe" \
+  || die "cannot write to the run directory $RUN_DIR"
 
 export ROS_DOMAIN_ID="$DOMAIN"
 # The idle-poll helper is forked before this script sets any trap: a signal

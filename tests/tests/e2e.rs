@@ -1704,6 +1704,7 @@ fn invalid_launch_arguments_are_refused_before_anything_starts() {
         // a schedule of more than 10000 slopes, a domain id that overflows.
         &["--episode-secs", "030"],
         &["--theta", "101,0,0,0,3,3,0,0,0"],
+        &["--theta", "0,0,0,0,3,3,0,0,2e12"],
         &["--theta", "1e999,0,0,0,3,3,0,0,0"],
         &["--slopes", "0:0.5:1e-300"],
         &["--slopes", "0,NaN"],
@@ -1798,7 +1799,7 @@ fn invalid_launch_arguments_are_refused_before_anything_starts() {
             "--slopes",
             "0.01:0.08:0.01",
             "--theta",
-            "1,2,3,4,5,6,7,8,-.5",
+            "1,2,3,4,5,6,7,8,-78678.5", // a learned run's critic weight θ9
             "--episodes",
             "08",
             "--domain",

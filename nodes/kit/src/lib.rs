@@ -30,6 +30,11 @@ pub use node::Kit;
 /// wrap the samples of one step in it.
 pub use rustdds::coalesce_writes;
 
+/// The run directory's summary, one JSON row per finished episode: the
+/// supervisor writes it; the learner counts its rows against its checkpoint
+/// when a run resumes.
+pub const RUN_SUMMARY_FILE: &str = "summary.jsonl";
+
 use std::process::ExitCode;
 
 /// Everything that stops a node at start-up or at run time. Each variant's

@@ -43,7 +43,7 @@
 //!   before the supervisor's row re-runs the episode as it ran. Events of
 //!   older episodes are ignored.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 use toddler_kit::lockstep::Responder;
@@ -273,6 +273,7 @@ impl LearnerNode {
                 })
             }
         };
+        check_summary_agrees(&cfg.run_dir, path.exists(), decided.as_ref().map(|d| d.episode))?;
         let republish = decided.as_ref().map(|d| d.policy.clone());
         let node = LearnerNode {
             learner,
@@ -692,6 +693,42 @@ pub fn policy_msg(d: &PolicyDecision, stamp: Time) -> PolicyUpdate {
     }
 }
 
+/// A resumed run continues as if never stopped only if the checkpoint and the
+/// supervisor's summary come from the same run as it left them: the summary
+/// has a row for every decided episode, or for all but the last (decided, the
+/// run stopped before its row). A summary without a checkpoint, or one that
+/// does not match it, stops the learner at start rather than learning anew
+/// into the old rows or waiting on episodes it takes for done.
+fn check_summary_agrees(run_dir: &Path, checkpoint: bool, last_decided: Option<u32>) -> Result<(), String> {
+    let summary = run_dir.join(toddler_kit::RUN_SUMMARY_FILE);
+    let rows = match std::fs::read_to_string(&summary) {
+        Ok(text) => text.lines().filter(|l| !l.trim().is_empty()).count(),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => 0,
+        Err(e) => return Err(format!("{}: {e}", summary.display())),
+    };
+    let ck = checkpoint::path(run_dir);
+    match last_decided {
+        None if rows > 0 && !checkpoint => Err(format!(
+            "{} has {rows} episode(s) but the learner's checkpoint {} is missing: the run cannot resume \
+             as if never stopped (start a new run: another --run-id or --bags)",
+            summary.display(),
+            ck.display()
+        )),
+        None if rows > 0 => Err(format!(
+            "{} has {rows} episode(s) but the checkpoint {} has decided none",
+            summary.display(),
+            ck.display()
+        )),
+        Some(last) if rows != last as usize + 1 && rows != last as usize => Err(format!(
+            "the checkpoint {} has decided episodes 0..={last}, but {} has {rows} episode(s): they are not \
+             of one run as it stopped (start a new run: another --run-id or --bags)",
+            ck.display(),
+            summary.display()
+        )),
+        _ => Ok(()),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -713,6 +750,11 @@ mod tests {
 
     fn start(dir: &Path) -> (LearnerNode, Option<PolicyUpdate>) {
         LearnerNode::start(cfg(dir)).unwrap()
+    }
+
+    /// The supervisor's summary with `n` rows, as a resumed run finds it.
+    fn summary_rows(dir: &Path, n: usize) {
+        std::fs::write(dir.join(toddler_kit::RUN_SUMMARY_FILE), "{}\n".repeat(n)).unwrap();
     }
 
     /// The three messages of step k and the `SensorInput` they stand for.
@@ -1052,6 +1094,29 @@ mod tests {
     }
 
     #[test]
+    fn a_resume_whose_summary_does_not_match_the_checkpoint_is_refused() {
+        let dir = tempfile::tempdir().unwrap();
+        // Rows but no checkpoint: learning would start anew into the old rows.
+        summary_rows(dir.path(), 3);
+        let e = LearnerNode::start(cfg(dir.path())).err().unwrap();
+        assert!(e.contains("3 episode(s)") && e.contains("is missing"), "{e}");
+        std::fs::remove_file(dir.path().join(toddler_kit::RUN_SUMMARY_FILE)).unwrap();
+        let (mut node, _) = start(dir.path());
+        episode(&mut node, 0, 4);
+        episode(&mut node, 1, 4);
+        drop(node);
+        // Decided 0..=1: a summary of 2 rows, or 1 (stopped before the last
+        // row), resumes; none, or 3, is another run's.
+        for (n, ok) in [(2, true), (1, true), (0, false), (3, false)] {
+            summary_rows(dir.path(), n);
+            match LearnerNode::start(cfg(dir.path())) {
+                Ok(_) => assert!(ok, "{n} rows accepted"),
+                Err(e) => assert!(!ok && e.contains("decided episodes 0..=1"), "{n} rows: {e}"),
+            }
+        }
+    }
+
+    #[test]
     fn restart_repeats_the_decision_and_never_learns_twice() {
         let dir = tempfile::tempdir().unwrap();
         let (mut node, _) = start(dir.path());
@@ -1060,6 +1125,7 @@ mod tests {
         let file = fs_read(dir.path());
         drop(node);
 
+        summary_rows(dir.path(), 2);
         let (mut node, republish) = start(dir.path());
         assert_eq!(bytes(&republish.expect("re-published at start")), bytes(&p1));
         assert_eq!(node.last_decided(), Some(1));
@@ -1141,6 +1207,8 @@ mod tests {
             same(&rerun(&mut node), &answers),
             "this node re-runs the episode as it ran"
         );
+        // The run stopped before the supervisor wrote episode e's row.
+        summary_rows(dir.path(), e as usize);
         let (mut resumed, _) = LearnerNode::start(config()).unwrap();
         assert!(same(&rerun(&mut resumed), &answers), "a resumed node too");
         assert_eq!(fs_read(dir.path()), file, "nothing learned twice");

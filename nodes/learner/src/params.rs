@@ -70,10 +70,11 @@ pub fn decls() -> Vec<ParamDecl> {
         ParamDecl::double_array(
             "theta_init",
             &d.actor.initial_theta,
-            "Starting θ = [θ1..θ6, θp1, θp2, θ9], 9 values (paper: 0 except θ5 = θ6 = 3). Used by a fresh run; \
-             a resumed run continues from the checkpoint's θ.",
+            "Starting θ = [θ1..θ6, θp1, θp2, θ9], 9 values (paper: 0 except θ5 = θ6 = 3): the actor's eight \
+             in [-100, 100], the critic's θ9 in [-1e12, 1e12] (a learned run's is ~1e5-1e6). Used by a fresh \
+             run; a resumed run continues from the checkpoint's θ.",
         )
-        .range(-100.0, 100.0),
+        .range(-THETA9_LIMIT, THETA9_LIMIT),
         ParamDecl::string(
             "step_rule",
             "",
@@ -280,6 +281,11 @@ fn choice<T: Copy>(p: &Params, name: &str, preset: Option<T>, options: &[(&str, 
     })
 }
 
+/// Bounds of a starting θ: the actor's weights (θ1..θp2), and the critic's
+/// θ9, which a learned run carries at ~1e5-1e6 (so its θ can seed a slope run).
+const THETA_LIMIT: f64 = 100.0;
+const THETA9_LIMIT: f64 = 1e12;
+
 /// Builds the configuration from validated parameters; a bad combination is a
 /// one-line error naming the parameter.
 pub fn node_config(p: &Params) -> Result<NodeConfig, KitError> {
@@ -287,6 +293,20 @@ pub fn node_config(p: &Params) -> Result<NodeConfig, KitError> {
     let presets = [("stepping", stepping), ("paper", LearnerConfig::paper)];
     let mut c = choice(p, "preset", None, &presets)?();
     let theta = p.double_array("theta_init");
+    if let Some((i, t)) = theta
+        .iter()
+        .take(N_THETA - 1)
+        .enumerate()
+        .find(|(_, t)| t.abs() > THETA_LIMIT)
+    {
+        return Err(param_err(
+            "theta_init",
+            format!(
+                "value {} is {t}: the actor's θ1..θp2 must be in [-{THETA_LIMIT}, {THETA_LIMIT}]",
+                i + 1
+            ),
+        ));
+    }
     c.actor.initial_theta = theta.try_into().map_err(|_| {
         param_err(
             "theta_init",
@@ -586,11 +606,18 @@ mod tests {
     }
 
     #[test]
+    fn a_learned_runs_theta_with_its_large_critic_weight_is_a_valid_start() {
+        let c = config(&["theta_init:=[0.1, 0, 0, 0, 3, 3, 0.05, -0.03, 78678.96]"]).unwrap();
+        assert_eq!(c.learner.actor.initial_theta[8], 78678.96);
+    }
+
+    #[test]
     fn bad_values_are_one_line_errors_naming_the_parameter() {
         for (arg, name) in [
             ("preset:=walking", "'preset'"),
             ("theta_init:=[1, 2]", "'theta_init'"),
             ("theta_init:=[0, 0, 0, 0, 300, 3, 0, 0, 0]", "'theta_init'"),
+            ("theta_init:=[0, 0, 0, 0, 3, 3, 0, 0, 2e12]", "'theta_init'"),
             ("step_rule:=fast", "'step_rule'"),
             ("return_mode:=median", "'return_mode'"),
             ("sigma_feedback:=[0.1, 0.2]", "'sigma_feedback'"),

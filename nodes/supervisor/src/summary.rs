@@ -103,7 +103,7 @@ pub struct RunSummary {
 }
 
 impl RunSummary {
-    pub const FILE: &'static str = "summary.jsonl";
+    pub const FILE: &'static str = toddler_kit::RUN_SUMMARY_FILE;
 
     /// Opens (creating if needed) the summary of `run_dir` and returns the
     /// rows already in it.
