@@ -20,8 +20,7 @@
 //! - `WhenFull::Block`: a lockstep publisher has at most a few samples in
 //!   flight, so blocking never lasts; failing instead would lose a step.
 //! - Keep-last rather than keep-all: in lockstep only one sample per topic is
-//!   outstanding, and keep-all did not prevent loss under bursts anyway (see
-//!   the README). Depth 10 leaves room for re-sends.
+//!   outstanding. Depth 10 leaves room for re-sends.
 //! - `latched` is depth 1 as in ROS 2 (`tf_static`, `robot_description`).
 //!   `event` keeps 10 so that an episode END followed at once by the next START
 //!   cannot overwrite each other before a live reader has them; a late joiner

@@ -310,11 +310,7 @@ impl Run {
             );
         }
         // A resume with a larger --episodes extends only a run its cap ended.
-        let ended_by = if pos.done >= self.cfg.schedule.max_episodes {
-            "its episode cap"
-        } else {
-            "the end of its slope schedule"
-        };
+        let ended_by = EpisodeRow::run_ended_by(self.rows.last(), pos.done >= self.cfg.schedule.max_episodes);
         tracing::info!(
             "run {} complete: {} episodes ({ended_by}) in {}",
             self.cfg.run_id,

@@ -95,6 +95,23 @@ impl EpisodeRow {
     pub fn learning_done(&self) -> bool {
         self.converged || self.episode_cap_reached
     }
+
+    /// Why a run that completed ended, after its `last` row: the run's own
+    /// episode cap (`capped`), the learner stopping on the last slope, or the
+    /// slope schedule's end.
+    pub fn run_ended_by(last: Option<&EpisodeRow>, capped: bool) -> String {
+        match last {
+            _ if capped => "its episode cap".to_string(),
+            Some(r) if r.converged => format!("the learner converged in episode {} on the last slope", r.episode),
+            Some(r) if r.episode_cap_reached => {
+                format!(
+                    "the learner's episode cap (max_episodes), reached in episode {}",
+                    r.episode
+                )
+            }
+            _ => "the end of its slope schedule".to_string(),
+        }
+    }
 }
 
 pub struct RunSummary {

@@ -186,6 +186,38 @@ fn dedup_takes_an_event_once_per_attempt() {
 }
 
 #[test]
+fn a_completed_run_names_what_ended_it() {
+    let row: EpisodeRow = serde_json::from_str(
+        r#"{"episode":16,"seed":1,"slope":0.0,"steps":100,"end_reason":"time_limit","fell":false,
+            "distance":0.1,"stability":4.0,"ar":4.0,"gar":4.0,"accepted":false,"decision":"ar_not_above_gar",
+            "theta":[0,0,0,0,3,3,0,0,0],"updates":2,"converged":true,"episode_cap_reached":false,
+            "wall_secs":1.0,"bag":"episode_0016.mcap"}"#,
+    )
+    .unwrap();
+    let ended = |r: &EpisodeRow, capped| EpisodeRow::run_ended_by(Some(r), capped);
+    assert_eq!(
+        ended(&row, false),
+        "the learner converged in episode 16 on the last slope"
+    );
+    assert_eq!(ended(&row, true), "its episode cap");
+    let capped = EpisodeRow {
+        converged: false,
+        episode_cap_reached: true,
+        ..row.clone()
+    };
+    assert!(
+        ended(&capped, false).contains("max_episodes"),
+        "{}",
+        ended(&capped, false)
+    );
+    let schedule = EpisodeRow {
+        converged: false,
+        ..row
+    };
+    assert_eq!(ended(&schedule, false), "the end of its slope schedule");
+}
+
+#[test]
 fn run_summary_appends_and_reads_back() {
     let dir = tempfile::tempdir().unwrap();
     let row = |e| EpisodeRow {
