@@ -1318,24 +1318,42 @@ fn a_supervisor_stopped_until_its_sockets_drop_still_records_every_sample() {
 /// terminals, or two `runs.sh` with the same `--domain-base`) stops before
 /// its first episode, naming the domain, with no row; before, both runs
 /// reported success, each with the other's samples mixed into its own. The
-/// first run (one long episode) is then stopped with Ctrl-C, or has stopped
-/// the same way if its supervisor saw the second first. ROS_DOMAIN_ID 200,
-/// both.
+/// first run, under way (episodes of 1 s, until stopped), waits before its
+/// next episode until the second has stopped and goes on; it is then
+/// stopped with Ctrl-C. Before, whichever supervisor looked first stopped,
+/// at times the first run while the second ran to its end. ROS_DOMAIN_ID
+/// 200, both.
 #[test]
 fn a_second_run_on_the_same_domain_stops_instead_of_mixing_samples() {
     let _serial = serial();
     require_binaries();
     let dir = tmp("same-domain");
     let (a_bags, b_bags) = (dir.path().join("a"), dir.path().join("b"));
+    let common = ["--episode-secs", "1", "--domain", "200"];
     // The first run lasts until stopped, so the second meets it on any machine.
-    let common = ["--episodes", "1", "--episode-secs", "3600", "--domain", "200"];
     let mut a = Launch::start(
-        &[&common[..], &["--bags", a_bags.to_str().unwrap()]].concat(),
+        &[
+            &common[..],
+            &["--episodes", "100000", "--bags", a_bags.to_str().unwrap()],
+        ]
+        .concat(),
         &dir.path().join("a.log"),
     );
-    wait_until_recording(&mut a, &a_bags.join("seed1").join("episode_0000.mcap.part"));
+    // Under way: its first episode done (a 1 s one is too short to show in
+    // its bag before it is finished).
+    let first = a_bags.join("seed1").join("episode_0000.mcap");
+    let under_way = wait_for(Duration::from_secs(90), || first.exists() || a.try_wait().is_some());
+    assert!(
+        under_way && a.try_wait().is_none(),
+        "the first run never finished an episode\n{}",
+        a.log_text()
+    );
     let mut b = Launch::start(
-        &[&common[..], &["--bags", b_bags.to_str().unwrap(), "--seed", "2"]].concat(),
+        &[
+            &common[..],
+            &["--episodes", "3", "--bags", b_bags.to_str().unwrap(), "--seed", "2"],
+        ]
+        .concat(),
         &dir.path().join("b.log"),
     );
     let b_rc = b.finish(RUN_LIMIT);
@@ -1347,9 +1365,20 @@ fn a_second_run_on_the_same_domain_stops_instead_of_mixing_samples() {
     assert_ne!(b_rc, 0, "{b_log}");
     assert!(b_log.contains(said), "{b_log}");
     assert!(read_summary(&b_bags.join("seed2")).is_empty(), "{b_log}");
+    assert_eq!(a_rc, 130, "the first run stopped otherwise\n{a_log}");
     assert!(
-        a_rc == 130 || a_log.contains(said),
-        "the first run failed otherwise (exit {a_rc})\n{a_log}"
+        !a_log.contains(said),
+        "the first run took the second's stop for its own\n{a_log}"
+    );
+    assert!(
+        a_log.contains("another supervisor is on ROS_DOMAIN_ID 200"),
+        "the first run never waited for the second\n{a_log}"
+    );
+    let rows = read_summary(&a_bags.join("seed1"));
+    assert!(
+        rows.len() >= 2,
+        "the first run did not go on after the second: {} rows",
+        rows.len()
     );
 }
 

@@ -11,7 +11,7 @@ use ros2_client::qos::History;
 use ros2_client::rcl_interfaces::{
     GetParametersRequest, GetParametersResponse, ListParametersRequest, ListParametersResponse,
 };
-use ros2_client::{Client, Publisher};
+use ros2_client::{Client, Publisher, Subscription};
 use rustdds::RTPSEntity;
 use toddler_bag::EpisodeBag;
 use toddler_kit::waiter::Waiter;
@@ -37,6 +37,9 @@ const REQUEST_RESEND: Duration = Duration::from_secs(2);
 const RECORD_GRACE: Duration = Duration::from_secs(3);
 /// Retries of one episode before the run gives up.
 const MAX_ATTEMPTS: u32 = 5;
+/// How long a run under way waits before an episode for another supervisor
+/// on its domain to go (a second run started there stops within seconds).
+const ALONE_WAIT: Duration = Duration::from_secs(30);
 /// How often the per-step topics are drained while an episode runs. They
 /// wake nothing: one wake-up per sample (about ten per step) cost the
 /// lockstep more CPU than the recording itself, and only the episode's end
@@ -112,6 +115,10 @@ pub struct Run {
     cfg: SupervisorConfig,
     waiter: Waiter,
     events: Publisher<EpisodeEvent>,
+    /// Everyone's `episode` events: one from another writer during an
+    /// episode means another run's supervisor took part in it.
+    all_events: Subscription<EpisodeEvent>,
+    another_took_part: bool,
     reset: Client<ResetRequest, ResetResponse>,
     /// The parameter services of [`PARAM_NODES`], in that order: their
     /// parameters go into run.json, nao_sim's and the learner's
@@ -148,6 +155,7 @@ impl Run {
         let (summary, rows) = RunSummary::open(&run_dir).map_err(KitError::Other)?;
         let mut waiter = Waiter::new()?;
         let events = kit.publisher("episode", qos::event())?;
+        let all_events = kit.subscription("episode", qos::event())?;
         let mut reset = kit.client("nao_sim/reset", "toddler_msgs/srv/Reset")?;
         waiter.register(&mut reset)?;
         let [a, b, c] = PARAM_NODES;
@@ -193,6 +201,8 @@ impl Run {
             cfg,
             waiter,
             events,
+            all_events,
+            another_took_part: false,
             reset,
             params,
             theta_init: None,
@@ -245,9 +255,19 @@ impl Run {
             tracing::info!("resuming run {} after {} episodes", self.cfg.run_id, self.rows.len());
         }
         self.progress.set_position(pos.done as u64);
+        let mut under_way = false;
         while let Some(slope) = self.cfg.schedule.next_slope(&pos) {
-            self.check_alone()?;
             let episode = pos.done;
+            // A run that has not begun yields to one on the domain; a run
+            // under way waits for a newcomer to do so.
+            if !under_way {
+                self.check_alone()?;
+                under_way = true;
+            } else if !self.wait_alone(episode)? {
+                self.progress.abandon();
+                tracing::info!("interrupted before episode {episode}");
+                return Ok(false);
+            }
             let mut attempt = 0;
             let row = loop {
                 match self.episode(episode, attempt, slope)? {
@@ -269,7 +289,9 @@ impl Run {
                 }
             };
             // An episode another run took part in is no result of this one.
-            self.check_alone()?;
+            if self.another_run_took_part()? {
+                return Err(self.another_run(&format!("its supervisor took part in episode {episode}")));
+            }
             self.summary.append(&row).map_err(KitError::Other)?;
             self.cfg.schedule.advance(&mut pos, row.learning_done());
             let line = format!(
@@ -324,15 +346,24 @@ impl Run {
     /// run's resets and take its samples and answers as its own: both runs
     /// went on, each reporting success with the other's data. Another
     /// participant writing `episode` (a second supervisor), as discovery
-    /// knows it, stops the run before an episode and before a finished
-    /// episode becomes a row. (Not two `joint_states` writers: a killed
+    /// knows it, stops a run before its first episode. A run under way waits
+    /// for such a newcomer to stop (`wait_alone`), and stops only if its
+    /// supervisor took part in an episode (`another_run_took_part`), before
+    /// that episode becomes a row. (Not two `joint_states` writers: a killed
     /// nao_sim's stay in discovery until their lease ends, beside the
     /// respawned one's.)
     fn check_alone(&self) -> Result<(), KitError> {
+        match self.other_supervisors()? {
+            0 => Ok(()),
+            n => Err(self.another_run(&format!("{n} other supervisor(s) publish its episode events"))),
+        }
+    }
+
+    /// Supervisors of other participants that discovery knows.
+    fn other_supervisors(&self) -> Result<usize, KitError> {
         let dp = self.kit.context().domain_participant();
         let ours = dp.guid().prefix;
-        let topic = self.kit.names().resolve("episode")?;
-        let dds_name = format!("rt{topic}");
+        let dds_name = format!("rt{}", self.kit.names().resolve("episode")?);
         let others: BTreeSet<_> = dp
             .discovered_writers()
             .iter()
@@ -340,17 +371,53 @@ impl Run {
             .map(|w| w.writer_proxy.remote_writer_guid.prefix)
             .filter(|p| *p != ours)
             .collect();
-        if others.is_empty() {
-            return Ok(());
-        }
-        Err(KitError::Other(format!(
-            "another run is on ROS_DOMAIN_ID {} (namespace {:?}): {} other supervisor(s) publish {topic}, \
-             and the runs would take each other's samples for their own; give each run its own domain \
-             (learn.sh --domain, runs.sh --domain-base)",
-            dp.domain_id(),
+        Ok(others.len())
+    }
+
+    fn another_run(&self, what: &str) -> KitError {
+        KitError::Other(format!(
+            "another run is on ROS_DOMAIN_ID {} (namespace {:?}): {what}, and the runs would take each other's \
+             samples for their own; give each run its own domain (learn.sh --domain, runs.sh --domain-base)",
+            self.kit.context().domain_participant().domain_id(),
             self.kit.names().namespace(),
-            others.len(),
-        )))
+        ))
+    }
+
+    /// Before a later episode: until no other supervisor is on the domain (a
+    /// second run started there stops before its first episode), for at most
+    /// `ALONE_WAIT`. False when interrupted.
+    fn wait_alone(&mut self, episode: u32) -> Result<bool, KitError> {
+        let since = Instant::now();
+        let mut said = false;
+        while self.other_supervisors()? > 0 {
+            if since.elapsed() > ALONE_WAIT {
+                return Err(self.another_run("its supervisor stayed"));
+            }
+            if !said {
+                tracing::warn!(
+                    "another supervisor is on ROS_DOMAIN_ID {} (a second run started there?): \
+                     episode {episode} waits until it has stopped",
+                    self.kit.context().domain_participant().domain_id()
+                );
+                said = true;
+            }
+            if self.kit.shutdown().requested() {
+                return Ok(false);
+            }
+            self.kit.serve_parameters()?;
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        Ok(true)
+    }
+
+    /// Whether an `episode` event of another writer has come since the last
+    /// episode began (`episode` resets it).
+    fn another_run_took_part(&mut self) -> Result<bool, KitError> {
+        let ours = self.events.gid();
+        while let Some((_, info)) = self.all_events.take().map_err(|e| KitError::Dds(e.to_string()))? {
+            self.another_took_part |= info.publisher_gid() != ours;
+        }
+        Ok(self.another_took_part)
     }
 
     /// Every parameter of each of [`PARAM_NODES`], by node and name, from
@@ -429,6 +496,8 @@ impl Run {
         let max_steps = self.cfg.max_steps();
         let seed = self.cfg.episode_seed(episode);
         let start_time = self.cfg.episode_start(episode);
+        self.another_run_took_part()?;
+        self.another_took_part = false;
         self.start_ns = start_time.as_nanos();
         self.dedup.clear(self.start_ns);
         if self.cfg.record {
