@@ -17,7 +17,7 @@
 #                          rounded to the nearest)
 #   --slope RAD            one slope for the whole run (default 0). Seed 1, default θ,
 #                          3 s episodes: uphill it lasts them up to 0.2 rad and tips
-#                          over within 1.3 s from 0.25; downhill it falls within 3 s
+#                          over after about 1.3 s from 0.25; downhill it falls within 3 s
 #                          from -0.05, within 0.2 s at -0.2
 #   --slopes SCHEDULE      slope schedule: comma list or a:b:step (experiment 2); not
 #                          with --slope. --episodes caps the whole run: give at least
