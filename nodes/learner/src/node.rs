@@ -273,7 +273,7 @@ impl LearnerNode {
                 })
             }
         };
-        check_summary_agrees(&cfg.run_dir, path.exists(), decided.as_ref().map(|d| d.episode))?;
+        check_summary_agrees(&cfg.run_dir, decided.as_ref().map(|d| d.episode))?;
         let republish = decided.as_ref().map(|d| d.policy.clone());
         let node = LearnerNode {
             learner,
@@ -699,7 +699,7 @@ pub fn policy_msg(d: &PolicyDecision, stamp: Time) -> PolicyUpdate {
 /// run stopped before its row). A summary without a checkpoint, or one that
 /// does not match it, stops the learner at start rather than learning anew
 /// into the old rows or waiting on episodes it takes for done.
-fn check_summary_agrees(run_dir: &Path, checkpoint: bool, last_decided: Option<u32>) -> Result<(), String> {
+fn check_summary_agrees(run_dir: &Path, last_decided: Option<u32>) -> Result<(), String> {
     let summary = run_dir.join(toddler_kit::RUN_SUMMARY_FILE);
     let rows = match std::fs::read_to_string(&summary) {
         Ok(text) => text.lines().filter(|l| !l.trim().is_empty()).count(),
@@ -708,14 +708,9 @@ fn check_summary_agrees(run_dir: &Path, checkpoint: bool, last_decided: Option<u
     };
     let ck = checkpoint::path(run_dir);
     match last_decided {
-        None if rows > 0 && !checkpoint => Err(format!(
-            "{} has {rows} episode(s) but the learner's checkpoint {} is missing: the run cannot resume \
-             as if never stopped (start a new run: another --run-id or --bags)",
-            summary.display(),
-            ck.display()
-        )),
         None if rows > 0 => Err(format!(
-            "{} has {rows} episode(s) but the checkpoint {} has decided none",
+            "{} has {rows} episode(s) but the learner's checkpoint {} is missing (or has decided none): \
+             the run cannot resume as if never stopped (start a new run: another --run-id or --bags)",
             summary.display(),
             ck.display()
         )),
