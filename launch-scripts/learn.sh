@@ -28,7 +28,8 @@
 #                          stops: converged or its cap
 #   --theta LIST           starting θ, 9 comma-separated numbers: θ1..θ6, θp1, θp2 in
 #                          [-100, 100], the critic's θ9 in [-1e12, 1e12]
-#   --bags DIR             where the run directory is created (default bags)
+#   --bags DIR             where the run directory is created (default: this
+#                          checkout's bags/, wherever learn.sh is started from)
 #   --run-id ID            run directory name (default seed<N>)
 #   --domain N             ROS_DOMAIN_ID (default: $ROS_DOMAIN_ID, else 0)
 #   --namespace NS         ROS namespace of all four nodes and their topics, e.g. /run7
@@ -39,7 +40,10 @@
 #                          use_sim_time, run_dir, run_id and bags_dir are always this
 #                          script's (use --bags / --run-id)
 #   --no-record            do not write MCAP files
-#   --no-respawn           a node that dies ends the run instead of being restarted
+#   --no-respawn           a node that dies ends the run instead of being restarted.
+#                          By default a node that dies is restarted, at most 5 times;
+#                          one that dies within 2 s of its start (a bad parameter, a
+#                          missing library) is not: the run stops
 #   --release              use release binaries (target/release)
 #   --no-pin               leave the nodes' placement to the kernel (by default, with
 #                          two or more CPUs allowed, nao_sim, learner and
@@ -67,6 +71,10 @@ set -uo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 
 die() { echo "learn.sh: $*" >&2; exit 2; }
+# A line of this script's. On a terminal it first clears the line it lands
+# on, as the nodes' lines do (prefix below): the supervisor's progress bar
+# may be drawn there.
+say() { [ -t 1 ] && printf '\r\e[K'; echo "[launch] $*"; }
 source "$ROOT/launch-scripts/lib/args.sh"
 # The supervisor's slope-schedule rules (a:b:step with step != 0 heading from a
 # to b, or a comma list; every slope within [-0.5, 0.5] rad; at most 10000
@@ -91,7 +99,7 @@ is_slopes() {
   }' 2> /dev/null
 }
 
-SEED=1 EPISODES=100 SECS=30 SLOPES=0 PER_SLOPE=0 THETA="" BAGS="bags" RUN_ID="" DOMAIN="${ROS_DOMAIN_ID:-0}"
+SEED=1 EPISODES=100 SECS=30 SLOPES=0 PER_SLOPE=0 THETA="" BAGS="$ROOT/bags" RUN_ID="" DOMAIN="${ROS_DOMAIN_ID:-0}"
 PARAMS_FILE="" RECORD=true RESPAWN=1 PROFILE=debug CHECK_ONLY=0 NAMESPACE="" PIN=1 IDLE_POLL=1
 declare -A SET   # the parameters given as options here (they override a --params-file)
 while (($#)); do
@@ -150,7 +158,7 @@ missing=()
 for n in "${NODES[@]}"; do [ -x "$BIN/$n" ] || missing+=("$n"); done
 if ((${#missing[@]})); then
   if [ -z "${TODDLER_BIN:-}" ] && [ "$PROFILE" = debug ]; then
-    echo "[launch] building the nodes (first run; later runs reuse the build)"
+    say "building the nodes (first run; later runs reuse the build)"
     bash "$ROOT/launch-scripts/setup.sh" >&2 || die "setup failed"
   fi
   missing=()
@@ -176,7 +184,7 @@ if ((IDLE_POLL)); then
   if idle_poll_start; then
     IDLE=", idle CPUs poll (a 0 us request on /dev/cpu_dma_latency; --no-idle-poll lets them halt)"
   else
-    echo "[launch] idle CPUs may halt between steps: /dev/cpu_dma_latency is not writable (it needs root); see --help, --no-idle-poll" >&2
+    say "idle CPUs may halt between steps: /dev/cpu_dma_latency is not writable (it needs root); see --help, --no-idle-poll" >&2
   fi
 fi
 # A node's command line: this script's defaults (a params file of their
@@ -232,7 +240,14 @@ STOPPING=0
 # A node's log lines, prefixed with its name. The prefixer ignores SIGINT and
 # SIGTERM (a terminal's Ctrl-C reaches the whole process group): it ends when
 # its node's output closes, after the node's last lines, not before them.
-prefix() { trap '' INT TERM; exec sed -u "s/^/[$1] /"; }
+# On a terminal, each line first clears the line it lands on: the
+# supervisor's progress bar is drawn there (it redraws below at its next tick).
+prefix() {
+  trap '' INT TERM
+  local clear=""
+  [ -t 1 ] && clear=$'\r\e[K'
+  exec sed -u "s/^/$clear[$1] /"
+}
 start() {
   local n="$1" pin=()
   args_for "$n"
@@ -245,7 +260,7 @@ start() {
   fi
   PID[$n]=$!
   STARTED[$n]=$SECONDS
-  echo "[launch] started $n (pid ${PID[$n]})"
+  say "started $n (pid ${PID[$n]})"
 }
 
 stop_all() {
@@ -264,16 +279,20 @@ stop_all() {
   done
   for n in "${NODES[@]}"; do
     if [ -n "${PID[$n]:-}" ] && kill -0 "${PID[$n]}" 2>/dev/null; then
-      echo "[launch] $n did not stop within 4 s; killing it" >&2
+      say "$n did not stop within 4 s; killing it" >&2
       kill -KILL "${PID[$n]}" 2>/dev/null
     fi
   done
   wait 2>/dev/null
 }
-on_signal() { echo "[launch] stopping (signal)"; stop_all; exit 130; }
+on_signal() { say "stopping (signal)"; stop_all; exit 130; }
 trap on_signal INT TERM
 
-echo "[launch] run $RUN_ID: seed $SEED, $EPISODES episodes of $SECS s, slopes $SLOPES${PARAMS_FILE:+ (where $PARAMS_FILE does not set them otherwise)}, ROS_DOMAIN_ID=$DOMAIN${NAMESPACE:+, namespace $NAMESPACE}, bags in $RUN_DIR$PLACEMENT$IDLE"
+# With a params file the values in effect are the supervisor's to say (its
+# "run ...:" line): the file may set any of them.
+SETTINGS="seed $SEED, $EPISODES episodes of $SECS s, slopes $SLOPES"
+[ -n "$PARAMS_FILE" ] && SETTINGS="settings from $PARAMS_FILE and the options (the supervisor's first line has them)"
+say "run $RUN_ID: $SETTINGS, ROS_DOMAIN_ID=$DOMAIN${NAMESPACE:+, namespace $NAMESPACE}, bags in $RUN_DIR$PLACEMENT$IDLE"
 for n in "${NODES[@]}"; do start "$n"; done
 
 while :; do
@@ -285,15 +304,15 @@ while :; do
   if [ "$n" = supervisor ]; then
     stop_all
     case "$rc" in
-      0) echo "[launch] run complete: $RUN_DIR/summary.jsonl" ;;
-      130) echo "[launch] run stopped before its end; run the same command again to resume" >&2 ;;
-      *) echo "[launch] supervisor failed (exit $rc)" >&2 ;;
+      0) say "run complete: $RUN_DIR/summary.jsonl" ;;
+      130) say "run stopped before its end; run the same command again to resume" >&2 ;;
+      *) say "supervisor failed (exit $rc)" >&2 ;;
     esac
     exit "$rc"
   fi
   if [ "$rc" -eq 0 ]; then
     # A node exits 0 only when asked to stop (SIGINT/SIGTERM): the run stops.
-    echo "[launch] $n stopped on a signal; stopping the run" >&2
+    say "$n stopped on a signal; stopping the run" >&2
     stop_all
     exit 130
   fi
@@ -302,11 +321,11 @@ while :; do
     why="exited with code $rc"
     ((up < 2)) && why="$why within ${up} s of starting"
     ((${RESPAWNS[$n]:-0} >= 5)) && why="$why after 5 restarts"
-    echo "[launch] $n $why; stopping the run" >&2
+    say "$n $why; stopping the run" >&2
     stop_all
     exit 1
   fi
   RESPAWNS[$n]=$((${RESPAWNS[$n]:-0} + 1))
-  echo "[launch] $n exited with code $rc after ${up} s; restarting it (restart ${RESPAWNS[$n]} of 5)" >&2
+  say "$n exited with code $rc after ${up} s; restarting it (restart ${RESPAWNS[$n]} of 5)" >&2
   start "$n"
 done

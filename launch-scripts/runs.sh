@@ -26,7 +26,7 @@ ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 die() { echo "runs.sh: $*" >&2; exit 2; }
 source "$ROOT/launch-scripts/lib/args.sh"
 
-JOBS=1 SEEDS=1 SLOPE_RUNS="" SCHEDULE=0 BASE=10 BAGS=bags PIN=1 PASS=()
+JOBS=1 SEEDS=1 SLOPE_RUNS="" SCHEDULE=0 BASE=10 BAGS="$ROOT/bags" PIN=1 PASS=()
 while (($#)); do
   case "$1" in
     -j) uint_le "${2-}" 1024 && ((10#$2 > 0)) || die "-j needs an integer in [1, 1024], got '${2-}'"; JOBS=$((10#$2)); shift ;;

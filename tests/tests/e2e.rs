@@ -7,7 +7,7 @@
 //! and npm packages on first use.
 //!
 //! Every run has its own temp directory and a ROS_DOMAIN_ID in 200..=232
-//! (200: the one test of two runs on one domain; a few tests share one,
+//! or 199 (200: the one test of two runs on one domain; a few tests share one,
 //! never at the same time); the tests run one at a time (`serial()`), and every launch
 //! script runs in its own process group, killed when the test ends, pass or
 //! fail. Other test binaries use pid-derived ids (the kit's in 10..=229), but
@@ -476,6 +476,18 @@ fn three_short_episodes_pass_all_bag_validators() {
         ]
     );
 
+    // The metadata names the commit the nodes were built from: this checkout's.
+    let head = Command::new("git")
+        .current_dir(root())
+        .args(["rev-parse", "--short=12", "HEAD"])
+        .output()
+        .expect("git");
+    assert!(head.status.success(), "git rev-parse HEAD in {}", root().display());
+    let built_from = format!(
+        "toddler {} (git {}",
+        env!("CARGO_PKG_VERSION"),
+        String::from_utf8_lossy(&head.stdout).trim()
+    );
     // Bags grouped by their expected counts, one run.sh per group.
     let mut groups: BTreeMap<String, Vec<PathBuf>> = BTreeMap::new();
     for row in &rows {
@@ -488,6 +500,12 @@ fn three_short_episodes_pass_all_bag_validators() {
             *got.entry(t).or_default() += 1;
         }
         assert_eq!(got, want, "{}: per-topic counts ({steps} steps)", bag.path.display());
+        let software = &bag.metadata()["episode"]["software"];
+        assert!(
+            software.starts_with(&built_from),
+            "{}: software {software:?}, want {built_from}…",
+            bag.path.display()
+        );
         let expect = want
             .iter()
             .map(|(t, n)| format!("{t}={n}"))
@@ -2030,6 +2048,133 @@ fn a_run_started_again_with_other_settings_is_refused_and_left_as_it_was() {
 /// `-r __ns:=` does) but `/clock`, which is global in ROS: the bag records
 /// every topic under the namespace at the expected count, `/clock` included,
 /// and is complete. ROS_DOMAIN_ID 222.
+/// The lines a terminal shows for `out` (what learn.sh printed to a pty):
+/// carriage return, line feed, cursor up and down (`ESC[nA`, `ESC[nB`) and
+/// line erase (`ESC[K` to the end, `ESC[2K` all) and wrapping at `width`
+/// columns as a VT100 does them (indicatif pads a line it prints above the
+/// bar to the width and counts on the wrap); colours and other control
+/// sequences are dropped.
+fn terminal_lines(out: &str, width: usize) -> Vec<String> {
+    let mut rows: Vec<Vec<char>> = vec![Vec::new()];
+    let (mut row, mut col) = (0usize, 0usize);
+    let mut chars = out.chars().peekable();
+    while let Some(c) = chars.next() {
+        match c {
+            '\r' => col = 0,
+            '\n' => {
+                row += 1;
+                if rows.len() <= row {
+                    rows.push(Vec::new());
+                }
+            }
+            '\x1b' if chars.peek() == Some(&'[') => {
+                chars.next();
+                let mut arg = String::new();
+                let cmd = loop {
+                    match chars.next() {
+                        Some(c) if c.is_ascii_digit() || c == ';' || c == '?' => arg.push(c),
+                        other => break other,
+                    }
+                };
+                let n = arg.parse::<usize>().unwrap_or(1);
+                match (cmd, arg.as_str()) {
+                    (Some('A'), _) => row = row.saturating_sub(n),
+                    (Some('B'), _) => {
+                        row += n;
+                        while rows.len() <= row {
+                            rows.push(Vec::new());
+                        }
+                    }
+                    (Some('K'), "" | "0") => rows[row].truncate(col),
+                    (Some('K'), "2") => rows[row].clear(),
+                    _ => {}
+                }
+            }
+            c if c.is_control() => {}
+            c => {
+                if col >= width {
+                    row += 1;
+                    col = 0;
+                    if rows.len() <= row {
+                        rows.push(Vec::new());
+                    }
+                }
+                let line = &mut rows[row];
+                if line.len() < col {
+                    line.resize(col, ' ');
+                }
+                if col < line.len() {
+                    line[col] = c;
+                } else {
+                    line.push(c);
+                }
+                col += 1;
+            }
+        }
+    }
+    rows.into_iter().map(|r| r.into_iter().collect()).collect()
+}
+
+/// On a terminal (`script` gives learn.sh an 80-column pty), what a user
+/// sees: every log line of the nodes and of learn.sh starts its own line,
+/// with no piece of the supervisor's progress bar before it, and one bar
+/// is left at the end, not a stale copy of it above each line written while
+/// it was drawn.
+/// ROS_DOMAIN_ID 199 (the one e2e test outside 200..=232: all of those are
+/// taken).
+#[test]
+fn on_a_terminal_log_lines_and_the_progress_bar_keep_to_their_own_lines() {
+    let _serial = serial();
+    let bin = require_binaries();
+    let dir = tmp("tty");
+    let cmd = format!(
+        "stty cols 80 rows 24; bash {} --episodes 3 --episode-secs 1 --domain 199 --no-idle-poll --bags {}",
+        root().join("launch-scripts/learn.sh").display(),
+        dir.path().join("bags").display()
+    );
+    let out = output_within(
+        Command::new("script")
+            .args(["--quiet", "--return", "--command", &cmd, "/dev/null"])
+            .env("TODDLER_BIN", &bin)
+            .env("TERM", "xterm")
+            .env_remove("ROS_AUTOMATIC_DISCOVERY_RANGE")
+            .stdin(std::process::Stdio::null()),
+        RUN_LIMIT,
+    );
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "learn.sh under script: {:?}\n{text}", out.status);
+    let lines = terminal_lines(&text, 80);
+    let shown = lines.join("\n");
+    for tag in [
+        "[nao_sim] ",
+        "[learner] ",
+        "[stability_indicator] ",
+        "[supervisor] ",
+        "[launch] ",
+    ] {
+        let with_tag: Vec<&String> = lines.iter().filter(|l| l.contains(tag)).collect();
+        assert!(!with_tag.is_empty(), "no {tag}line on the terminal:\n{shown}");
+        for l in with_tag {
+            assert!(
+                l.starts_with(tag),
+                "a {tag}line does not start its own line: {l:?}\n{shown}"
+            );
+        }
+    }
+    let episode_rows = lines.iter().filter(|l| l.contains("slope +0.000 steps")).count();
+    assert_eq!(episode_rows, 3, "episode lines on the terminal:\n{shown}");
+    // One bar is left on the terminal, as it ended: no stale copy of it
+    // between the lines written while it was drawn.
+    let bars: Vec<&String> = lines.iter().filter(|l| l.contains(" ETA ")).collect();
+    assert_eq!(bars.len(), 1, "progress bars on the terminal:\n{shown}");
+    assert!(
+        bars[0].starts_with("00:0") && bars[0].contains("] 3/3 ETA"),
+        "{:?}\n{shown}",
+        bars[0]
+    );
+    assert_eq!(read_summary(&dir.path().join("bags/seed1")).len(), 3);
+}
+
 #[test]
 fn a_namespaced_run_records_its_topics_and_the_global_clock() {
     let _serial = serial();

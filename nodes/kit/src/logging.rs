@@ -57,7 +57,7 @@ pub fn init(level: Option<&str>) {
     // Colour only on a terminal: launch scripts prefix and pipe the logs.
     let ansi = std::io::IsTerminal::is_terminal(&std::io::stderr());
     let stderr = tracing_subscriber::fmt::layer()
-        .with_writer(std::io::stderr)
+        .with_writer(EventText::default)
         .with_target(false)
         .with_ansi(ansi);
     let _ = tracing_subscriber::registry()
@@ -65,6 +65,45 @@ pub fn init(level: Option<&str>) {
         .with(stderr)
         .with(RosoutLayer)
         .try_init();
+}
+
+/// Takes each formatted stderr line from now on, instead of stderr itself.
+type Sink = Box<dyn Fn(&[u8]) + Send + Sync>;
+
+static STDERR_SINK: Mutex<Option<Sink>> = Mutex::new(None);
+
+/// Routes the node's log lines through `sink` (`None`: back to stderr). A
+/// node that draws on its terminal (the supervisor's progress bar) writes
+/// them around its drawing, so that neither cuts into the other.
+pub fn route_stderr(sink: Option<Sink>) {
+    *STDERR_SINK.lock().unwrap_or_else(|e| e.into_inner()) = sink;
+}
+
+/// One event's formatted text, written out whole when the formatter is done
+/// with it.
+#[derive(Default)]
+struct EventText(Vec<u8>);
+
+impl std::io::Write for EventText {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        self.0.extend_from_slice(buf);
+        Ok(buf.len())
+    }
+
+    fn flush(&mut self) -> std::io::Result<()> {
+        Ok(())
+    }
+}
+
+impl Drop for EventText {
+    fn drop(&mut self) {
+        match STDERR_SINK.lock().unwrap_or_else(|e| e.into_inner()).as_ref() {
+            Some(sink) => sink(&self.0),
+            None => {
+                let _ = std::io::Write::write_all(&mut std::io::stderr(), &self.0);
+            }
+        }
+    }
 }
 
 /// Starts forwarding to this node's `/rosout` writer.

@@ -135,9 +135,16 @@ impl ParamDecl {
     /// Converts a YAML value to this parameter's type and checks the range.
     fn accept(&self, value: &Value, origin: &Origin) -> Result<ParamValue, KitError> {
         let shown = show_yaml(value);
+        // YAML reads an unquoted 0.05 or true as a number or a bool.
+        let quote_it = match (&self.default, value) {
+            (ParamValue::String(_), Value::Number(_) | Value::Bool(_)) => {
+                format!(" (quote it to give it as a string: {}: \"{shown}\")", self.name)
+            }
+            _ => String::new(),
+        };
         let wrong_type = || {
             KitError::Param(format!(
-                "parameter '{}' = {shown} ({origin}) has the wrong type: expected {}",
+                "parameter '{}' = {shown} ({origin}) has the wrong type: expected {}{quote_it}",
                 self.name,
                 self.default.type_name()
             ))
@@ -565,6 +572,15 @@ mod tests {
         );
         let e = err("theta:={a: [1]}");
         assert!(e.contains("= {\"a\": [1]} (from -p)"), "{e}");
+        // A number or a bool given for a string says how to quote it.
+        let e = err("run_id:=0.05");
+        assert!(
+            e.contains("expected string (quote it to give it as a string: run_id: \"0.05\")"),
+            "{e}"
+        );
+        let e = err("run_id:=true");
+        assert!(e.contains("run_id: \"true\""), "{e}");
+        assert!(!err("seed:=abc").contains("quote it"));
     }
 
     /// A bad value in a file is reported at its key's line when the file has

@@ -116,6 +116,36 @@ impl SupervisorConfig {
         self.bags_dir.join(&self.run_id)
     }
 
+    /// The run's settings in effect, in one line for the log: what a
+    /// params file and the command line made of the defaults.
+    pub fn describe(&self) -> String {
+        let s = &self.schedule;
+        let slopes = match s.slopes.as_slice() {
+            [one] => format!("slope {one}"),
+            [first, .., last] if s.slopes.len() > 6 => {
+                format!("{} slopes from {first} to {last}", s.slopes.len())
+            }
+            all => format!("slopes {all:?}"),
+        };
+        let per_slope = match (s.slopes.len(), s.episodes_per_slope) {
+            (1, _) => String::new(),
+            (_, 0) => ", each until the learner stops learning on it".to_string(),
+            (_, n) if s.advance_on_convergence => format!(", at most {n} episodes on each"),
+            (_, n) => format!(", {n} episodes on each"),
+        };
+        format!(
+            "run {}: seed {}, at most {} episodes of {} s ({} steps of {} s), {slopes}{per_slope}, friction {}, {}",
+            self.run_id,
+            self.seed,
+            s.max_episodes,
+            self.episode_secs,
+            self.max_steps(),
+            self.control_period,
+            self.friction,
+            if self.record { "recorded" } else { "not recorded" }
+        )
+    }
+
     /// Control steps of a full-length episode.
     pub fn max_steps(&self) -> u32 {
         (self.episode_secs / self.control_period).round().max(1.0) as u32

@@ -2,6 +2,7 @@
 //! docs/protocol.md, the recorder, the run summary and the progress bar.
 
 use std::collections::{BTreeMap, BTreeSet, HashMap};
+use std::io::Write;
 use std::path::Path;
 use std::time::{Duration, Instant};
 
@@ -187,11 +188,29 @@ impl Run {
         }
         let progress = if cfg.progress {
             let pb = ProgressBar::new(cfg.schedule.max_episodes as u64);
+            // The message is cut to the terminal's width: a bar that wraps
+            // would leave its first line behind when another node's log line
+            // clears the bar's line (learn.sh).
             pb.set_style(
-                ProgressStyle::with_template("{elapsed_precise} [{bar:30}] {pos}/{len} ETA {eta} {msg}")
+                ProgressStyle::with_template("{elapsed_precise} [{bar:20}] {pos}/{len} ETA {eta} {wide_msg}")
                     .expect("valid template")
                     .progress_chars("=> "),
             );
+            // Redrawn also between episodes: elapsed time, and the bar
+            // after another node's log line cleared it (learn.sh).
+            pb.enable_steady_tick(Duration::from_millis(250));
+            // Our own log lines go around the bar, named as learn.sh names
+            // the other nodes' lines on the same terminal.
+            if !pb.is_hidden() {
+                let bar = pb.clone();
+                toddler_kit::logging::route_stderr(Some(Box::new(move |line| {
+                    let write = || {
+                        let mut err = std::io::stderr().lock();
+                        let _ = err.write_all(b"[supervisor] ").and_then(|()| err.write_all(line));
+                    };
+                    if bar.is_finished() { write() } else { bar.suspend(write) }
+                })));
+            }
             pb
         } else {
             ProgressBar::hidden()
@@ -228,10 +247,19 @@ impl Run {
             // finished, marked and named as interrupted.
             self.close_open_bag(&format!("error: {e}"));
         }
+        // The bar stays as it ended, and the lines after it go below it (a
+        // drawn bar leaves the cursor at its end).
+        if !self.progress.is_hidden() {
+            if !self.progress.is_finished() {
+                self.progress.abandon();
+            }
+            eprintln!();
+        }
         result
     }
 
     fn schedule(&mut self) -> Result<bool, KitError> {
+        tracing::info!("{}", self.cfg.describe());
         let mut pos = Position::default();
         for row in &self.rows {
             self.cfg.schedule.advance(&mut pos, row.learning_done());
@@ -665,7 +693,7 @@ impl Run {
             ("theta_start".to_string(), theta_start),
             (
                 "software".to_string(),
-                concat!("toddler ", env!("CARGO_PKG_VERSION")).to_string(),
+                concat!("toddler ", env!("CARGO_PKG_VERSION"), " (", env!("TODDLER_SOURCE"), ")").to_string(),
             ),
             ("ros_distro".to_string(), toddler_kit::ROS_DISTRO.to_string()),
         ]);

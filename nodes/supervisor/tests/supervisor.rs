@@ -2,6 +2,7 @@
 
 use toddler_msgs::cdr::to_cdr;
 use toddler_msgs::ros::{Header, JointState, StringMsg, TFMessage, Time, TransformStamped};
+use toddler_supervisor::SupervisorConfig;
 use toddler_supervisor::recording::{Dedup, TOPICS, stamp_ns};
 use toddler_supervisor::schedule::{Position, Schedule};
 use toddler_supervisor::summary::{EpisodeRow, RunSummary};
@@ -327,4 +328,45 @@ fn run_summary_appends_and_reads_back() {
     std::fs::write(dir.path().join(RunSummary::FILE), "{not json}\n").unwrap();
     let err = RunSummary::open(dir.path()).err().unwrap();
     assert!(err.contains("summary.jsonl:1"), "{err}");
+}
+
+#[test]
+fn the_run_line_says_the_settings_in_effect() {
+    let mut cfg = SupervisorConfig {
+        run_id: "seed3".into(),
+        bags_dir: "bags".into(),
+        seed: 3,
+        schedule: Schedule {
+            slopes: vec![0.0],
+            episodes_per_slope: 0,
+            advance_on_convergence: true,
+            max_episodes: 20,
+        },
+        episode_secs: 5.0,
+        control_period: 0.01,
+        friction: 1.0,
+        record: true,
+        episode_timeout: 10.0,
+        progress: false,
+    };
+    assert_eq!(
+        cfg.describe(),
+        "run seed3: seed 3, at most 20 episodes of 5 s (500 steps of 0.01 s), slope 0, friction 1, recorded"
+    );
+    cfg.schedule.slopes = vec![0.01, 0.02];
+    cfg.schedule.episodes_per_slope = 10;
+    cfg.record = false;
+    assert_eq!(
+        cfg.describe(),
+        "run seed3: seed 3, at most 20 episodes of 5 s (500 steps of 0.01 s), slopes [0.01, 0.02], \
+         at most 10 episodes on each, friction 1, not recorded"
+    );
+    cfg.schedule.slopes = Schedule::parse_slopes("0.01:0.08:0.01").unwrap();
+    cfg.schedule.episodes_per_slope = 0;
+    assert!(
+        cfg.describe()
+            .contains("8 slopes from 0.01 to 0.08, each until the learner stops learning on it,"),
+        "{}",
+        cfg.describe()
+    );
 }
