@@ -18,6 +18,9 @@
 (g) with INTEROP_RUN_DOMAIN set: an observer that is on that domain before
     `launch-scripts/learn.sh` starts a short run there is told of all four
     nodes in ros_discovery_info.
+(h) there too: a run whose episode gets another writer's `episode` event
+    (what a second supervisor on the domain would send) stops before that
+    episode becomes a row, keeps its bag as interrupted and names the domain.
 Prints one PASS/FAIL line per check, then "N passed, M failed".
 """
 
@@ -47,6 +50,7 @@ NODE = os.environ.get("INTEROP_NODE", "interop_node")
 TIMEOUT = float(os.environ.get("INTEROP_TIMEOUT", "20"))
 
 RELIABLE = Qos(Policy.Reliability.Reliable(max_blocking_time=1_000_000_000), Policy.Durability.Volatile, Policy.History.KeepLast(10))
+EVENT = Qos(Policy.Reliability.Reliable(max_blocking_time=1_000_000_000), Policy.Durability.TransientLocal, Policy.History.KeepLast(10))
 LATCHED = Qos(Policy.Reliability.Reliable(max_blocking_time=1_000_000_000), Policy.Durability.TransientLocal, Policy.History.KeepLast(1))
 # ros_discovery_info is keyless, so a KeepLast(N) reader keeps the last N
 # samples of all participants together, and a node publishes one per endpoint
@@ -265,6 +269,45 @@ def main():
         check("an observer there before a run starts gets every node's ros_discovery_info",
               want <= listed and run.returncode == 0,
               f"run exit {run.returncode}, listed {sorted(listed)}")
+
+    # (h) another run's supervisor taking part in an episode: a Cyclone
+    # writer of `episode` that appears while episode 1 runs (a writer there
+    # from the start would stop the run before its first episode instead)
+    # and sends an END of an episode no node of the run knows.
+    if run_domain:
+        with tempfile.TemporaryDirectory() as bags, tempfile.TemporaryFile("w+") as log:
+            run = subprocess.Popen(
+                [str(ROOT.parent / "launch-scripts" / "learn.sh"), "--episodes", "4", "--episode-secs", "30",
+                 "--no-idle-poll", "--bags", bags, "--domain", run_domain],
+                stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
+            run_dir = os.path.join(bags, "seed1")
+            end, sent = time.monotonic() + 6 * TIMEOUT, False
+            try:
+                while run.poll() is None and time.monotonic() < end:
+                    if not sent and os.path.exists(os.path.join(run_dir, "episode_0001.mcap.part")):
+                        ev_cls = reg.get("toddler_msgs/EpisodeEvent")
+                        other = dataclasses.replace(reg.canonical("toddler_msgs/EpisodeEvent"), run_id="other",
+                                                    episode=999, attempt=7, phase=1)
+                        ev_w = DataWriter(dp_run, Topic(dp_run, "rt/episode", ev_cls), qos=EVENT)
+                        ev_w.write(other)
+                        sent = True
+                    time.sleep(0.01)
+            finally:
+                if run.poll() is None:
+                    os.killpg(run.pid, signal.SIGTERM)
+                run.wait()
+            log.seek(0)
+            text = log.read()
+            rows = open(os.path.join(run_dir, "summary.jsonl")).read().splitlines() if sent else []
+            files = sorted(os.listdir(run_dir)) if sent else []
+            n = len(rows)
+            stopped = f"another run is on ROS_DOMAIN_ID {run_domain}" in text and \
+                f"its supervisor took part in episode {n}" in text
+            kept = f"episode_{n:04d}.interrupted.mcap" in files and f"episode_{n:04d}.mcap" not in files
+            check("a run another supervisor takes part in stops before that episode is a row, its bag kept as interrupted",
+                  sent and run.returncode not in (0, None) and n >= 1 and stopped and kept,
+                  f"event sent {sent}, run exit {run.returncode}, {n} rows, files {files}, "
+                  f"log tail {text[-600:]!r}")
 
     passed = sum(results)
     print(f"{passed} passed, {len(results) - passed} failed")

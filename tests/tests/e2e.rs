@@ -1969,7 +1969,8 @@ fn a_control_period_set_on_one_node_only_stops_the_run_before_its_first_episode(
 /// settings with their old and new values; so is one with the same options
 /// but a params file that changes a learner and a nao_sim parameter, named
 /// `node.parameter`; the run is left as it was, and the same settings with
-/// a larger `--episodes` still extend it. ROS_DOMAIN_ID 228.
+/// a larger `--episodes` still extend it, and a smaller one runs nothing,
+/// saying so. ROS_DOMAIN_ID 228.
 #[test]
 fn a_run_started_again_with_other_settings_is_refused_and_left_as_it_was() {
     let _serial = serial();
@@ -2042,12 +2043,23 @@ fn a_run_started_again_with_other_settings_is_refused_and_left_as_it_was() {
     assert!(before == snapshot(), "the refused start changed the run directory");
     let run_dir = run_ok(dir.path(), &[&base[..], &["--episodes", "2"]].concat(), "seed1");
     assert_eq!(read_summary(&run_dir).len(), 2, "the same settings extend the run");
+    // A smaller cap runs nothing, and says why.
+    let files = file_names(&run_dir);
+    let mut smaller = Launch::start(
+        &[&base[..], &["--bags", bags.to_str().unwrap(), "--episodes", "1"]].concat(),
+        &dir.path().join("smaller.log"),
+    );
+    let rc = smaller.finish(RUN_LIMIT);
+    let log = smaller.log_text();
+    assert_eq!(rc, 0, "{log}");
+    assert!(
+        log.contains("run seed1 already has 2 episodes, more than the episode cap 1"),
+        "{log}"
+    );
+    assert_eq!(read_summary(&run_dir).len(), 2, "{log}");
+    assert_eq!(file_names(&run_dir), files, "{log}");
 }
 
-/// (7c) `--namespace /run7` moves every node and topic of the run (as
-/// `-r __ns:=` does) but `/clock`, which is global in ROS: the bag records
-/// every topic under the namespace at the expected count, `/clock` included,
-/// and is complete. ROS_DOMAIN_ID 222.
 /// The lines a terminal shows for `out` (what learn.sh printed to a pty):
 /// carriage return, line feed, cursor up and down (`ESC[nA`, `ESC[nB`) and
 /// line erase (`ESC[K` to the end, `ESC[2K` all) and wrapping at `width`
@@ -2175,6 +2187,10 @@ fn on_a_terminal_log_lines_and_the_progress_bar_keep_to_their_own_lines() {
     assert_eq!(read_summary(&dir.path().join("bags/seed1")).len(), 3);
 }
 
+/// (7c) `--namespace /run7` moves every node and topic of the run (as
+/// `-r __ns:=` does) but `/clock`, which is global in ROS: the bag records
+/// every topic under the namespace at the expected count, `/clock` included,
+/// and is complete. ROS_DOMAIN_ID 222.
 #[test]
 fn a_namespaced_run_records_its_topics_and_the_global_clock() {
     let _serial = serial();

@@ -282,6 +282,15 @@ impl Run {
         if !self.rows.is_empty() {
             tracing::info!("resuming run {} after {} episodes", self.cfg.run_id, self.rows.len());
         }
+        if self.rows.len() > self.cfg.schedule.max_episodes as usize {
+            tracing::warn!(
+                "run {} already has {} episodes, more than the episode cap {} (learn.sh --episodes): \
+                 nothing to run; a cap does not shorten a run, it can only extend one",
+                self.cfg.run_id,
+                self.rows.len(),
+                self.cfg.schedule.max_episodes
+            );
+        }
         self.progress.set_position(pos.done as u64);
         let mut under_way = false;
         while let Some(slope) = self.cfg.schedule.next_slope(&pos) {
@@ -316,10 +325,6 @@ impl Run {
                     }
                 }
             };
-            // An episode another run took part in is no result of this one.
-            if self.another_run_took_part()? {
-                return Err(self.another_run(&format!("its supervisor took part in episode {episode}")));
-            }
             self.summary.append(&row).map_err(KitError::Other)?;
             self.cfg.schedule.advance(&mut pos, row.learning_done());
             let line = format!(
@@ -625,6 +630,11 @@ impl Run {
             self.waiter.wait(Duration::from_millis(100))?;
         }
         let complete = self.await_last_samples(last.header.stamp.as_nanos(), steps, &mut seen)?;
+        // An episode another run took part in is no result of this one: the
+        // error keeps its bag as interrupted, to be run again on resume.
+        if self.another_run_took_part()? {
+            return Err(self.another_run(&format!("its supervisor took part in episode {episode}")));
+        }
         let policy = seen.policy.take().expect("waited for it");
         let summary = seen.summary.take().expect("waited for it");
         let bag = if self.cfg.record {
