@@ -1,6 +1,6 @@
 //! toddler_learner: the learning module of Li, Lowe & Ziemke (2013) — layered CPG,
 //! Gaussian actor and episodic Natural Actor-Critic — as a plain library with no DDS.
-//! See `SPEC.md` sections 2–4 and 10 for the model and the choices made here; every
+//! See `docs/SPEC.md` sections 2–4 and 10 for the model and the choices made here; every
 //! choice is a parameter in [`config`].
 //!
 //! One file per concept: [`hopf`] (Eq. 1–3), [`motorneuron`] (Eq. 5–8),
