@@ -38,7 +38,9 @@
 #   --params-file FILE     a ROS 2 params YAML passed to every node: it overrides
 #                          this script's defaults, the options given here override it;
 #                          use_sim_time, run_dir, run_id and bags_dir are always this
-#                          script's (use --bags / --run-id)
+#                          script's (use --bags / --run-id). A name in a wildcard
+#                          section (/**:) that no node declares stops the run before
+#                          its first episode (each node would ignore it)
 #   --no-record            do not write MCAP files
 #   --no-respawn           a node that dies ends the run instead of being restarted.
 #                          By default a node that dies is restarted, at most 5 times;

@@ -1923,7 +1923,8 @@ fn a_params_file_overrides_the_defaults_and_options_override_the_file() {
 /// params file) used to leave every sample unanswered and every attempt
 /// aborted, without end; now the supervisor compares the nodes' periods with
 /// its own before the first episode and the run stops, naming the node and
-/// both values, with no bag written. ROS_DOMAIN_ID 227.
+/// both values, with no bag written; so does a misspelt name in a wildcard
+/// section, which every node would ignore. ROS_DOMAIN_ID 227.
 #[test]
 fn a_control_period_set_on_one_node_only_stops_the_run_before_its_first_episode() {
     let _serial = serial();
@@ -1962,6 +1963,43 @@ fn a_control_period_set_on_one_node_only_stops_the_run_before_its_first_episode(
         .filter(|f| f.ends_with(".mcap"))
         .collect();
     assert!(bags_written.is_empty(), "no episode recorded: {bags_written:?}");
+
+    // A name in a wildcard section that no node declares (each node would
+    // ignore it) stops the run the same way, naming it and its line.
+    let typo = params_file(
+        dir.path(),
+        "/**:\n  ros__parameters:\n    episodes: 2\n    step_alhpa: 0.02\n",
+    );
+    let bags = dir.path().join("bags_typo");
+    let mut run = Launch::start(
+        &[
+            "--bags",
+            bags.to_str().unwrap(),
+            "--params-file",
+            typo.to_str().unwrap(),
+            "--episode-secs",
+            "1",
+            "--domain",
+            "227",
+        ],
+        &dir.path().join("launch_typo.log"),
+    );
+    let rc = run.finish(RUN_LIMIT);
+    let log = run.log_text();
+    assert_ne!(rc, 0, "the run must fail\n{log}");
+    assert!(
+        log.contains(&format!(
+            "'step_alhpa' (from --params-file {} line 4) is a parameter of none of the nodes it reaches: \
+             /supervisor, /learner, /nao_sim, /stability_indicator",
+            typo.display()
+        )),
+        "{log}"
+    );
+    let recorded: Vec<String> = file_names(&bags.join("seed1"))
+        .into_iter()
+        .filter(|f| f.ends_with(".mcap"))
+        .collect();
+    assert!(recorded.is_empty(), "no episode recorded: {recorded:?}");
 }
 
 /// (7b'') A run started again with another episode length and slope than it

@@ -75,6 +75,13 @@ impl ContextConfig {
         let range = match var("ROS_AUTOMATIC_DISCOVERY_RANGE").map(|s| s.trim().to_ascii_uppercase()) {
             Some(r) if r == "SUBNET" => DiscoveryRange::Subnet,
             Some(r) if r == "LOCALHOST" || r == "SYSTEM_DEFAULT" || r.is_empty() => DiscoveryRange::Localhost,
+            Some(r) if r == "OFF" => {
+                return Err(KitError::Env(
+                    "ROS_AUTOMATIC_DISCOVERY_RANGE=OFF turns discovery off, and a node that discovers no one \
+                     cannot take part in a run (its peers are found only by discovery); use LOCALHOST"
+                        .into(),
+                ));
+            }
             Some(r) => {
                 return Err(KitError::Env(format!(
                     "ROS_AUTOMATIC_DISCOVERY_RANGE={r:?} is not supported (allowed: LOCALHOST, SYSTEM_DEFAULT, SUBNET)"
@@ -162,6 +169,13 @@ mod tests {
         let e = cfg(&[("ROS_AUTOMATIC_DISCOVERY_RANGE", "OFF")])
             .unwrap_err()
             .to_string();
-        assert!(e.contains("ROS_AUTOMATIC_DISCOVERY_RANGE") && e.contains("OFF"), "{e}");
+        assert!(
+            e.contains("ROS_AUTOMATIC_DISCOVERY_RANGE=OFF turns discovery off") && e.contains("use LOCALHOST"),
+            "{e}"
+        );
+        let e = cfg(&[("ROS_AUTOMATIC_DISCOVERY_RANGE", "WIDE")])
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("\"WIDE\" is not supported"), "{e}");
     }
 }

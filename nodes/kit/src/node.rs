@@ -33,6 +33,7 @@ pub struct Kit {
     params: Params,
     shutdown: Shutdown,
     user_args: Vec<String>,
+    params_files: Vec<std::path::PathBuf>,
     /// When the parameter services were last polled (see `serve_parameters`).
     param_poll: std::cell::Cell<std::time::Instant>,
 }
@@ -113,6 +114,7 @@ impl Kit {
             params,
             shutdown,
             user_args: args.user_args,
+            params_files: args.params_files,
             param_services,
             param_poll: std::cell::Cell::new(std::time::Instant::now()),
         })
@@ -131,6 +133,11 @@ impl Kit {
 
     pub fn params(&self) -> &Params {
         &self.params
+    }
+
+    /// The `--params-file`s of the command line, in its order.
+    pub fn params_files(&self) -> &[std::path::PathBuf] {
+        &self.params_files
     }
 
     /// Command-line arguments that were not ROS arguments.

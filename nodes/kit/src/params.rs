@@ -337,6 +337,44 @@ impl Params {
     }
 }
 
+/// The names that wildcard sections (`/**:`, `/run7/*:`) of `files` set for
+/// `nodes` (each a fully qualified name and the names it declares) but that
+/// no node the section reaches declares, one line each: where the name is,
+/// and the nodes it would have reached. Each node ignores such a name, as in
+/// rclcpp, so a misspelt one would change nothing, silently; a node's own
+/// section refuses unknown names already (`Params::resolve`).
+pub fn unclaimed_in_wildcards(files: &[PathBuf], nodes: &[(String, Vec<String>)]) -> Result<Vec<String>, KitError> {
+    /// Where a name is, the nodes it reaches, whether one declares it.
+    #[derive(Default)]
+    struct Reach<'a> {
+        line: Option<usize>,
+        nodes: Vec<&'a str>,
+        declared: bool,
+    }
+    let mut seen: BTreeMap<(PathBuf, String), Reach> = BTreeMap::new();
+    for (fqn, declared) in nodes {
+        for file in files {
+            for p in read_params_file(file, fqn)?.into_iter().filter(|p| p.wildcard) {
+                let e = seen.entry((file.clone(), p.name.clone())).or_default();
+                e.line = p.line;
+                e.nodes.push(fqn);
+                e.declared |= declared.contains(&p.name);
+            }
+        }
+    }
+    Ok(seen
+        .into_iter()
+        .filter(|(_, r)| !r.declared)
+        .map(|((file, name), r)| {
+            format!(
+                "'{name}' ({}) is a parameter of none of the nodes it reaches: {}",
+                Origin::File(file, r.line),
+                r.nodes.join(", ")
+            )
+        })
+        .collect())
+}
+
 /// A value as one line of YAML flow style, as it would be written after `-p`.
 fn show_yaml(v: &Value) -> String {
     let join = |items: Vec<String>| items.join(", ");
@@ -581,6 +619,27 @@ mod tests {
         let e = err("run_id:=true");
         assert!(e.contains("run_id: \"true\""), "{e}");
         assert!(!err("seed:=abc").contains("quote it"));
+    }
+
+    #[test]
+    fn wildcard_names_no_node_declares_are_found() {
+        let f = file(
+            "/**:\n  ros__parameters:\n    seed: 5\n    sede: 6\n/**/learner:\n  ros__parameters:\n    rate: 0.1\n\
+             /other/**:\n  ros__parameters:\n    nobody: 1\n",
+        );
+        let nodes = [
+            ("/learner".to_string(), vec!["seed".to_string(), "rate".to_string()]),
+            ("/supervisor".to_string(), vec!["seed".to_string()]),
+        ];
+        let found = unclaimed_in_wildcards(&[f.path().to_path_buf()], &nodes).unwrap();
+        // seed is declared; rate is in a node's own section; /other/** reaches no node.
+        assert_eq!(
+            found,
+            [format!(
+                "'sede' (from --params-file {} line 4) is a parameter of none of the nodes it reaches: /learner, /supervisor",
+                f.path().display()
+            )]
+        );
     }
 
     /// A bad value in a file is reported at its key's line when the file has

@@ -268,6 +268,7 @@ impl Run {
             return Ok(false);
         };
         self.check_control_periods(&values)?;
+        self.check_params_files(&values)?;
         let nodes = values
             .iter()
             .map(|(node, params)| (node.clone(), params.iter().map(|(k, v)| (k.clone(), json(v))).collect()))
@@ -495,6 +496,28 @@ impl Run {
     /// `control_period`: on another one every sample looks like another
     /// episode's step, nothing is answered and each attempt is aborted. So a
     /// mismatch stops the run before its first episode, saying where.
+    /// A name that a wildcard section of a params file sets but none of
+    /// the run's four nodes declares stops the run before its first episode:
+    /// every node ignores it (as in rclcpp), so a misspelt name would
+    /// silently change nothing. `values`: the other nodes' parameters.
+    fn check_params_files(&self, values: &NodeValues) -> Result<(), KitError> {
+        let mut nodes = vec![(
+            self.kit.names().fully_qualified_node_name(),
+            self.kit.params().decls().iter().map(|d| d.name.clone()).collect(),
+        )];
+        for (node, params) in values {
+            nodes.push((self.kit.names().resolve(node)?, params.keys().cloned().collect()));
+        }
+        let unclaimed = toddler_kit::params::unclaimed_in_wildcards(self.kit.params_files(), &nodes)?;
+        if unclaimed.is_empty() {
+            return Ok(());
+        }
+        Err(KitError::Param(format!(
+            "{} (misspelt? as it is, it would change nothing)",
+            unclaimed.join("; ")
+        )))
+    }
+
     fn check_control_periods(&self, values: &NodeValues) -> Result<(), KitError> {
         let ours = self.cfg.control_period;
         for node in ["nao_sim", "learner"] {
