@@ -52,6 +52,7 @@
 #                          stability_indicator share the first CPU and the supervisor
 #                          gets the second: ~18 % faster on the 2-core machine the
 #                          figures come from, docs/results/benchmarks.md)
+#   --check-only           check the options and exit (nothing is started or created)
 #   --no-idle-poll         let idle CPUs halt. By default, where /dev/cpu_dma_latency is
 #                          writable (root), the run holds a 0 us CPU latency request, as
 #                          real-time setups do: idle CPUs poll instead of halting, so a
@@ -167,6 +168,13 @@ if ((${#missing[@]})); then
   for n in "${NODES[@]}"; do [ -x "$BIN/$n" ] || missing+=("$n"); done
   ((${#missing[@]})) && die "missing node binaries in $BIN: ${missing[*]} (run launch-scripts/setup.sh, or cargo build --release for --release)"
 fi
+# After a pull or an edit, the binaries would run what was built before.
+if [ -z "${TODDLER_BIN:-}" ]; then
+  newer="$(find "$ROOT/nodes" "$ROOT/msgs" "$ROOT/sim" "$ROOT/third_party" "$ROOT/Cargo.lock" -newer "$BIN/supervisor" \
+    \( -name '*.rs' -o -name '*.msg' -o -name '*.srv' -o -name Cargo.toml -o -name Cargo.lock -o -name '*.urdf' \) \
+    -print -quit 2>/dev/null)"
+  [ -n "$newer" ] && say "the node binaries in $BIN are older than ${newer#"$ROOT"/}: rebuild them (launch-scripts/setup.sh, or cargo build --release for --release) to run what is checked out" >&2
+fi
 
 mkdir -p "$BAGS" || die "cannot create $BAGS"
 BAGS="$(cd "$BAGS" && pwd)"
@@ -255,8 +263,9 @@ start() {
   args_for "$n"
   [ -n "${CPU_OF[$n]:-}" ] && pin=(taskset -c "${CPU_OF[$n]}")
   if [ "$n" = supervisor ] && [ -t 2 ]; then
-    # Its progress bar needs the terminal: stderr unprefixed.
-    "${pin[@]}" "$BIN/$n" "${ARGS[@]}" > >(prefix "$n") &
+    # Its progress bar needs the terminal: stderr unprefixed, its log lines
+    # named by the supervisor itself.
+    TODDLER_LOG_PREFIX="[$n] " "${pin[@]}" "$BIN/$n" "${ARGS[@]}" > >(prefix "$n") &
   else
     "${pin[@]}" "$BIN/$n" "${ARGS[@]}" > >(prefix "$n") 2> >(prefix "$n" >&2) &
   fi
@@ -287,7 +296,7 @@ stop_all() {
   done
   wait 2>/dev/null
 }
-on_signal() { say "stopping (signal)"; stop_all; exit 130; }
+on_signal() { say "stopping (signal); run the same command again to resume"; stop_all; exit 130; }
 trap on_signal INT TERM
 
 # With a params file the values in effect are the supervisor's to say (its

@@ -5,6 +5,10 @@
 use std::path::Path;
 use std::process::Command;
 
+/// What the node binaries are built from: a change elsewhere (a README)
+/// makes no other build.
+const SOURCES: [&str; 6] = ["nodes", "msgs", "sim", "third_party", "Cargo.toml", "Cargo.lock"];
+
 fn git(root: &Path, args: &[&str]) -> Option<String> {
     let out = Command::new("git").current_dir(root).args(args).output().ok()?;
     out.status
@@ -19,7 +23,7 @@ fn main() {
     let version = match git(&root, &["rev-parse", "--short=12", "HEAD"]) {
         Some(commit) => {
             // A new commit, a checkout, or an edit of any source the nodes
-            // are built from: `git diff` compares the work tree with HEAD.
+            // are built from: `git diff` compares those with HEAD.
             let branch = git(&root, &["symbolic-ref", "-q", "HEAD"]);
             for path in ["HEAD", "index", "packed-refs"].into_iter().chain(branch.as_deref()) {
                 // A path that does not exist would make every build rerun this.
@@ -29,10 +33,11 @@ fn main() {
                     println!("cargo:rerun-if-changed={}", p.display());
                 }
             }
-            for dir in ["nodes", "msgs", "sim", "third_party", "Cargo.toml", "Cargo.lock"] {
-                println!("cargo:rerun-if-changed={}", root.join(dir).display());
+            for path in SOURCES {
+                println!("cargo:rerun-if-changed={}", root.join(path).display());
             }
-            let dirty = git(&root, &["diff", "--quiet", "HEAD", "--"]).is_none();
+            let diff = ["diff", "--quiet", "HEAD", "--"].into_iter().chain(SOURCES);
+            let dirty = git(&root, &diff.collect::<Vec<_>>()).is_none();
             format!(
                 "git {commit}{}",
                 if dirty { ", with changes not committed" } else { "" }

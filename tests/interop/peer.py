@@ -19,8 +19,9 @@
     `launch-scripts/learn.sh` starts a short run there is told of all four
     nodes in ros_discovery_info.
 (h) there too: a run whose episode gets another writer's `episode` event
-    (what a second supervisor on the domain would send) stops before that
-    episode becomes a row, keeps its bag as interrupted and names the domain.
+    (what a second supervisor on the domain would send) aborts that episode
+    (the learner discards it) and stops before it becomes a row, keeps its
+    bag as interrupted and names the domain.
 Prints one PASS/FAIL line per check, then "N passed, M failed".
 """
 
@@ -304,8 +305,10 @@ def main():
             stopped = f"another run is on ROS_DOMAIN_ID {run_domain}" in text and \
                 f"its supervisor took part in episode {n}" in text
             kept = f"episode_{n:04d}.interrupted.mcap" in files and f"episode_{n:04d}.mcap" not in files
-            check("a run another supervisor takes part in stops before that episode is a row, its bag kept as interrupted",
-                  sent and run.returncode not in (0, None) and n >= 1 and stopped and kept,
+            # Aborted before its END: the learner learned nothing of it.
+            discarded = f"episode {n} aborted (another run took part in episode {n}): discarded" in text
+            check("a run another supervisor takes part in aborts that episode and stops, its bag kept as interrupted",
+                  sent and run.returncode not in (0, None) and n >= 1 and stopped and kept and discarded,
                   f"event sent {sent}, run exit {run.returncode}, {n} rows, files {files}, "
                   f"log tail {text[-600:]!r}")
 

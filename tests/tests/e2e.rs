@@ -1989,8 +1989,8 @@ fn a_control_period_set_on_one_node_only_stops_the_run_before_its_first_episode(
     assert_ne!(rc, 0, "the run must fail\n{log}");
     assert!(
         log.contains(&format!(
-            "'step_alhpa' (from --params-file {} line 4) is a parameter of none of the nodes it reaches: \
-             /supervisor, /learner, /nao_sim, /stability_indicator",
+            "'step_alhpa' (from --params-file {} line 4, section '/**') is a parameter of none of the nodes it \
+             reaches: /supervisor, /learner, /nao_sim, /stability_indicator",
             typo.display()
         )),
         "{log}"
@@ -2176,53 +2176,73 @@ fn terminal_lines(out: &str, width: usize) -> Vec<String> {
 fn on_a_terminal_log_lines_and_the_progress_bar_keep_to_their_own_lines() {
     let _serial = serial();
     let bin = require_binaries();
-    let dir = tmp("tty");
-    let cmd = format!(
-        "stty cols 80 rows 24; bash {} --episodes 3 --episode-secs 1 --domain 199 --no-idle-poll --bags {}",
-        root().join("launch-scripts/learn.sh").display(),
-        dir.path().join("bags").display()
-    );
-    let out = output_within(
-        Command::new("script")
-            .args(["--quiet", "--return", "--command", &cmd, "/dev/null"])
-            .env("TODDLER_BIN", &bin)
-            .env("TERM", "xterm")
-            .env_remove("ROS_AUTOMATIC_DISCOVERY_RANGE")
-            .stdin(std::process::Stdio::null()),
-        RUN_LIMIT,
-    );
-    let text = String::from_utf8_lossy(&out.stdout);
-    assert!(out.status.success(), "learn.sh under script: {:?}\n{text}", out.status);
-    let lines = terminal_lines(&text, 80);
-    let shown = lines.join("\n");
-    for tag in [
-        "[nao_sim] ",
-        "[learner] ",
-        "[stability_indicator] ",
-        "[supervisor] ",
-        "[launch] ",
-    ] {
-        let with_tag: Vec<&String> = lines.iter().filter(|l| l.contains(tag)).collect();
-        assert!(!with_tag.is_empty(), "no {tag}line on the terminal:\n{shown}");
-        for l in with_tag {
+    // 80 columns, and 40, where the bar's narrow form must fit.
+    for width in [80, 40] {
+        let dir = tmp("tty");
+        let cmd = format!(
+            "stty cols {width} rows 24; bash {} --episodes 3 --episode-secs 1 --domain 199 --no-idle-poll --bags {}",
+            root().join("launch-scripts/learn.sh").display(),
+            dir.path().join("bags").display()
+        );
+        let out = output_within(
+            Command::new("script")
+                .args(["--quiet", "--return", "--command", &cmd, "/dev/null"])
+                .env("TODDLER_BIN", &bin)
+                .env("TERM", "xterm")
+                .env_remove("ROS_AUTOMATIC_DISCOVERY_RANGE")
+                .stdin(std::process::Stdio::null()),
+            RUN_LIMIT,
+        );
+        let text = String::from_utf8_lossy(&out.stdout);
+        assert!(out.status.success(), "learn.sh under script: {:?}\n{text}", out.status);
+        let lines = terminal_lines(&text, width);
+        let shown = lines.join("\n");
+        for tag in [
+            "[nao_sim] ",
+            "[learner] ",
+            "[stability_indicator] ",
+            "[supervisor] ",
+            "[launch] ",
+        ] {
+            let with_tag: Vec<&String> = lines.iter().filter(|l| l.contains(tag)).collect();
             assert!(
-                l.starts_with(tag),
-                "a {tag}line does not start its own line: {l:?}\n{shown}"
+                !with_tag.is_empty(),
+                "{width} columns: no {tag}line on the terminal:\n{shown}"
             );
+            for l in with_tag {
+                assert!(
+                    l.starts_with(tag),
+                    "{width} columns: a {tag}line does not start its own line: {l:?}\n{shown}"
+                );
+            }
         }
+        // The supervisor's own lines are named, as the others are (its
+        // "node … up" line comes before its bar exists; at 80 columns it
+        // fits one row).
+        assert!(
+            width < 80
+                || lines
+                    .iter()
+                    .any(|l| l.starts_with("[supervisor] ") && l.contains("node /supervisor up")),
+            "{width} columns:\n{shown}"
+        );
+        let episode_rows = lines.iter().filter(|l| l.contains("slope +0.000 steps")).count();
+        assert_eq!(
+            episode_rows, 3,
+            "{width} columns: episode lines on the terminal:\n{shown}"
+        );
+        // One bar is left on the terminal, as it ended (a line glued to it
+        // fails the tag check above): no stale copy of it, or of its first
+        // row, between the lines written while it was drawn.
+        let bars: Vec<&String> = lines.iter().filter(|l| l.contains(" ETA ")).collect();
+        assert_eq!(
+            bars.len(),
+            1,
+            "{width} columns: progress bars on the terminal:\n{shown}"
+        );
+        assert!(bars[0].contains("3/3 ETA"), "{width} columns: {:?}\n{shown}", bars[0]);
+        assert_eq!(read_summary(&dir.path().join("bags/seed1")).len(), 3);
     }
-    let episode_rows = lines.iter().filter(|l| l.contains("slope +0.000 steps")).count();
-    assert_eq!(episode_rows, 3, "episode lines on the terminal:\n{shown}");
-    // One bar is left on the terminal, as it ended: no stale copy of it
-    // between the lines written while it was drawn.
-    let bars: Vec<&String> = lines.iter().filter(|l| l.contains(" ETA ")).collect();
-    assert_eq!(bars.len(), 1, "progress bars on the terminal:\n{shown}");
-    assert!(
-        bars[0].starts_with("00:0") && bars[0].contains("] 3/3 ETA"),
-        "{:?}\n{shown}",
-        bars[0]
-    );
-    assert_eq!(read_summary(&dir.path().join("bags/seed1")).len(), 3);
 }
 
 /// (7c) `--namespace /run7` moves every node and topic of the run (as

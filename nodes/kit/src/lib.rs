@@ -73,10 +73,13 @@ pub fn run(body: impl FnOnce() -> Result<(), KitError>) -> ExitCode {
             let prog = std::path::Path::new(&prog)
                 .file_name()
                 .map(|s| s.to_string_lossy().into_owned());
-            eprintln!(
-                "{}: error: {}",
-                prog.unwrap_or_default(),
-                e.to_string().replace('\n', " ")
+            logging::write_stderr(
+                format!(
+                    "{}: error: {}\n",
+                    prog.unwrap_or_default(),
+                    e.to_string().replace('\n', " ")
+                )
+                .as_bytes(),
             );
             let code = match e {
                 KitError::Args(_) | KitError::Param(_) | KitError::Env(_) | KitError::Name(_) => EXIT_USAGE,

@@ -54,8 +54,9 @@ pub fn init(level: Option<&str>) {
         Some(l) => EnvFilter::new(l),
         None => EnvFilter::try_from_default_env().unwrap_or_else(|_| EnvFilter::new(DEFAULT_FILTER)),
     };
-    // Colour only on a terminal: launch scripts prefix and pipe the logs.
-    let ansi = std::io::IsTerminal::is_terminal(&std::io::stderr());
+    // Colour only on a terminal, and not where a launcher names the lines
+    // (it prefixes and pipes the other nodes' logs, which have none).
+    let ansi = std::io::IsTerminal::is_terminal(&std::io::stderr()) && line_prefix().is_empty();
     let stderr = tracing_subscriber::fmt::layer()
         .with_writer(EventText::default)
         .with_target(false)
@@ -79,6 +80,27 @@ pub fn route_stderr(sink: Option<Sink>) {
     *STDERR_SINK.lock().unwrap_or_else(|e| e.into_inner()) = sink;
 }
 
+/// `TODDLER_LOG_PREFIX`, put before each stderr line: a launcher that gives
+/// a node its terminal unprefixed (learn.sh the supervisor, for its
+/// progress bar) names its lines as it names the other nodes' ones.
+fn line_prefix() -> &'static str {
+    static PREFIX: std::sync::OnceLock<String> = std::sync::OnceLock::new();
+    PREFIX.get_or_init(|| std::env::var("TODDLER_LOG_PREFIX").unwrap_or_default())
+}
+
+/// Writes `text` (whole lines) to stderr as log lines are written: after
+/// the prefix, through the sink of [`route_stderr`] if there is one.
+pub fn write_stderr(text: &[u8]) {
+    let mut line = line_prefix().as_bytes().to_vec();
+    line.extend_from_slice(text);
+    match STDERR_SINK.lock().unwrap_or_else(|e| e.into_inner()).as_ref() {
+        Some(sink) => sink(&line),
+        None => {
+            let _ = std::io::Write::write_all(&mut std::io::stderr(), &line);
+        }
+    }
+}
+
 /// One event's formatted text, written out whole when the formatter is done
 /// with it.
 #[derive(Default)]
@@ -97,12 +119,7 @@ impl std::io::Write for EventText {
 
 impl Drop for EventText {
     fn drop(&mut self) {
-        match STDERR_SINK.lock().unwrap_or_else(|e| e.into_inner()).as_ref() {
-            Some(sink) => sink(&self.0),
-            None => {
-                let _ = std::io::Write::write_all(&mut std::io::stderr(), &self.0);
-            }
-        }
+        write_stderr(&self.0);
     }
 }
 

@@ -136,8 +136,11 @@ impl ParamDecl {
     fn accept(&self, value: &Value, origin: &Origin) -> Result<ParamValue, KitError> {
         let shown = show_yaml(value);
         // YAML reads an unquoted 0.05 or true as a number or a bool.
-        let quote_it = match (&self.default, value) {
-            (ParamValue::String(_), Value::Number(_) | Value::Bool(_)) => {
+        let quote_it = match (&self.default, value, origin) {
+            (ParamValue::String(_), Value::Number(_) | Value::Bool(_), Origin::CommandLine) => {
+                format!(" (quote it to give it as a string: -p '{}:=\"{shown}\"')", self.name)
+            }
+            (ParamValue::String(_), Value::Number(_) | Value::Bool(_), _) => {
                 format!(" (quote it to give it as a string: {}: \"{shown}\")", self.name)
             }
             _ => String::new(),
@@ -247,6 +250,7 @@ impl Params {
                 value,
                 wildcard,
                 line,
+                ..
             } in read_params_file(file, node_fqn)?
             {
                 // A wildcard section (`/**:`, `/run7/*:`) speaks to several
@@ -337,13 +341,20 @@ impl Params {
     }
 }
 
-/// The names that wildcard sections (`/**:`, `/run7/*:`) of `files` set for
-/// `nodes` (each a fully qualified name and the names it declares) but that
-/// no node the section reaches declares, one line each: where the name is,
-/// and the nodes it would have reached. Each node ignores such a name, as in
-/// rclcpp, so a misspelt one would change nothing, silently; a node's own
-/// section refuses unknown names already (`Params::resolve`).
-pub fn unclaimed_in_wildcards(files: &[PathBuf], nodes: &[(String, Vec<String>)]) -> Result<Vec<String>, KitError> {
+/// Parameters every rclcpp node declares, which a params file shared with
+/// other ROS 2 nodes may set for all (`/**:`); these nodes have none of them.
+fn is_rclcpp_own(name: &str) -> bool {
+    name == "start_type_description_service" || name.starts_with("qos_overrides.")
+}
+
+/// What `files` set that reaches none of `nodes` (each a fully qualified
+/// name and the names it declares), one line each: a section whose node key
+/// matches none of them (`lerner:`, `/run8/**:` in a run under `/run7`), and
+/// a name in a wildcard section (`/**:`, `/run7/*:`) that no node the section
+/// reaches declares. Each node ignores both, as in rclcpp, so a misspelt
+/// node key or name would change nothing, silently; a node's own section
+/// refuses unknown names already (`Params::resolve`).
+pub fn unused_in_params_files(files: &[PathBuf], nodes: &[(String, Vec<String>)]) -> Result<Vec<String>, KitError> {
     /// Where a name is, the nodes it reaches, whether one declares it.
     #[derive(Default)]
     struct Reach<'a> {
@@ -351,28 +362,43 @@ pub fn unclaimed_in_wildcards(files: &[PathBuf], nodes: &[(String, Vec<String>)]
         nodes: Vec<&'a str>,
         declared: bool,
     }
-    let mut seen: BTreeMap<(PathBuf, String), Reach> = BTreeMap::new();
-    for (fqn, declared) in nodes {
-        for file in files {
-            for p in read_params_file(file, fqn)?.into_iter().filter(|p| p.wildcard) {
-                let e = seen.entry((file.clone(), p.name.clone())).or_default();
+    let all: Vec<&str> = nodes.iter().map(|(fqn, _)| fqn.as_str()).collect();
+    let mut out = Vec::new();
+    let mut seen: BTreeMap<(PathBuf, String, String), Reach> = BTreeMap::new();
+    for file in files {
+        for section in read_sections(file)? {
+            if !all.iter().any(|fqn| node_matches(&section, fqn)) {
+                out.push(format!(
+                    "section '{section}' of --params-file {} reaches none of the run's nodes: {}",
+                    file.display(),
+                    all.join(", ")
+                ));
+            }
+        }
+        for (fqn, declared) in nodes {
+            for p in read_params_file(file, fqn)?
+                .into_iter()
+                .filter(|p| p.wildcard && !is_rclcpp_own(&p.name))
+            {
+                let e = seen.entry((file.clone(), p.section, p.name.clone())).or_default();
                 e.line = p.line;
                 e.nodes.push(fqn);
                 e.declared |= declared.contains(&p.name);
             }
         }
     }
-    Ok(seen
-        .into_iter()
-        .filter(|(_, r)| !r.declared)
-        .map(|((file, name), r)| {
-            format!(
-                "'{name}' ({}) is a parameter of none of the nodes it reaches: {}",
-                Origin::File(file, r.line),
-                r.nodes.join(", ")
-            )
-        })
-        .collect())
+    out.extend(
+        seen.into_iter()
+            .filter(|(_, r)| !r.declared)
+            .map(|((file, section, name), r)| {
+                format!(
+                    "'{name}' ({}, section '{section}') is a parameter of none of the nodes it reaches: {}",
+                    Origin::File(file, r.line),
+                    r.nodes.join(", ")
+                )
+            }),
+    );
+    Ok(out)
 }
 
 /// A value as one line of YAML flow style, as it would be written after `-p`.
@@ -398,6 +424,8 @@ fn show_yaml(v: &Value) -> String {
 
 /// One parameter a params file sets for a node.
 struct FileParam {
+    /// The node key of its section (`/**`, `learner`).
+    section: String,
     name: String,
     value: Value,
     /// From a wildcard section (another node's name is not an error).
@@ -406,9 +434,14 @@ struct FileParam {
     line: Option<usize>,
 }
 
-/// Reads one `node: ros__parameters: {...}` file: the flattened parameters
-/// of the sections whose node key matches `node_fqn`, in document order.
-fn read_params_file(path: &Path, node_fqn: &str) -> Result<Vec<FileParam>, KitError> {
+/// The node keys of a params file's sections, in document order.
+fn read_sections(path: &Path) -> Result<Vec<String>, KitError> {
+    let (_, nodes) = read_document(path)?;
+    Ok(nodes.keys().filter_map(|k| k.as_str().map(str::to_owned)).collect())
+}
+
+/// A params file's text and its top-level mapping (node key → section).
+fn read_document(path: &Path) -> Result<(String, serde_yaml::Mapping), KitError> {
     let err = |msg: String| KitError::Param(format!("params file {}: {msg}", path.display()));
     let text = std::fs::read_to_string(path).map_err(|e| err(format!("cannot read: {e}")))?;
     let doc: Value = serde_yaml::from_str(&text).map_err(|e| match e.location() {
@@ -423,6 +456,14 @@ fn read_params_file(path: &Path, node_fqn: &str) -> Result<Vec<FileParam>, KitEr
     let Value::Mapping(nodes) = doc else {
         return Err(err("expected a mapping of node names to `ros__parameters:`".to_owned()));
     };
+    Ok((text, nodes))
+}
+
+/// Reads one `node: ros__parameters: {...}` file: the flattened parameters
+/// of the sections whose node key matches `node_fqn`, in document order.
+fn read_params_file(path: &Path, node_fqn: &str) -> Result<Vec<FileParam>, KitError> {
+    let err = |msg: String| KitError::Param(format!("params file {}: {msg}", path.display()));
+    let (text, nodes) = read_document(path)?;
     let mut out = Vec::new();
     for (key, body) in &nodes {
         let Some(key) = key.as_str() else {
@@ -445,6 +486,7 @@ fn read_params_file(path: &Path, node_fqn: &str) -> Result<Vec<FileParam>, KitEr
         flatten("", params, &mut entries).map_err(err)?;
         let wildcard = key.rsplit('/').next().is_some_and(|node| node.contains('*'));
         out.extend(entries.into_iter().map(|(name, value)| FileParam {
+            section: key.to_owned(),
             line: key_line(&text, name.rsplit('.').next().unwrap_or(&name)),
             name,
             value,
@@ -613,32 +655,50 @@ mod tests {
         // A number or a bool given for a string says how to quote it.
         let e = err("run_id:=0.05");
         assert!(
-            e.contains("expected string (quote it to give it as a string: run_id: \"0.05\")"),
+            e.contains("expected string (quote it to give it as a string: -p 'run_id:=\"0.05\"')"),
             "{e}"
         );
         let e = err("run_id:=true");
-        assert!(e.contains("run_id: \"true\""), "{e}");
+        assert!(e.contains("-p 'run_id:=\"true\"'"), "{e}");
+        // In a file, as YAML.
+        let f = file("/**:\n  ros__parameters:\n    run_id: 0.05\n");
+        let path = f.path().to_str().unwrap();
+        let e = resolve(&["--ros-args", "--params-file", path]).unwrap_err().to_string();
+        assert!(e.contains("(quote it to give it as a string: run_id: \"0.05\")"), "{e}");
         assert!(!err("seed:=abc").contains("quote it"));
     }
 
     #[test]
     fn wildcard_names_no_node_declares_are_found() {
         let f = file(
-            "/**:\n  ros__parameters:\n    seed: 5\n    sede: 6\n/**/learner:\n  ros__parameters:\n    rate: 0.1\n\
+            "/**:\n  ros__parameters:\n    seed: 5\n    sede: 6\n    qos_overrides:\n      /tf:\n        depth: 5\n\
+             /**/learner:\n  ros__parameters:\n    rate: 0.1\n\
+             /**/sup*:\n  ros__parameters:\n    rate: 0.2\n\
              /other/**:\n  ros__parameters:\n    nobody: 1\n",
         );
         let nodes = [
             ("/learner".to_string(), vec!["seed".to_string(), "rate".to_string()]),
             ("/supervisor".to_string(), vec!["seed".to_string()]),
         ];
-        let found = unclaimed_in_wildcards(&[f.path().to_path_buf()], &nodes).unwrap();
-        // seed is declared; rate is in a node's own section; /other/** reaches no node.
+        let found = unused_in_params_files(&[f.path().to_path_buf()], &nodes).unwrap();
+        // seed is declared, qos_overrides is rclcpp's, rate is in a node's own
+        // section; /**/sup* reaches only /supervisor, which has no rate.
+        let path = f.path().display();
         assert_eq!(
             found,
-            [format!(
-                "'sede' (from --params-file {} line 4) is a parameter of none of the nodes it reaches: /learner, /supervisor",
-                f.path().display()
-            )]
+            [
+                format!(
+                    "section '/other/**' of --params-file {path} reaches none of the run's nodes: /learner, /supervisor"
+                ),
+                format!(
+                    "'sede' (from --params-file {path} line 4, section '/**') is a parameter of none of the nodes it \
+                     reaches: /learner, /supervisor"
+                ),
+                format!(
+                    "'rate' (from --params-file {path}, section '/**/sup*') is a parameter of none of the nodes it reaches: \
+                     /supervisor"
+                ),
+            ]
         );
     }
 

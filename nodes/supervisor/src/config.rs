@@ -127,17 +127,19 @@ impl SupervisorConfig {
             }
             all => format!("slopes {all:?}"),
         };
+        let on = if s.slopes.len() == 1 { "it" } else { "each" };
         let per_slope = match (s.slopes.len(), s.episodes_per_slope) {
-            (1, _) => String::new(),
+            (1, 0) => String::new(),
             (_, 0) => ", each until the learner stops learning on it".to_string(),
-            (_, n) if s.advance_on_convergence => format!(", at most {n} episodes on each"),
-            (_, n) => format!(", {n} episodes on each"),
+            (_, n) if s.advance_on_convergence => format!(", at most {n} episode{} on {on}", plural(n)),
+            (_, n) => format!(", {n} episode{} on {on}", plural(n)),
         };
         format!(
-            "run {}: seed {}, at most {} episodes of {} s ({} steps of {} s), {slopes}{per_slope}, friction {}, {}",
+            "run {}: seed {}, at most {} episode{} of {} s ({} steps of {} s), {slopes}{per_slope}, friction {}, {}",
             self.run_id,
             self.seed,
             s.max_episodes,
+            plural(s.max_episodes),
             self.episode_secs,
             self.max_steps(),
             self.control_period,
@@ -224,4 +226,8 @@ impl SupervisorConfig {
             start: self.episode_start(episode),
         }
     }
+}
+
+fn plural(n: u32) -> &'static str {
+    if n == 1 { "" } else { "s" }
 }

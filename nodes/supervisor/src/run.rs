@@ -188,25 +188,32 @@ impl Run {
         }
         let progress = if cfg.progress {
             let pb = ProgressBar::new(cfg.schedule.max_episodes as u64);
-            // The message is cut to the terminal's width: a bar that wraps
-            // would leave its first line behind when another node's log line
-            // clears the bar's line (learn.sh).
+            // Within the terminal's width (the message is cut to what is
+            // left; a narrow terminal gets no clock and no bar): a bar that
+            // wraps would leave its first row behind when another node's log
+            // line clears the bar's row (learn.sh).
+            let narrow = console::Term::stderr()
+                .size_checked()
+                .is_some_and(|(_, cols)| cols < 60);
+            let template = if narrow {
+                "{pos}/{len} ETA {eta} {wide_msg}"
+            } else {
+                "{elapsed_precise} [{bar:20}] {pos}/{len} ETA {eta} {wide_msg}"
+            };
             pb.set_style(
-                ProgressStyle::with_template("{elapsed_precise} [{bar:20}] {pos}/{len} ETA {eta} {wide_msg}")
+                ProgressStyle::with_template(template)
                     .expect("valid template")
                     .progress_chars("=> "),
             );
             // Redrawn also between episodes: elapsed time, and the bar
             // after another node's log line cleared it (learn.sh).
             pb.enable_steady_tick(Duration::from_millis(250));
-            // Our own log lines go around the bar, named as learn.sh names
-            // the other nodes' lines on the same terminal.
+            // Our own log lines go around the bar.
             if !pb.is_hidden() {
                 let bar = pb.clone();
                 toddler_kit::logging::route_stderr(Some(Box::new(move |line| {
                     let write = || {
-                        let mut err = std::io::stderr().lock();
-                        let _ = err.write_all(b"[supervisor] ").and_then(|()| err.write_all(line));
+                        let _ = std::io::stderr().write_all(line);
                     };
                     if bar.is_finished() { write() } else { bar.suspend(write) }
                 })));
@@ -247,15 +254,25 @@ impl Run {
             // finished, marked and named as interrupted.
             self.close_open_bag(&format!("error: {e}"));
         }
-        // The bar stays as it ended, and the lines after it go below it (a
-        // drawn bar leaves the cursor at its end).
+        self.end_progress(false);
+        result
+    }
+
+    /// Ends the bar once (drawn full when `finished`, else as it stands) and
+    /// moves the terminal's cursor below it: a drawn bar leaves the cursor at
+    /// its end, where the next line would be glued on.
+    fn end_progress(&self, finished: bool) {
+        if self.progress.is_finished() {
+            return;
+        }
+        if finished {
+            self.progress.finish();
+        } else {
+            self.progress.abandon();
+        }
         if !self.progress.is_hidden() {
-            if !self.progress.is_finished() {
-                self.progress.abandon();
-            }
             eprintln!();
         }
-        result
     }
 
     fn schedule(&mut self) -> Result<bool, KitError> {
@@ -283,7 +300,8 @@ impl Run {
         if !self.rows.is_empty() {
             tracing::info!("resuming run {} after {} episodes", self.cfg.run_id, self.rows.len());
         }
-        if self.rows.len() > self.cfg.schedule.max_episodes as usize {
+        let over_cap = self.rows.len() > self.cfg.schedule.max_episodes as usize;
+        if over_cap {
             tracing::warn!(
                 "run {} already has {} episodes, more than the episode cap {} (learn.sh --episodes): \
                  nothing to run; a cap does not shorten a run, it can only extend one",
@@ -302,7 +320,6 @@ impl Run {
                 self.check_alone()?;
                 under_way = true;
             } else if !self.wait_alone(episode)? {
-                self.progress.abandon();
                 tracing::info!("interrupted before episode {episode}");
                 return Ok(false);
             }
@@ -311,7 +328,6 @@ impl Run {
                 match self.episode(episode, attempt, slope)? {
                     Outcome::Done(row) => break row,
                     Outcome::Interrupted => {
-                        self.progress.abandon();
                         tracing::info!("interrupted during episode {episode}");
                         return Ok(false);
                     }
@@ -354,7 +370,7 @@ impl Run {
             self.progress.inc(1);
             self.rows.push(*row);
         }
-        self.progress.finish();
+        self.end_progress(true);
         let unvisited = self.cfg.schedule.unvisited_at_cap(&pos);
         if !unvisited.is_empty() {
             tracing::warn!(
@@ -366,7 +382,11 @@ impl Run {
             );
         }
         // A resume with a larger --episodes extends only a run its cap ended.
-        let ended_by = EpisodeRow::run_ended_by(self.rows.last(), pos.done >= self.cfg.schedule.max_episodes);
+        let ended_by = if over_cap {
+            "nothing run: it had more episodes than the cap".to_string()
+        } else {
+            EpisodeRow::run_ended_by(self.rows.last(), pos.done >= self.cfg.schedule.max_episodes)
+        };
         tracing::info!(
             "run {} complete: {} episodes ({ended_by}) in {}",
             self.cfg.run_id,
@@ -496,10 +516,11 @@ impl Run {
     /// `control_period`: on another one every sample looks like another
     /// episode's step, nothing is answered and each attempt is aborted. So a
     /// mismatch stops the run before its first episode, saying where.
-    /// A name that a wildcard section of a params file sets but none of
-    /// the run's four nodes declares stops the run before its first episode:
-    /// every node ignores it (as in rclcpp), so a misspelt name would
-    /// silently change nothing. `values`: the other nodes' parameters.
+    /// A params-file section that reaches none of the run's four nodes, or a
+    /// name in a wildcard section that none of them declares, stops the run
+    /// before its first episode: every node ignores it (as in rclcpp), so a
+    /// misspelt one would silently change nothing. `values`: the other
+    /// nodes' parameters.
     fn check_params_files(&self, values: &NodeValues) -> Result<(), KitError> {
         let mut nodes = vec![(
             self.kit.names().fully_qualified_node_name(),
@@ -508,7 +529,7 @@ impl Run {
         for (node, params) in values {
             nodes.push((self.kit.names().resolve(node)?, params.keys().cloned().collect()));
         }
-        let unclaimed = toddler_kit::params::unclaimed_in_wildcards(self.kit.params_files(), &nodes)?;
+        let unclaimed = toddler_kit::params::unused_in_params_files(self.kit.params_files(), &nodes)?;
         if unclaimed.is_empty() {
             return Ok(());
         }
@@ -552,8 +573,13 @@ impl Run {
         let max_steps = self.cfg.max_steps();
         let seed = self.cfg.episode_seed(episode);
         let start_time = self.cfg.episode_start(episode);
-        self.another_run_took_part()?;
-        self.another_took_part = false;
+        // Events before an episode's first attempt are a respawned
+        // supervisor's predecessor's (transient local); another run's during
+        // an aborted attempt still count at the end of the next one.
+        if attempt == 0 {
+            self.another_run_took_part()?;
+            self.another_took_part = false;
+        }
         self.start_ns = start_time.as_nanos();
         self.dedup.clear(self.start_ns);
         if self.cfg.record {
@@ -624,6 +650,24 @@ impl Run {
             self.waiter.wait(WATCH_POLL)?;
         };
 
+        // An episode another run took part in is no result of this one: it is
+        // aborted before its END, so the learner discards it rather than
+        // learning from samples the other run may have answered; the error
+        // keeps its bag as interrupted, to be run again on resume.
+        if self.another_run_took_part()? {
+            let why = format!("another run took part in episode {episode}");
+            let abort = self.cfg.event(
+                episode,
+                attempt,
+                slope,
+                EpisodeEvent::PHASE_ABORT,
+                last.header.stamp,
+                last.step + 1,
+                &why,
+            );
+            self.publish_event(abort)?;
+            return Err(self.another_run(&format!("its supervisor took part in episode {episode}")));
+        }
         let end = self.cfg.end_event(episode, attempt, slope, &last);
         let steps = end.steps;
         self.publish_event(end.clone())?;
@@ -653,8 +697,8 @@ impl Run {
             self.waiter.wait(Duration::from_millis(100))?;
         }
         let complete = self.await_last_samples(last.header.stamp.as_nanos(), steps, &mut seen)?;
-        // An episode another run took part in is no result of this one: the
-        // error keeps its bag as interrupted, to be run again on resume.
+        // The same for an event that came after the END (the learner has
+        // decided on the episode then; its row is not written).
         if self.another_run_took_part()? {
             return Err(self.another_run(&format!("its supervisor took part in episode {episode}")));
         }

@@ -353,6 +353,15 @@ fn the_run_line_says_the_settings_in_effect() {
         cfg.describe(),
         "run seed3: seed 3, at most 20 episodes of 5 s (500 steps of 0.01 s), slope 0, friction 1, recorded"
     );
+    cfg.schedule.episodes_per_slope = 1;
+    cfg.schedule.max_episodes = 1;
+    assert!(
+        cfg.describe()
+            .contains("at most 1 episode of 5 s (500 steps of 0.01 s), slope 0, at most 1 episode on it,"),
+        "{}",
+        cfg.describe()
+    );
+    cfg.schedule.max_episodes = 20;
     cfg.schedule.slopes = vec![0.01, 0.02];
     cfg.schedule.episodes_per_slope = 10;
     cfg.record = false;
