@@ -154,6 +154,14 @@ if [ -n "$PARAMS_FILE" ] && [ -z "${SET[seed]:-}" ] && [ -z "$RUN_ID" ]; then
   done < <(grep -nE "^[[:space:]]*[\"']?seed[\"']?[[:space:]]*:" "$PARAMS_FILE")
 fi
 [ -n "$RUN_ID" ] || RUN_ID="seed$SEED"
+# The nodes' own rule (toddler_kit::context), checked before four of them
+# start to refuse it one by one.
+range="$(tr -d '[:space:]' <<< "${ROS_AUTOMATIC_DISCOVERY_RANGE:-}" | tr '[:lower:]' '[:upper:]')"
+case "$range" in
+  ""|LOCALHOST|SYSTEM_DEFAULT|SUBNET) ;;
+  OFF) die "ROS_AUTOMATIC_DISCOVERY_RANGE=OFF turns discovery off, and the four nodes find each other only by discovery: use LOCALHOST" ;;
+  *) die "ROS_AUTOMATIC_DISCOVERY_RANGE='$ROS_AUTOMATIC_DISCOVERY_RANGE' is not supported (allowed: LOCALHOST, SYSTEM_DEFAULT, SUBNET)" ;;
+esac
 ((CHECK_ONLY)) && exit 0
 BIN="${TODDLER_BIN:-$ROOT/target/$PROFILE}"
 NODES=(nao_sim learner stability_indicator supervisor)

@@ -1780,6 +1780,26 @@ fn invalid_launch_arguments_are_refused_before_anything_starts() {
         );
         eprintln!("{case:?} -> exit 2: {}", lines[0]);
     }
+    // A discovery range the nodes would refuse, one by one, once started.
+    for range in ["off", "WIDE"] {
+        let bags = dir.path().join(format!("bags_range_{range}"));
+        let out = output_within(
+            Command::new("bash")
+                .arg(root().join("launch-scripts/learn.sh"))
+                .args(["--bags", bags.to_str().unwrap(), "--domain", "209"])
+                .env("TODDLER_BIN", require_binaries())
+                .env("ROS_AUTOMATIC_DISCOVERY_RANGE", range)
+                .stdin(std::process::Stdio::null()),
+            Duration::from_secs(20),
+        );
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{range}: {err}");
+        assert!(
+            err.lines().count() == 1 && err.starts_with("learn.sh: ROS_AUTOMATIC_DISCOVERY_RANGE"),
+            "{range}: {err}"
+        );
+        assert!(out.stdout.is_empty() && !bags.exists(), "{range}: something started");
+    }
     // runs.sh checks its own options the same way: two runs with one id would
     // share a directory, and every slope run's slope must be valid.
     for (i, case) in [
@@ -1990,7 +2010,7 @@ fn a_control_period_set_on_one_node_only_stops_the_run_before_its_first_episode(
     assert!(
         log.contains(&format!(
             "'step_alhpa' (from --params-file {} line 4, section '/**') is a parameter of none of the nodes it \
-             reaches: /supervisor, /learner, /nao_sim, /stability_indicator",
+             reaches (/supervisor, /learner, /nao_sim, /stability_indicator), did you mean 'step_alpha'?",
             typo.display()
         )),
         "{log}"

@@ -273,8 +273,9 @@ impl Params {
         let Some(decl) = self.decls.iter().find(|d| d.name == name) else {
             let known: Vec<&str> = self.decls.iter().map(|d| d.name.as_str()).collect();
             return Err(KitError::Param(format!(
-                "unknown parameter '{name}' = {} ({origin}); declared: {}",
+                "unknown parameter '{name}' = {} ({origin}){}; declared: {}",
                 show_yaml(value),
+                did_you_mean(name, known.iter().copied()),
                 known.join(", ")
             )));
         };
@@ -341,6 +342,17 @@ impl Params {
     }
 }
 
+/// `, did you mean 'x'?` for the declared name closest to a misspelt one
+/// (at most two edits away, a swap of two letters counting as one), or "".
+fn did_you_mean<'a>(name: &str, known: impl Iterator<Item = &'a str>) -> String {
+    known
+        .map(|k| (strsim::damerau_levenshtein(name, k), k))
+        .filter(|(d, _)| *d <= 2)
+        .min()
+        .map(|(_, k)| format!(", did you mean '{k}'?"))
+        .unwrap_or_default()
+}
+
 /// Parameters every rclcpp node declares, which a params file shared with
 /// other ROS 2 nodes may set for all (`/**:`); these nodes have none of them.
 fn is_rclcpp_own(name: &str) -> bool {
@@ -361,6 +373,8 @@ pub fn unused_in_params_files(files: &[PathBuf], nodes: &[(String, Vec<String>)]
         line: Option<usize>,
         nodes: Vec<&'a str>,
         declared: bool,
+        /// The names those nodes declare.
+        known: Vec<&'a str>,
     }
     let all: Vec<&str> = nodes.iter().map(|(fqn, _)| fqn.as_str()).collect();
     let mut out = Vec::new();
@@ -384,6 +398,7 @@ pub fn unused_in_params_files(files: &[PathBuf], nodes: &[(String, Vec<String>)]
                 e.line = p.line;
                 e.nodes.push(fqn);
                 e.declared |= declared.contains(&p.name);
+                e.known.extend(declared.iter().map(String::as_str));
             }
         }
     }
@@ -392,9 +407,10 @@ pub fn unused_in_params_files(files: &[PathBuf], nodes: &[(String, Vec<String>)]
             .filter(|(_, r)| !r.declared)
             .map(|((file, section, name), r)| {
                 format!(
-                    "'{name}' ({}, section '{section}') is a parameter of none of the nodes it reaches: {}",
+                    "'{name}' ({}, section '{section}') is a parameter of none of the nodes it reaches ({}){}",
                     Origin::File(file, r.line),
-                    r.nodes.join(", ")
+                    r.nodes.join(", "),
+                    did_you_mean(&name, r.known.iter().copied())
                 )
             }),
     );
@@ -641,7 +657,11 @@ mod tests {
             "{e}"
         );
         let e = err("sede:=3");
-        assert!(e.contains("unknown parameter 'sede'") && e.contains("seed"), "{e}");
+        assert!(
+            e.contains("unknown parameter 'sede' = 3 (from -p), did you mean 'seed'?; declared: "),
+            "{e}"
+        );
+        assert!(!err("colour:=1").contains("did you mean"));
         let e = err("theta:=[1, 20]");
         assert!(e.contains("'theta'") && e.contains("[-10.0, 10.0]"), "{e}");
         // An array is shown as it was written, not as block YAML ("- 1 - x").
@@ -692,11 +712,11 @@ mod tests {
                 ),
                 format!(
                     "'sede' (from --params-file {path} line 4, section '/**') is a parameter of none of the nodes it \
-                     reaches: /learner, /supervisor"
+                     reaches (/learner, /supervisor), did you mean 'seed'?"
                 ),
                 format!(
-                    "'rate' (from --params-file {path}, section '/**/sup*') is a parameter of none of the nodes it reaches: \
-                     /supervisor"
+                    "'rate' (from --params-file {path}, section '/**/sup*') is a parameter of none of the nodes it reaches \
+                     (/supervisor)"
                 ),
             ]
         );

@@ -6,7 +6,7 @@ use std::io::Write;
 use std::path::Path;
 use std::time::{Duration, Instant};
 
-use indicatif::{ProgressBar, ProgressStyle};
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use ros2_client::parameters::raw::{ParameterType, ParameterValue};
 use ros2_client::qos::History;
 use ros2_client::rcl_interfaces::{
@@ -186,8 +186,11 @@ impl Run {
             }
             readers.push((*spec, kit.names().resolve(spec.name)?, reader));
         }
+        // Drawn from the first episode on (`show_progress`): a run stopped
+        // before it leaves no empty bar.
         let progress = if cfg.progress {
-            let pb = ProgressBar::new(cfg.schedule.max_episodes as u64);
+            let pb =
+                ProgressBar::with_draw_target(Some(cfg.schedule.max_episodes as u64), ProgressDrawTarget::hidden());
             // Within the terminal's width (the message is cut to what is
             // left; a narrow terminal gets no clock and no bar): a bar that
             // wraps would leave its first row behind when another node's log
@@ -205,19 +208,6 @@ impl Run {
                     .expect("valid template")
                     .progress_chars("=> "),
             );
-            // Redrawn also between episodes: elapsed time, and the bar
-            // after another node's log line cleared it (learn.sh).
-            pb.enable_steady_tick(Duration::from_millis(250));
-            // Our own log lines go around the bar.
-            if !pb.is_hidden() {
-                let bar = pb.clone();
-                toddler_kit::logging::route_stderr(Some(Box::new(move |line| {
-                    let write = || {
-                        let _ = std::io::stderr().write_all(line);
-                    };
-                    if bar.is_finished() { write() } else { bar.suspend(write) }
-                })));
-            }
             pb
         } else {
             ProgressBar::hidden()
@@ -256,6 +246,26 @@ impl Run {
         }
         self.end_progress(false);
         result
+    }
+
+    /// Draws the progress bar on stderr from now on, if it is a terminal and
+    /// the bar is wanted.
+    fn show_progress(&self) {
+        if !self.cfg.progress || !std::io::IsTerminal::is_terminal(&std::io::stderr()) {
+            return;
+        }
+        self.progress.set_draw_target(ProgressDrawTarget::stderr());
+        // Redrawn also between episodes: elapsed time, and the bar after
+        // another node's log line cleared it (learn.sh).
+        self.progress.enable_steady_tick(Duration::from_millis(250));
+        // Our own log lines go around the bar.
+        let bar = self.progress.clone();
+        toddler_kit::logging::route_stderr(Some(Box::new(move |line| {
+            let write = || {
+                let _ = std::io::stderr().write_all(line);
+            };
+            if bar.is_finished() { write() } else { bar.suspend(write) }
+        })));
     }
 
     /// Ends the bar once (drawn full when `finished`, else as it stands) and
@@ -318,7 +328,13 @@ impl Run {
             // under way waits for a newcomer to do so.
             if !under_way {
                 self.check_alone()?;
+                // From here on every other writer's event is another run's,
+                // whenever it comes (between episodes too: the learner acts
+                // on any START).
+                self.another_run_took_part()?;
+                self.another_took_part = false;
                 under_way = true;
+                self.show_progress();
             } else if !self.wait_alone(episode)? {
                 tracing::info!("interrupted before episode {episode}");
                 return Ok(false);
@@ -402,8 +418,9 @@ impl Run {
     /// participant writing `episode` (a second supervisor), as discovery
     /// knows it, stops a run before its first episode. A run under way waits
     /// for such a newcomer to stop (`wait_alone`), and stops only if its
-    /// supervisor took part in an episode (`another_run_took_part`), before
-    /// that episode becomes a row. (Not two `joint_states` writers: a killed
+    /// supervisor sent an `episode` event (`another_run_took_part`), at once
+    /// during an episode, which it aborts first, or at the next episode if
+    /// the event came between two. (Not two `joint_states` writers: a killed
     /// nao_sim's stay in discovery until their lease ends, beside the
     /// respawned one's.)
     fn check_alone(&self) -> Result<(), KitError> {
@@ -458,14 +475,21 @@ impl Run {
             if self.kit.shutdown().requested() {
                 return Ok(false);
             }
+            // Taken while its writer is there: a reader may drop the samples
+            // of a writer that has gone.
+            if self.another_run_took_part()? {
+                return Err(self.another_run(&format!(
+                    "its supervisor sent an episode event before episode {episode}"
+                )));
+            }
             self.kit.serve_parameters()?;
             std::thread::sleep(Duration::from_millis(20));
         }
         Ok(true)
     }
 
-    /// Whether an `episode` event of another writer has come since the last
-    /// episode began (`episode` resets it).
+    /// Whether an `episode` event of another writer has come since the run
+    /// was found alone on its domain, before its first episode.
     fn another_run_took_part(&mut self) -> Result<bool, KitError> {
         let ours = self.events.gid();
         while let Some((_, info)) = self.all_events.take().map_err(|e| KitError::Dds(e.to_string()))? {
@@ -573,13 +597,6 @@ impl Run {
         let max_steps = self.cfg.max_steps();
         let seed = self.cfg.episode_seed(episode);
         let start_time = self.cfg.episode_start(episode);
-        // Events before an episode's first attempt are a respawned
-        // supervisor's predecessor's (transient local); another run's during
-        // an aborted attempt still count at the end of the next one.
-        if attempt == 0 {
-            self.another_run_took_part()?;
-            self.another_took_part = false;
-        }
         self.start_ns = start_time.as_nanos();
         self.dedup.clear(self.start_ns);
         if self.cfg.record {
@@ -636,6 +653,15 @@ impl Run {
             if self.kit.shutdown().requested() {
                 return Ok(self.interrupted());
             }
+            // At once: the learner may have dropped this episode for the
+            // other run's START, and would leave it without answers.
+            if self.another_run_took_part()? {
+                let (stamp, steps) = seen
+                    .last_reward
+                    .as_ref()
+                    .map_or((start_time, 0), |r| (r.header.stamp, r.step + 1));
+                return Err(self.stop_for_another_run(episode, attempt, slope, stamp, steps)?);
+            }
             if progress_at.elapsed().as_secs_f64() > self.cfg.episode_timeout {
                 let at = seen
                     .last_reward
@@ -655,18 +681,7 @@ impl Run {
         // learning from samples the other run may have answered; the error
         // keeps its bag as interrupted, to be run again on resume.
         if self.another_run_took_part()? {
-            let why = format!("another run took part in episode {episode}");
-            let abort = self.cfg.event(
-                episode,
-                attempt,
-                slope,
-                EpisodeEvent::PHASE_ABORT,
-                last.header.stamp,
-                last.step + 1,
-                &why,
-            );
-            self.publish_event(abort)?;
-            return Err(self.another_run(&format!("its supervisor took part in episode {episode}")));
+            return Err(self.stop_for_another_run(episode, attempt, slope, last.header.stamp, last.step + 1)?);
         }
         let end = self.cfg.end_event(episode, attempt, slope, &last);
         let steps = end.steps;
@@ -1093,12 +1108,35 @@ impl Run {
         steps: u32,
         why: String,
     ) -> Result<Outcome, KitError> {
+        // A stall another run caused is that run's doing, not a dead node's.
+        if self.another_run_took_part()? {
+            return Err(self.stop_for_another_run(episode, attempt, slope, stamp, steps)?);
+        }
         let abort = self
             .cfg
             .event(episode, attempt, slope, EpisodeEvent::PHASE_ABORT, stamp, steps, &why);
         self.publish_event(abort)?;
         self.close_aborted(episode, attempt, &why)?;
         Ok(Outcome::Aborted(why))
+    }
+
+    /// Aborts the attempt another run took part in, so the learner discards
+    /// it, and returns the error that stops the run; the attempt's bag stays
+    /// open, and the error keeps it as interrupted, to be run again on resume.
+    fn stop_for_another_run(
+        &mut self,
+        episode: u32,
+        attempt: u32,
+        slope: f64,
+        stamp: Time,
+        steps: u32,
+    ) -> Result<KitError, KitError> {
+        let why = format!("another run took part in episode {episode}");
+        let abort = self
+            .cfg
+            .event(episode, attempt, slope, EpisodeEvent::PHASE_ABORT, stamp, steps, &why);
+        self.publish_event(abort)?;
+        Ok(self.another_run(&format!("its supervisor took part in episode {episode}")))
     }
 
     /// An aborted attempt's bag is kept, marked incomplete, under its own name.
