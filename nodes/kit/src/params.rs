@@ -406,11 +406,24 @@ pub fn unused_in_params_files(files: &[PathBuf], nodes: &[(String, Vec<String>)]
         seen.into_iter()
             .filter(|(_, r)| !r.declared)
             .map(|((file, section, name), r)| {
+                // A real name of a node the section misses, or a misspelt one.
+                let owners: Vec<&str> = nodes
+                    .iter()
+                    .filter(|(_, declared)| declared.contains(&name))
+                    .map(|(fqn, _)| fqn.as_str())
+                    .collect();
+                let hint = if owners.is_empty() {
+                    did_you_mean(&name, r.known.iter().copied())
+                } else {
+                    format!(
+                        "; it is a parameter of {}, which the section does not reach",
+                        owners.join(", ")
+                    )
+                };
                 format!(
-                    "'{name}' ({}, section '{section}') is a parameter of none of the nodes it reaches ({}){}",
+                    "'{name}' ({}, section '{section}') is a parameter of none of the nodes it reaches ({}){hint}",
                     Origin::File(file, r.line),
                     r.nodes.join(", "),
-                    did_you_mean(&name, r.known.iter().copied())
                 )
             }),
     );
@@ -716,7 +729,7 @@ mod tests {
                 ),
                 format!(
                     "'rate' (from --params-file {path}, section '/**/sup*') is a parameter of none of the nodes it reaches \
-                     (/supervisor)"
+                     (/supervisor); it is a parameter of /learner, which the section does not reach"
                 ),
             ]
         );

@@ -558,7 +558,7 @@ impl Run {
             return Ok(());
         }
         Err(KitError::Param(format!(
-            "{} (misspelt? as it is, it would change nothing)",
+            "{} (as it is, it would change nothing)",
             unclaimed.join("; ")
         )))
     }
