@@ -1950,26 +1950,38 @@ fn a_control_period_set_on_one_node_only_stops_the_run_before_its_first_episode(
     let _serial = serial();
     require_binaries();
     let dir = tmp("period");
-    let params = params_file(dir.path(), "nao_sim:\n  ros__parameters:\n    control_period: 0.02\n");
-    let bags = dir.path().join("bags");
-    let mut run = Launch::start(
-        &[
+    // learn.sh with `yaml` as its params file into bags `name`: it fails,
+    // recording nothing; returns its log.
+    let refused = |name: &str, yaml: &str, extra: &[&str]| -> String {
+        let params = params_file(dir.path(), yaml);
+        let bags = dir.path().join(name);
+        let mut args = vec![
             "--bags",
             bags.to_str().unwrap(),
             "--params-file",
             params.to_str().unwrap(),
-            "--episodes",
-            "2",
             "--episode-secs",
             "1",
             "--domain",
             "227",
-        ],
-        &dir.path().join("launch.log"),
+        ];
+        args.extend_from_slice(extra);
+        let mut run = Launch::start(&args, &dir.path().join(format!("{name}.log")));
+        let rc = run.finish(RUN_LIMIT);
+        let log = run.log_text();
+        assert_ne!(rc, 0, "the run must fail\n{log}");
+        let recorded: Vec<String> = file_names(&bags.join("seed1"))
+            .into_iter()
+            .filter(|f| f.ends_with(".mcap"))
+            .collect();
+        assert!(recorded.is_empty(), "no episode recorded: {recorded:?}");
+        log
+    };
+    let log = refused(
+        "bags",
+        "nao_sim:\n  ros__parameters:\n    control_period: 0.02\n",
+        &["--episodes", "2"],
     );
-    let rc = run.finish(RUN_LIMIT);
-    let log = run.log_text();
-    assert_ne!(rc, 0, "the run must fail\n{log}");
     assert!(
         log.contains("parameter 'control_period': nao_sim steps every 0.02 s, the supervisor every 0.01 s"),
         "the error names the node and both periods\n{log}"
@@ -1978,35 +1990,15 @@ fn a_control_period_set_on_one_node_only_stops_the_run_before_its_first_episode(
         !log.contains("aborted"),
         "no episode was started, so none aborted\n{log}"
     );
-    let bags_written: Vec<String> = file_names(&bags.join("seed1"))
-        .into_iter()
-        .filter(|f| f.ends_with(".mcap"))
-        .collect();
-    assert!(bags_written.is_empty(), "no episode recorded: {bags_written:?}");
 
     // A name in a wildcard section that no node declares (each node would
     // ignore it) stops the run the same way, naming it and its line.
-    let typo = params_file(
-        dir.path(),
+    let log = refused(
+        "bags_typo",
         "/**:\n  ros__parameters:\n    episodes: 2\n    step_alhpa: 0.02\n",
+        &[],
     );
-    let bags = dir.path().join("bags_typo");
-    let mut run = Launch::start(
-        &[
-            "--bags",
-            bags.to_str().unwrap(),
-            "--params-file",
-            typo.to_str().unwrap(),
-            "--episode-secs",
-            "1",
-            "--domain",
-            "227",
-        ],
-        &dir.path().join("launch_typo.log"),
-    );
-    let rc = run.finish(RUN_LIMIT);
-    let log = run.log_text();
-    assert_ne!(rc, 0, "the run must fail\n{log}");
+    let typo = dir.path().join("params.yaml");
     assert!(
         log.contains(&format!(
             "'step_alhpa' (from --params-file {} line 4, section '/**') is a parameter of none of the nodes it \
@@ -2015,11 +2007,6 @@ fn a_control_period_set_on_one_node_only_stops_the_run_before_its_first_episode(
         )),
         "{log}"
     );
-    let recorded: Vec<String> = file_names(&bags.join("seed1"))
-        .into_iter()
-        .filter(|f| f.ends_with(".mcap"))
-        .collect();
-    assert!(recorded.is_empty(), "no episode recorded: {recorded:?}");
 }
 
 /// (7b'') A run started again with another episode length and slope than it

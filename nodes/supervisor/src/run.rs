@@ -1112,12 +1112,26 @@ impl Run {
         if self.another_run_took_part()? {
             return Err(self.stop_for_another_run(episode, attempt, slope, stamp, steps)?);
         }
-        let abort = self
-            .cfg
-            .event(episode, attempt, slope, EpisodeEvent::PHASE_ABORT, stamp, steps, &why);
-        self.publish_event(abort)?;
+        self.publish_abort(episode, attempt, slope, stamp, steps, &why)?;
         self.close_aborted(episode, attempt, &why)?;
         Ok(Outcome::Aborted(why))
+    }
+
+    /// The ABORT event of an attempt, stamped `stamp` after `steps` steps:
+    /// the learner and the indicator drop the attempt.
+    fn publish_abort(
+        &mut self,
+        episode: u32,
+        attempt: u32,
+        slope: f64,
+        stamp: Time,
+        steps: u32,
+        why: &str,
+    ) -> Result<(), KitError> {
+        let abort = self
+            .cfg
+            .event(episode, attempt, slope, EpisodeEvent::PHASE_ABORT, stamp, steps, why);
+        self.publish_event(abort)
     }
 
     /// Aborts the attempt another run took part in, so the learner discards
@@ -1132,10 +1146,7 @@ impl Run {
         steps: u32,
     ) -> Result<KitError, KitError> {
         let why = format!("another run took part in episode {episode}");
-        let abort = self
-            .cfg
-            .event(episode, attempt, slope, EpisodeEvent::PHASE_ABORT, stamp, steps, &why);
-        self.publish_event(abort)?;
+        self.publish_abort(episode, attempt, slope, stamp, steps, &why)?;
         Ok(self.another_run(&format!("its supervisor took part in episode {episode}")))
     }
 
