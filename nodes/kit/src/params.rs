@@ -466,7 +466,46 @@ struct FileParam {
 /// The node keys of a params file's sections, in document order.
 fn read_sections(path: &Path) -> Result<Vec<String>, KitError> {
     let (_, nodes) = read_document(path)?;
-    Ok(nodes.keys().filter_map(|k| k.as_str().map(str::to_owned)).collect())
+    let sections = sections(&nodes).map_err(|msg| KitError::Param(format!("params file {}: {msg}", path.display())))?;
+    Ok(sections.into_iter().map(|(key, _)| key).collect())
+}
+
+/// The sections of a params file, in document order: each node key with its
+/// `ros__parameters` value. Namespace levels are joined as rcl joins them
+/// (`run7: {learner: {ros__parameters: ...}}` is the section `run7/learner`).
+fn sections(nodes: &serde_yaml::Mapping) -> Result<Vec<(String, &Value)>, String> {
+    fn section<'a>(key: String, body: &'a Value, out: &mut Vec<(String, &'a Value)>) -> Result<(), String> {
+        let missing = || format!("node '{key}' has no `ros__parameters:` mapping");
+        let Value::Mapping(body) = body else {
+            return Err(missing());
+        };
+        if body.is_empty() {
+            return Err(missing());
+        }
+        for (k, v) in body {
+            match (k.as_str(), v) {
+                (Some("ros__parameters"), _) => out.push((key.clone(), v)),
+                (Some(level), Value::Mapping(_)) => {
+                    section(format!("{key}/{}", level.trim_start_matches('/')), v, out)?
+                }
+                (Some(name), _) if body.contains_key("ros__parameters") => {
+                    return Err(format!(
+                        "'{name}' of node '{key}' is outside its `ros__parameters:` mapping"
+                    ));
+                }
+                _ => return Err(missing()),
+            }
+        }
+        Ok(())
+    }
+    let mut out = Vec::new();
+    for (key, body) in nodes {
+        let Some(key) = key.as_str() else {
+            return Err(format!("node key {} is not a string", show_yaml(key)));
+        };
+        section(key.trim_end_matches('/').to_owned(), body, &mut out)?;
+    }
+    Ok(out)
 }
 
 /// A params file's text and its top-level mapping (node key → section).
@@ -494,18 +533,8 @@ fn read_params_file(path: &Path, node_fqn: &str) -> Result<Vec<FileParam>, KitEr
     let err = |msg: String| KitError::Param(format!("params file {}: {msg}", path.display()));
     let (text, nodes) = read_document(path)?;
     let mut out = Vec::new();
-    for (key, body) in &nodes {
-        let Some(key) = key.as_str() else {
-            return Err(err(format!("node key {} is not a string", show_yaml(key))));
-        };
-        let params = match body {
-            Value::Mapping(m) => m.get("ros__parameters"),
-            _ => None,
-        };
-        let Some(params) = params else {
-            return Err(err(format!("node '{key}' has no `ros__parameters:` mapping")));
-        };
-        if !node_matches(key, node_fqn) {
+    for (key, params) in sections(&nodes).map_err(err)? {
+        if !node_matches(&key, node_fqn) {
             continue;
         }
         let Value::Mapping(params) = params else {
@@ -515,7 +544,7 @@ fn read_params_file(path: &Path, node_fqn: &str) -> Result<Vec<FileParam>, KitEr
         flatten("", params, &mut entries).map_err(err)?;
         let wildcard = key.rsplit('/').next().is_some_and(|node| node.contains('*'));
         out.extend(entries.into_iter().map(|(name, value)| FileParam {
-            section: key.to_owned(),
+            section: key.clone(),
             line: key_line(&text, name.rsplit('.').next().unwrap_or(&name)),
             name,
             value,
@@ -765,6 +794,44 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("/nonexistent.yaml") && e.contains("cannot read"), "{e}");
+    }
+
+    #[test]
+    fn namespace_levels_join_into_the_node_key_as_in_rcl() {
+        // rcl reads `nao: {learner: {ros__parameters: ...}}` as `/nao/learner`,
+        // and a level may hold several nodes and its own parameters.
+        let f = file(
+            "nao:\n  learner:\n    ros__parameters:\n      rate: 0.25\n  sim:\n    ros__parameters:\n      bogus: 1\n\
+             /nao:\n  /learner:\n    ros__parameters:\n      seed: 7\n\
+             other:\n  learner:\n    ros__parameters:\n      rate: 0.75\n",
+        );
+        let path = f.path().to_str().unwrap();
+        let p = resolve(&["--ros-args", "--params-file", path]).unwrap();
+        assert_eq!((p.double("rate"), p.integer("seed")), (0.25, 7));
+        assert_eq!(
+            read_sections(f.path()).unwrap(),
+            ["nao/learner", "nao/sim", "/nao/learner", "other/learner"]
+        );
+        // The node's own nested section refuses an unknown name, with its line.
+        let f = file("# run\nnao:\n  learner:\n    ros__parameters:\n      sede: 1\n");
+        let e = resolve(&["--ros-args", "--params-file", f.path().to_str().unwrap()])
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("'sede'") && e.contains("line 5"), "{e}");
+        // A level with a value that is neither a level nor `ros__parameters`.
+        let f = file("nao:\n  learner:\n    ros__parameters:\n      rate: 0.1\n    seed: 1\n");
+        let e = resolve(&["--ros-args", "--params-file", f.path().to_str().unwrap()])
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("'seed' of node 'nao/learner' is outside its `ros__parameters:`"),
+            "{e}"
+        );
+        let f = file("nao:\n  learner:\n    seed: 1\n");
+        let e = resolve(&["--ros-args", "--params-file", f.path().to_str().unwrap()])
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("node 'nao/learner' has no `ros__parameters:`"), "{e}");
     }
 
     #[test]
