@@ -35,7 +35,8 @@
 #   --namespace NS         ROS namespace of all four nodes and their topics, e.g. /run7
 #                          (several runs on one domain; /clock stays global, so one
 #                          run per domain when they must not share it)
-#   --params-file FILE     a ROS 2 params YAML passed to every node: it overrides
+#   --params-file FILE     a ROS 2 params YAML passed to every node (repeatable: later
+#                          files override earlier ones, as in rcl): it overrides
 #                          this script's defaults, the options given here override it;
 #                          use_sim_time, run_dir, run_id and bags_dir are always this
 #                          script's (use --bags / --run-id). A name in a wildcard
@@ -103,7 +104,7 @@ is_slopes() {
 }
 
 SEED=1 EPISODES=100 SECS=30 SLOPES=0 PER_SLOPE=0 THETA="" BAGS="$ROOT/bags" RUN_ID="" DOMAIN="${ROS_DOMAIN_ID:-0}"
-PARAMS_FILE="" RECORD=true RESPAWN=1 PROFILE=debug CHECK_ONLY=0 NAMESPACE="" PIN=1 IDLE_POLL=1
+PARAMS_FILES=() RECORD=true RESPAWN=1 PROFILE=debug CHECK_ONLY=0 NAMESPACE="" PIN=1 IDLE_POLL=1
 declare -A SET   # the parameters given as options here (they override a --params-file)
 while (($#)); do
   opt="$1"; val="${2-}"
@@ -130,7 +131,7 @@ while (($#)); do
     --run-id) [[ "$val" =~ ^[A-Za-z0-9_.-]+$ && "$val" != .* ]] || die "--run-id needs a plain name ([A-Za-z0-9_.-]), got '$val'"; RUN_ID="$val"; shift ;;
     --domain) uint_le "$val" 232 || die "--domain needs a ROS domain id 0..232, got '$val'"; DOMAIN=$((10#$val)); shift ;;
     --namespace) [[ "$val" =~ ^(/[A-Za-z_][A-Za-z0-9_]*)+$ ]] || die "--namespace needs a ROS namespace such as /run7, got '$val'"; NAMESPACE="$val"; shift ;;
-    --params-file) [ -f "$val" ] || die "--params-file: no such file '$val'"; PARAMS_FILE="$(cd "$(dirname "$val")" && pwd)/$(basename "$val")"; shift ;;
+    --params-file) [ -f "$val" ] || die "--params-file: no such file '$val'"; PARAMS_FILES+=("$(cd "$(dirname "$val")" && pwd)/$(basename "$val")"); shift ;;
     --no-record) RECORD=false; SET[record]=1 ;;
     --no-respawn) RESPAWN=0 ;;
     --release) PROFILE=release ;;
@@ -147,11 +148,15 @@ DOMAIN=$((10#$DOMAIN))
 # The run directory is named after the seed, which the nodes must then use:
 # a seed from the params file would make the name lie, and the next command
 # without the file would be refused as the resume of another seed's run.
-if [ -n "$PARAMS_FILE" ] && [ -z "${SET[seed]:-}" ] && [ -z "$RUN_ID" ]; then
-  while IFS= read -r line; do
-    value="$(sed -E 's/^[0-9]+:[^:]*:[[:space:]]*//; s/[[:space:]]*(#.*)?$//' <<< "$line")"
-    [ "$value" = "$SEED" ] || die "$PARAMS_FILE:${line%%:*} sets 'seed' to $value, but the run directory is named after --seed (default 1): give the seed as --seed, or name the run with --run-id"
-  done < <(grep -nE "^[[:space:]]*[\"']?seed[\"']?[[:space:]]*:" "$PARAMS_FILE")
+# (The supervisor checks the same whatever the YAML style; this finds the
+# usual one before anything starts.)
+if [ -z "${SET[seed]:-}" ] && [ -z "$RUN_ID" ]; then
+  for f in "${PARAMS_FILES[@]}"; do
+    while IFS= read -r line; do
+      value="$(sed -E 's/^[0-9]+:[^:]*:[[:space:]]*//; s/[[:space:]]*(#.*)?$//' <<< "$line")"
+      [ "$value" = "$SEED" ] || die "$f:${line%%:*} sets 'seed' to $value, but the run directory is named after --seed (default 1): give the seed as --seed, or name the run with --run-id"
+    done < <(grep -nE "^[[:space:]]*[\"']?seed[\"']?[[:space:]]*:" "$f")
+  done
 fi
 [ -n "$RUN_ID" ] || RUN_ID="seed$SEED"
 # The nodes' own rule (toddler_kit::context), checked before four of them
@@ -207,9 +212,12 @@ if ((IDLE_POLL)); then
 fi
 # A node's command line: this script's defaults (a params file of their
 # own, first), then the --params-file (which overrides them), then what was
-# given as an option here (which overrides the file: rcl applies -p last),
-# then where the run lives (the learner and the supervisor must agree on it:
-# always this script's).
+# given as an option here (which overrides the file), then where the run
+# lives (the learner and the supervisor must agree on it: always this
+# script's). rcl reads -p and files into one store of sections, each kept
+# where its key (as written) first appeared, so the defaults use no key but
+# `/**/<node>` (a file's `/**:` comes after them) and the options the key
+# `**/<node>`, which no file here writes, so that they come last.
 DEFAULTS="$(mktemp "${TMPDIR:-/tmp}/toddler-launch.XXXXXX.yaml")" || die "cannot create a temp file"
 trap 'idle_poll_stop; rm -f "$DEFAULTS"' EXIT
 declare -A VAL=([learner.seed]="$SEED" [learner.theta_init]="$THETA" [supervisor.seed]="$SEED"
@@ -227,15 +235,17 @@ done > "$DEFAULTS"
 ARGS=()
 args_for() {
   local k
-  ARGS=(--ros-args -p use_sim_time:=true --params-file "$DEFAULTS")
+  local own="**/$1:"
+  ARGS=(--ros-args --params-file "$DEFAULTS")
   [ -n "$NAMESPACE" ] && ARGS+=(-r "__ns:=$NAMESPACE")
-  [ -n "$PARAMS_FILE" ] && ARGS+=(--params-file "$PARAMS_FILE")
+  for f in "${PARAMS_FILES[@]}"; do ARGS+=(--params-file "$f"); done
   for k in "${!VAL[@]}"; do
-    [ "${k%%.*}" = "$1" ] && [ -n "${SET[${k#*.}]:-}" ] && ARGS+=(-p "${k#*.}:=${VAL[$k]}")
+    [ "${k%%.*}" = "$1" ] && [ -n "${SET[${k#*.}]:-}" ] && ARGS+=(-p "$own${k#*.}:=${VAL[$k]}")
   done
+  ARGS+=(-p "${own}use_sim_time:=true")
   case "$1" in
-    learner) ARGS+=(-p "run_dir:=$(yaml_str "$RUN_DIR")") ;;
-    supervisor) ARGS+=(-p "run_id:=$(yaml_str "$RUN_ID")" -p "bags_dir:=$(yaml_str "$BAGS")") ;;
+    learner) ARGS+=(-p "${own}run_dir:=$(yaml_str "$RUN_DIR")") ;;
+    supervisor) ARGS+=(-p "${own}run_id:=$(yaml_str "$RUN_ID")" -p "${own}bags_dir:=$(yaml_str "$BAGS")") ;;
   esac
 }
 
@@ -310,7 +320,7 @@ trap on_signal INT TERM
 # With a params file the values in effect are the supervisor's to say (its
 # "run ...:" line): the file may set any of them.
 SETTINGS="seed $SEED, $EPISODES episodes of $SECS s, slopes $SLOPES"
-[ -n "$PARAMS_FILE" ] && SETTINGS="settings from $PARAMS_FILE and the options (the supervisor's first line has them)"
+((${#PARAMS_FILES[@]})) && SETTINGS="settings from ${PARAMS_FILES[*]} and the options (the supervisor's first line has them)"
 say "run $RUN_ID: $SETTINGS, ROS_DOMAIN_ID=$DOMAIN${NAMESPACE:+, namespace $NAMESPACE}, bags in $RUN_DIR$PLACEMENT$IDLE"
 for n in "${NODES[@]}"; do start "$n"; done
 

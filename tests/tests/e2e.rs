@@ -1944,7 +1944,8 @@ fn a_params_file_overrides_the_defaults_and_options_override_the_file() {
 /// aborted, without end; now the supervisor compares the nodes' periods with
 /// its own before the first episode and the run stops, naming the node and
 /// both values, with no bag written; so does a misspelt name in a wildcard
-/// section, which every node would ignore. ROS_DOMAIN_ID 227.
+/// section, which every node would ignore, and a seed the run is not named
+/// after. ROS_DOMAIN_ID 227.
 #[test]
 fn a_control_period_set_on_one_node_only_stops_the_run_before_its_first_episode() {
     let _serial = serial();
@@ -2005,6 +2006,14 @@ fn a_control_period_set_on_one_node_only_stops_the_run_before_its_first_episode(
              reaches (/supervisor, /learner, /nao_sim, /stability_indicator), did you mean 'step_alpha'?",
             typo.display()
         )),
+        "{log}"
+    );
+
+    // A seed the run's name does not say, in a YAML style learn.sh's own
+    // check does not read (flow style), is refused by the supervisor.
+    let log = refused("bags_seed", "/**:\n  ros__parameters: {seed: 5, episodes: 2}\n", &[]);
+    assert!(
+        log.contains("run 'seed1' is named after seed 1, but the supervisor's seed is 5"),
         "{log}"
     );
 }

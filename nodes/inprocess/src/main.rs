@@ -209,7 +209,14 @@ fn main() {
             std::process::exit(2);
         }
     };
-    toddler_kit::logging::init(Some("warn"));
+    toddler_kit::logging::init(
+        &[toddler_kit::args::LogLevel {
+            logger: None,
+            level: "warn".into(),
+        }],
+        "episodes_inprocess",
+        true,
+    );
     let tmp = tempfile::tempdir().expect("temp dir");
     let run_dir = a.run_dir.clone().unwrap_or_else(|| tmp.path().to_path_buf());
     let sup = SupervisorConfig {

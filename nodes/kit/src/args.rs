@@ -1,15 +1,21 @@
-//! The ROS 2 command-line subset a toddler node accepts.
+//! The ROS 2 command-line arguments a toddler node accepts, as rcl reads them.
 //!
 //! ```text
-//! node [own args] --ros-args [-r|--remap from:=to]... [-p|--param name:=value]...
-//!                            [--params-file file.yaml]... [--log-level level] [--]
+//! node [own args] --ros-args [-r|--remap [node:]from:=to]... [-p|--param [node:]name:=value]...
+//!                            [--params-file file.yaml]... [--log-level [logger:=]level]...
+//!                            [--enable|disable-rosout-logs] [--enable|disable-stdout-logs]
+//!                            [--enable|disable-external-lib-logs] [-e|--enclave e] [--]
 //! ```
 //!
 //! `-r __ns:=/x` and `-r __node:=y` set the namespace and node name; any other
-//! `-r from:=to` remaps a topic or service name (both sides resolved against
-//! the node's namespace, as rcl does). A `-p` value is parsed as a YAML scalar
-//! or list, exactly as `ros2 run` parses it (`-p seed:=7` is an integer,
-//! `-p rate:=7.0` a double, `-p name:=abc` a string). Values are only checked
+//! `-r from:=to` remaps a topic or service name (`rostopic://` or
+//! `rosservice://` before `from` limits it to one kind; both sides resolved
+//! against the node's namespace, as rcl does). A rule prefixed with a node
+//! name (`learner:imu:=/x/imu`) applies to that node only; rcl uses the first
+//! rule that matches. A `-p` value is parsed as a YAML scalar or list,
+//! exactly as `ros2 run` parses it (`-p seed:=7` is an integer, `-p rate:=7.0`
+//! a double, `-p name:=abc` a string), and kept in command-line order with the
+//! params files (rcl reads both into one store). Values are only checked
 //! against the node's declared parameters later, in [`crate::params`].
 //! Arguments outside `--ros-args … --` are returned untouched for the node.
 
@@ -19,23 +25,81 @@ use serde_yaml::Value;
 
 use crate::KitError;
 
+/// A `-r` rule for the namespace or the node name, with its node prefix.
+#[derive(Debug, Clone, PartialEq)]
+pub struct NodeRule {
+    /// `learner` in `-r learner:__ns:=/x`: the node (by the name its code
+    /// gives it) the rule is for; `None` for every node.
+    pub node: Option<String>,
+    pub value: String,
+}
+
+/// What a remap rule renames.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RemapKind {
+    /// Topics and services (no scheme).
+    Any,
+    /// `rostopic://from`
+    Topic,
+    /// `rosservice://from`
+    Service,
+}
+
+/// One `-r [node:][scheme://]from:=to`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Remap {
+    /// The node (by its name after `__node`) the rule is for.
+    pub node: Option<String>,
+    pub kind: RemapKind,
+    pub from: String,
+    pub to: String,
+}
+
+/// A `-p` or a `--params-file`, in command-line order.
+#[derive(Debug, Clone, PartialEq)]
+pub enum ParamSource {
+    /// `-p [node:]name:=value`: `node` is a section key, as a params file's.
+    Param {
+        node: Option<String>,
+        name: String,
+        value: Value,
+    },
+    File(PathBuf),
+}
+
+/// One `--log-level`: the default level (`info`), or a logger's
+/// (`learner:=debug`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct LogLevel {
+    pub logger: Option<String>,
+    /// A `tracing` level: `trace`, `debug`, `info`, `warn`, `error`, `off`.
+    pub level: String,
+}
+
 /// Everything found between `--ros-args` and `--` (or the end).
 #[derive(Debug, Default, Clone, PartialEq)]
 pub struct RosArgs {
-    /// `-r __ns:=…`
-    pub namespace: Option<String>,
-    /// `-r __node:=…`
-    pub node_name: Option<String>,
-    /// Other `-r from:=to`, in command-line order.
-    pub remaps: Vec<(String, String)>,
-    /// `-p name:=value`, in command-line order, values parsed as YAML.
-    pub params: Vec<(String, Value)>,
-    /// `--params-file`, in command-line order.
-    pub params_files: Vec<PathBuf>,
-    /// `--log-level`, a `tracing` filter directive (`debug`, `info`, ...).
-    pub log_level: Option<String>,
+    /// `-r [node:]__ns:=…`, in command-line order.
+    pub namespace_rules: Vec<NodeRule>,
+    /// `-r [node:]__node:=…`, in command-line order.
+    pub node_name_rules: Vec<NodeRule>,
+    /// Other `-r` rules, in command-line order.
+    pub remaps: Vec<Remap>,
+    /// `-p` and `--params-file`, in command-line order.
+    pub params: Vec<ParamSource>,
+    /// `--log-level`, in command-line order.
+    pub log_levels: Vec<LogLevel>,
+    /// `--disable-rosout-logs` (the last of it and `--enable-rosout-logs`).
+    pub disable_rosout_logs: bool,
+    /// `--disable-stdout-logs` (the last of it and `--enable-stdout-logs`).
+    pub disable_stdout_logs: bool,
+    /// `-e`/`--enclave`: used by rcl only with ROS 2 security, which the
+    /// nodes refuse ([`crate::context`]).
+    pub enclave: Option<String>,
     /// Arguments that were not ROS arguments, program name excluded.
     pub user_args: Vec<String>,
+    /// Values the node sets over any argument ([`RosArgs::force`]).
+    pub forced: Vec<(String, Value)>,
 }
 
 impl RosArgs {
@@ -72,32 +136,121 @@ impl RosArgs {
                 "-r" | "--remap" => {
                     let v = value_of(&arg)?;
                     let (from, to) = split_assign(&arg, &v)?;
+                    let (node, from) = node_prefix(&arg, &v, from)?;
+                    let rule = |value: &str| NodeRule {
+                        node: node.clone(),
+                        value: value.to_owned(),
+                    };
                     match from {
-                        "__ns" => out.namespace = Some(to.to_owned()),
-                        "__node" | "__name" => out.node_name = Some(to.to_owned()),
-                        _ => out.remaps.push((from.to_owned(), to.to_owned())),
+                        "__ns" => out.namespace_rules.push(rule(to)),
+                        "__node" | "__name" => out.node_name_rules.push(rule(to)),
+                        _ => {
+                            let (kind, from) = if let Some(f) = from.strip_prefix("rostopic://") {
+                                (RemapKind::Topic, f)
+                            } else if let Some(f) = from.strip_prefix("rosservice://") {
+                                (RemapKind::Service, f)
+                            } else {
+                                (RemapKind::Any, from)
+                            };
+                            out.remaps.push(Remap {
+                                node,
+                                kind,
+                                from: from.to_owned(),
+                                to: to.to_owned(),
+                            })
+                        }
                     }
                 }
                 "-p" | "--param" => {
                     let v = value_of(&arg)?;
                     let (name, raw) = split_assign(&arg, &v)?;
-                    let value = parse_value(raw).map_err(|e| {
-                        KitError::Args(format!("--ros-args -p {name}:={raw}: value is not valid YAML: {e}"))
-                    })?;
-                    out.params.push((name.to_owned(), value));
+                    let (node, name) = node_prefix(&arg, &v, name)?;
+                    let value = parse_value(raw)
+                        .map_err(|e| KitError::Args(format!("--ros-args -p {v}: value is not valid YAML: {e}")))?;
+                    out.params.push(ParamSource::Param {
+                        node,
+                        name: name.to_owned(),
+                        value,
+                    });
                 }
-                "--params-file" => out.params_files.push(PathBuf::from(value_of(&arg)?)),
-                "--log-level" | "--log-levels" => out.log_level = Some(log_filter(&value_of(&arg)?)?),
+                "--params-file" => out.params.push(ParamSource::File(PathBuf::from(value_of(&arg)?))),
+                "--log-level" => {
+                    let v = value_of(&arg)?;
+                    out.log_levels.push(log_level(&v)?);
+                }
+                "--enable-rosout-logs" => out.disable_rosout_logs = false,
+                "--disable-rosout-logs" => out.disable_rosout_logs = true,
+                "--enable-stdout-logs" => out.disable_stdout_logs = false,
+                "--disable-stdout-logs" => out.disable_stdout_logs = true,
+                // rcl's external logging library (spdlog, a log file per
+                // process); the nodes have none, so there is nothing to turn
+                // on or off.
+                "--enable-external-lib-logs" | "--disable-external-lib-logs" => {}
+                "--log-config-file" => {
+                    let v = value_of(&arg)?;
+                    return Err(KitError::Args(format!(
+                        "--ros-args --log-config-file {v}: configures rcl's external logging library, which \
+                         toddler nodes do not have (they log to stderr and /rosout); set levels with \
+                         --log-level [logger:=]level"
+                    )));
+                }
+                "-e" | "--enclave" => out.enclave = Some(value_of(&arg)?),
                 other => {
                     return Err(KitError::Args(format!(
-                        "--ros-args: unknown argument {other:?} (supported: -r from:=to, -p name:=value, \
-                         --params-file file, --log-level level, --)"
+                        "--ros-args: unknown argument {other:?} (supported: -r [node:]from:=to, \
+                         -p [node:]name:=value, --params-file file, --log-level [logger:=]level, \
+                         --enable-/--disable-rosout-logs, --enable-/--disable-stdout-logs, \
+                         --enable-/--disable-external-lib-logs, -e enclave, --)"
                     )));
                 }
             }
         }
         Ok(out)
     }
+
+    /// The namespace `-r` gives the node whose code names it `default_name`:
+    /// the first rule for it or for every node, as in rcl.
+    pub fn namespace(&self, default_name: &str) -> Option<&str> {
+        first_rule(&self.namespace_rules, default_name)
+    }
+
+    /// The node name `-r __node:=` gives it, the same way.
+    pub fn node_name(&self, default_name: &str) -> Option<&str> {
+        first_rule(&self.node_name_rules, default_name)
+    }
+
+    /// The remap rules for the node named `node` (after `__node`).
+    pub fn remaps_for(&self, node: &str) -> Vec<Remap> {
+        self.remaps
+            .iter()
+            .filter(|r| r.node.as_deref().is_none_or(|n| n == node))
+            .cloned()
+            .collect()
+    }
+
+    /// Sets parameter `name` to `value` whatever the arguments say (nao_sim,
+    /// the clock source, never takes its time from `/clock`).
+    pub fn force(&mut self, name: &str, value: Value) {
+        self.forced.push((name.to_owned(), value));
+    }
+
+    /// The `--params-file` paths, in command-line order.
+    pub fn params_files(&self) -> Vec<PathBuf> {
+        self.params
+            .iter()
+            .filter_map(|s| match s {
+                ParamSource::File(f) => Some(f.clone()),
+                ParamSource::Param { .. } => None,
+            })
+            .collect()
+    }
+}
+
+fn first_rule<'a>(rules: &'a [NodeRule], default_name: &str) -> Option<&'a str> {
+    rules
+        .iter()
+        .find(|r| r.node.as_deref().is_none_or(|n| n == default_name))
+        .map(|r| r.value.as_str())
 }
 
 fn split_assign<'a>(flag: &str, v: &'a str) -> Result<(&'a str, &'a str), KitError> {
@@ -107,36 +260,52 @@ fn split_assign<'a>(flag: &str, v: &'a str) -> Result<(&'a str, &'a str), KitErr
     }
 }
 
-/// `--log-level` as a `tracing` filter. Each comma-separated item is a level
-/// (rcl's `debug`, `info`, `warn`, `error`, `fatal`, or `trace`, `off`) or a
-/// logger's level, as rcl writes it (`name:=level`) or as `RUST_LOG` does
-/// (`name=level`); `fatal` is `error` (tracing has no fatal). Anything else
-/// is refused: tracing would read a misspelt level as a logger name.
-fn log_filter(value: &str) -> Result<String, KitError> {
+/// Splits rcl's optional node prefix off a rule's left side: `learner:imu`
+/// is `imu` for the node `learner`; the `:` of `rostopic://` is no prefix.
+fn node_prefix<'a>(flag: &str, v: &str, lhs: &'a str) -> Result<(Option<String>, &'a str), KitError> {
+    match lhs.split_once(':') {
+        Some((_, rest)) if rest.starts_with("//") => Ok((None, lhs)),
+        Some((node, rest)) if !node.is_empty() && !rest.is_empty() => Ok((Some(node.to_owned()), rest)),
+        Some(_) => Err(KitError::Args(format!(
+            "--ros-args {flag} {v:?}: expected [node:]name:=value"
+        ))),
+        None => Ok((None, lhs)),
+    }
+}
+
+/// One `--log-level`: a level (rcl's `debug`, `info`, `warn`, `error`,
+/// `fatal`, any case, or `trace`, `off`) or `logger:=level`; `fatal` is
+/// `error` (tracing has no fatal). Anything else is refused.
+fn log_level(value: &str) -> Result<LogLevel, KitError> {
     const LEVELS: [&str; 7] = ["trace", "debug", "info", "warn", "error", "fatal", "off"];
     let level = |l: &str| {
-        let l = l.trim().to_ascii_lowercase();
+        let l = l.to_ascii_lowercase();
         LEVELS
             .contains(&l.as_str())
             .then(|| if l == "fatal" { "error".to_string() } else { l })
     };
-    value
-        .split(',')
-        .map(|item| {
-            let parsed = match item.split_once(":=").or_else(|| item.split_once('=')) {
-                Some((name, l)) if !name.trim().is_empty() => level(l).map(|l| format!("{}={l}", name.trim())),
-                Some(_) => None,
-                None => level(item),
-            };
-            parsed.ok_or_else(|| {
-                KitError::Args(format!(
-                    "--ros-args --log-level {value:?}: {item:?} is not a level (debug, info, warn, error, fatal, \
-                     trace, off) or logger:=level"
-                ))
+    let parsed = match value.split_once(":=") {
+        // ROS logger names (`run7.learner`), or a Rust target (`rustdds::rtps`).
+        Some((logger, l))
+            if !logger.is_empty()
+                && logger
+                    .chars()
+                    .all(|c| c.is_ascii_alphanumeric() || matches!(c, '_' | '.' | ':')) =>
+        {
+            level(l).map(|level| LogLevel {
+                logger: Some(logger.to_owned()),
+                level,
             })
-        })
-        .collect::<Result<Vec<_>, _>>()
-        .map(|items| items.join(","))
+        }
+        Some(_) => None,
+        None => level(value).map(|level| LogLevel { logger: None, level }),
+    };
+    parsed.ok_or_else(|| {
+        KitError::Args(format!(
+            "--ros-args --log-level {value:?}: not a level (debug, info, warn, error, fatal, trace, off) or \
+             logger:=level"
+        ))
+    })
 }
 
 /// rcl parses `-p` values as YAML; an empty value is the empty string.
@@ -151,8 +320,16 @@ fn parse_value(raw: &str) -> Result<Value, serde_yaml::Error> {
 mod tests {
     use super::*;
 
+    fn param(node: Option<&str>, name: &str, value: Value) -> ParamSource {
+        ParamSource::Param {
+            node: node.map(str::to_owned),
+            name: name.to_owned(),
+            value,
+        }
+    }
+
     #[test]
-    fn parses_the_ros_subset_and_keeps_user_args() {
+    fn parses_the_ros_arguments_and_keeps_user_args() {
         let a = RosArgs::parse([
             "--mine",
             "--ros-args",
@@ -164,41 +341,90 @@ mod tests {
             "imu:=/other/imu",
             "-p",
             "seed:=7",
+            "--params-file",
+            "a.yaml",
             "-p",
             "rate:=0.5",
             "-p",
             "name:=abc",
             "-p",
             "list:=[1.0, 2.0]",
-            "--params-file",
-            "a.yaml",
             "--log-level",
             "debug",
+            "--disable-rosout-logs",
+            "--disable-external-lib-logs",
+            "--enclave",
+            "/e",
             "--",
             "tail",
         ])
         .unwrap();
-        assert_eq!(a.namespace.as_deref(), Some("/run7"));
-        assert_eq!(a.node_name.as_deref(), Some("sim2"));
-        assert_eq!(a.remaps, vec![("imu".to_owned(), "/other/imu".to_owned())]);
-        assert_eq!(a.params[0], ("seed".to_owned(), Value::from(7)));
-        assert_eq!(a.params[1], ("rate".to_owned(), Value::from(0.5)));
-        assert_eq!(a.params[2], ("name".to_owned(), Value::from("abc")));
-        assert!(a.params[3].1.is_sequence());
-        assert_eq!(a.params_files, vec![PathBuf::from("a.yaml")]);
-        assert_eq!(a.log_level.as_deref(), Some("debug"));
+        assert_eq!(a.namespace("sim"), Some("/run7"));
+        assert_eq!(a.node_name("sim"), Some("sim2"));
+        assert_eq!(a.remaps_for("sim2")[0].from, "imu");
+        assert_eq!(a.remaps_for("sim2")[0].to, "/other/imu");
+        assert_eq!(a.params[0], param(None, "seed", Value::from(7)));
+        assert_eq!(a.params[1], ParamSource::File(PathBuf::from("a.yaml")));
+        assert_eq!(a.params[2], param(None, "rate", Value::from(0.5)));
+        assert_eq!(a.params[3], param(None, "name", Value::from("abc")));
+        assert!(matches!(&a.params[4], ParamSource::Param { value, .. } if value.is_sequence()));
+        assert_eq!(a.params_files(), vec![PathBuf::from("a.yaml")]);
+        assert_eq!(
+            a.log_levels,
+            vec![LogLevel {
+                logger: None,
+                level: "debug".into()
+            }]
+        );
+        assert!(a.disable_rosout_logs && !a.disable_stdout_logs);
+        assert_eq!(a.enclave.as_deref(), Some("/e"));
         assert_eq!(a.user_args, vec!["--mine", "tail"]);
         let level = |l: &str| {
-            RosArgs::parse(["--ros-args", "--log-level", l])
-                .unwrap()
-                .log_level
-                .unwrap()
+            let l = RosArgs::parse(["--ros-args", "--log-level", l]).unwrap().log_levels;
+            (l[0].logger.clone(), l[0].level.clone())
         };
-        assert_eq!(level("WARN"), "warn");
+        assert_eq!(level("WARN"), (None, "warn".into()));
         assert_eq!(
-            level("info,learner:=FATAL,rustdds=debug"),
-            "info,learner=error,rustdds=debug"
+            level("run7.learner:=FATAL"),
+            (Some("run7.learner".into()), "error".into())
         );
+    }
+
+    #[test]
+    fn node_prefixes_select_the_node_and_the_first_rule_wins() {
+        let a = RosArgs::parse([
+            "--ros-args",
+            "-r",
+            "learner:__ns:=/a",
+            "-r",
+            "__ns:=/b",
+            "-r",
+            "__ns:=/c",
+            "-r",
+            "nao_sim:__node:=sim",
+            "-r",
+            "learner:imu:=/x/imu",
+            "-r",
+            "rostopic://tf:=/t",
+            "-r",
+            "learner:rosservice://~/reset:=/r",
+            "-p",
+            "learner:seed:=3",
+        ])
+        .unwrap();
+        assert_eq!(a.namespace("learner"), Some("/a"));
+        assert_eq!(a.namespace("nao_sim"), Some("/b"));
+        assert_eq!(a.node_name("nao_sim"), Some("sim"));
+        assert_eq!(a.node_name("learner"), None);
+        let remaps = a.remaps_for("learner");
+        assert_eq!(remaps.len(), 3);
+        assert_eq!((remaps[1].kind, remaps[1].from.as_str()), (RemapKind::Topic, "tf"));
+        assert_eq!(
+            (remaps[2].kind, remaps[2].from.as_str()),
+            (RemapKind::Service, "~/reset")
+        );
+        assert_eq!(a.remaps_for("nao_sim").len(), 1);
+        assert_eq!(a.params[0], param(Some("learner"), "seed", Value::from(3)));
     }
 
     #[test]
@@ -207,13 +433,23 @@ mod tests {
             vec!["--ros-args", "-p", "seed"],
             vec!["--ros-args", "-p"],
             vec!["--ros-args", "-r", ":=x"],
+            vec!["--ros-args", "-r", ":imu:=x"],
+            vec!["--ros-args", "-p", "learner::=1"],
             vec!["--ros-args", "--bogus"],
             vec!["--ros-args", "--log-level", "bogus"],
-            vec!["--ros-args", "--log-level", "debug=zz="],
-            vec!["--ros-args", "--log-level", "info,learner:=loud"],
+            vec!["--ros-args", "--log-level", "info,learner:=debug"],
+            vec!["--ros-args", "--log-level", "learner:=loud"],
             vec!["--ros-args", "--log-level", ":=debug"],
+            vec!["--ros-args", "--log-config-file", "x.config"],
         ] {
             assert!(RosArgs::parse(bad.clone()).is_err(), "{bad:?}");
         }
+        let e = RosArgs::parse(["--ros-args", "--log-config-file", "x.config"])
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("external logging library") && e.contains("--log-level"),
+            "{e}"
+        );
     }
 }

@@ -91,6 +91,15 @@ impl ContextConfig {
             // range, and our default is already narrow, so it needs no branch.
             None => DiscoveryRange::Localhost,
         };
+        // rcl runs a node with security on, or (Enforce) refuses to; RustDDS
+        // here has no DDS Security, so running would silently be insecure.
+        if var("ROS_SECURITY_ENABLE").is_some_and(|v| v.trim() == "true") {
+            return Err(KitError::Env(
+                "ROS_SECURITY_ENABLE=true: ROS 2 security (SROS 2 enclaves) is not supported, the nodes' RustDDS \
+                 has no DDS Security; unset it"
+                    .into(),
+            ));
+        }
         Ok(ContextConfig { domain_id, range })
     }
 
@@ -177,5 +186,11 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("\"WIDE\" is not supported"), "{e}");
+        let e = cfg(&[("ROS_SECURITY_ENABLE", "true")]).unwrap_err().to_string();
+        assert!(
+            e.contains("ROS_SECURITY_ENABLE=true") && e.contains("not supported"),
+            "{e}"
+        );
+        assert!(cfg(&[("ROS_SECURITY_ENABLE", "false")]).is_ok());
     }
 }

@@ -2,7 +2,7 @@
 //!
 //! One global subscriber per process: a stderr formatter (filter from
 //! `--log-level`, else `RUST_LOG`, else `info` with RustDDS and ros2-client
-//! held at `warn`), plus a layer that republishes our own events as
+//! held quieter), plus a layer that republishes our own events as
 //! `rcl_interfaces/msg/Log` on `/rosout` once a node is attached.
 //!
 //! We publish through the node's rosout writer directly rather than
@@ -20,6 +20,8 @@ use tracing::{Event, Level, Subscriber};
 use tracing_subscriber::layer::{Context, SubscriberExt};
 use tracing_subscriber::util::SubscriberInitExt;
 use tracing_subscriber::{EnvFilter, Layer};
+
+use crate::args::LogLevel;
 
 struct Target {
     writer: Arc<Option<Publisher<Log>>>,
@@ -49,23 +51,84 @@ const DEFAULT_FILTER: &str = "info,rustdds=error,rustdds::network::udp_listener=
 
 /// Installs the process-wide subscriber (idempotent: a second call keeps the
 /// first filter, which matters only for tests that create several nodes).
-pub fn init(level: Option<&str>) {
-    let filter = match level {
-        Some(l) => EnvFilter::new(l),
+/// `levels` are the `--log-level` arguments, `node_logger` the node's logger
+/// name (`run7.learner`); without levels `RUST_LOG` or the default applies.
+/// `stderr: false` is `--disable-stdout-logs`.
+pub fn init(levels: &[LogLevel], node_logger: &str, stderr: bool) {
+    let filter = match filter_directives(levels, node_logger) {
+        Some(d) => EnvFilter::new(d),
         None => EnvFilter::try_from_default_env().unwrap_or_else(|_| EnvFilter::new(DEFAULT_FILTER)),
     };
     // Colour only on a terminal, and not where a launcher names the lines
     // (it prefixes and pipes the other nodes' logs, which have none).
     let ansi = std::io::IsTerminal::is_terminal(&std::io::stderr()) && line_prefix().is_empty();
-    let stderr = tracing_subscriber::fmt::layer()
-        .with_writer(EventText::default)
-        .with_target(false)
-        .with_ansi(ansi);
+    let stderr = stderr.then(|| {
+        tracing_subscriber::fmt::layer()
+            .with_writer(EventText::default)
+            .with_target(false)
+            .with_ansi(ansi)
+    });
     let _ = tracing_subscriber::registry()
         .with(filter)
         .with(stderr)
         .with(RosoutLayer)
         .try_init();
+}
+
+/// The `tracing` filter for `--log-level` arguments, as rcutils applies
+/// them: the last unnamed level is the default; a named one sets that
+/// logger and the loggers below it (`run7` reaches `run7.learner`), the most
+/// specific winning. Every event of the node's own code is its logger's, so
+/// that level is the filter's default. The DDS stack keeps its quieter
+/// default levels (rclcpp's `--log-level info` does not make the DDS
+/// vendor's logging verbose either) unless a level is stricter or names its
+/// target (`rustdds:=debug`).
+fn filter_directives(levels: &[LogLevel], node_logger: &str) -> Option<String> {
+    if levels.is_empty() {
+        return None;
+    }
+    const VERBOSITY: [&str; 6] = ["off", "error", "warn", "info", "debug", "trace"];
+    let rank = |l: &str| VERBOSITY.iter().position(|v| *v == l).unwrap_or(3);
+    let default = levels
+        .iter()
+        .rev()
+        .find(|l| l.logger.is_none())
+        .map_or("info", |l| l.level.as_str());
+    let reaches_node = |logger: &str| node_logger == logger || node_logger.starts_with(&format!("{logger}."));
+    let node_level = levels
+        .iter()
+        .filter_map(|l| {
+            l.logger
+                .as_deref()
+                .filter(|n| reaches_node(n))
+                .map(|n| (n.len(), &l.level))
+        })
+        // The most specific; of equals, the last given.
+        .fold(None, |best: Option<(usize, &String)>, (len, level)| match best {
+            Some((b, _)) if b > len => best,
+            _ => Some((len, level)),
+        })
+        .map_or(default, |(_, l)| l.as_str());
+    let named: Vec<(&str, &str)> = levels
+        .iter()
+        .filter_map(|l| l.logger.as_deref().map(|n| (n, l.level.as_str())))
+        .filter(|(n, _)| !reaches_node(n) && n.chars().all(|c| c.is_ascii_alphanumeric() || c == '_' || c == ':'))
+        .collect();
+    let mut directives = vec![node_level.to_owned()];
+    for item in DEFAULT_FILTER.split(',').skip(1) {
+        let (target, level) = item.split_once('=').unwrap_or((item, "info"));
+        if named.iter().any(|(n, _)| *n == target) {
+            continue;
+        }
+        let level = if rank(node_level) < rank(level) {
+            node_level
+        } else {
+            level
+        };
+        directives.push(format!("{target}={level}"));
+    }
+    directives.extend(named.iter().map(|(n, l)| format!("{n}={l}")));
+    Some(directives.join(","))
 }
 
 /// Takes each formatted stderr line from now on, instead of stderr itself.
@@ -123,11 +186,12 @@ impl Drop for EventText {
     }
 }
 
-/// Starts forwarding to this node's `/rosout` writer.
-pub(crate) fn attach(writer: Arc<Option<Publisher<Log>>>, node_fqn: &str) {
+/// Starts forwarding to this node's `/rosout` writer, as `logger`
+/// (`run7.learner`).
+pub(crate) fn attach(writer: Arc<Option<Publisher<Log>>>, logger: &str) {
     *ROSOUT.lock().unwrap_or_else(|e| e.into_inner()) = Some(Target {
         writer,
-        logger: node_fqn.trim_start_matches('/').replace('/', "."),
+        logger: logger.to_owned(),
     });
 }
 
@@ -196,5 +260,47 @@ impl Visit for MessageText {
         } else {
             self.0.push_str(&format!("{}={value:?}", field.name()));
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn filter(args: &[&str], node_logger: &str) -> String {
+        let mut argv = vec!["--ros-args"];
+        for a in args {
+            argv.extend(["--log-level", a]);
+        }
+        let levels = crate::args::RosArgs::parse(argv).unwrap().log_levels;
+        filter_directives(&levels, node_logger).unwrap_or_default()
+    }
+
+    #[test]
+    fn log_levels_follow_rcutils() {
+        assert_eq!(filter(&[], "learner"), "", "no --log-level: RUST_LOG or the default");
+        // A level for one logger leaves the default for everything else.
+        assert!(filter(&["other_node:=warn"], "learner").starts_with("info,"));
+        // Repeated flags add up; the node's own logger wins over the default.
+        let f = filter(&["WARN", "learner:=debug"], "learner");
+        assert!(f.starts_with("debug,"), "{f}");
+        let f = filter(&["learner:=debug", "WARN"], "learner");
+        assert!(f.starts_with("debug,"), "{f}");
+        assert!(filter(&["WARN"], "learner").starts_with("warn,"));
+        // Logger names are ROS's: the namespace's level reaches the node, the
+        // most specific wins.
+        assert!(filter(&["run7:=error"], "run7.learner").starts_with("error,"));
+        let f = filter(&["run7.learner:=debug", "run7:=error"], "run7.learner");
+        assert!(f.starts_with("debug,"), "{f}");
+        assert!(filter(&["learner:=error"], "run7.learner").starts_with("info,"));
+        // `info` keeps the DDS stack at its quiet default; a stricter level
+        // or a named target changes it.
+        let f = filter(&["info"], "learner");
+        assert!(f.contains("rustdds=error") && f.contains("ros2_client=warn"), "{f}");
+        let f = filter(&["error"], "learner");
+        assert!(f.contains("ros2_client=error"), "{f}");
+        let f = filter(&["rustdds:=debug"], "learner");
+        assert!(f.contains("rustdds=debug") && !f.contains("rustdds=error"), "{f}");
+        assert!(EnvFilter::try_new(filter(&["WARN", "rustdds:=debug", "a.b:=info"], "x")).is_ok());
     }
 }

@@ -10,26 +10,29 @@
 use ros2_client::Name;
 
 use crate::KitError;
+use crate::args::{Remap, RemapKind};
 
 /// Namespace, node name and remap rules of one node.
 #[derive(Clone, Debug, PartialEq)]
 pub struct NameResolver {
     namespace: String,
     node: String,
-    remaps: Vec<(String, String)>,
+    /// Expanded rules, in command-line order: the first that matches wins.
+    remaps: Vec<(RemapKind, String, String)>,
 }
 
 impl NameResolver {
-    pub fn new(namespace: &str, node: &str, remaps: &[(String, String)]) -> Result<Self, KitError> {
+    /// `remaps`: the node's rules ([`crate::args::RosArgs::remaps_for`]).
+    pub fn new(namespace: &str, node: &str, remaps: &[Remap]) -> Result<Self, KitError> {
         let namespace = normalize_namespace(namespace)?;
         let mut r = NameResolver {
             namespace,
             node: node.to_owned(),
             remaps: Vec::new(),
         };
-        for (from, to) in remaps {
-            let pair = (r.expand(from)?, r.expand(to)?);
-            r.remaps.push(pair);
+        for Remap { kind, from, to, .. } in remaps {
+            let rule = (*kind, r.expand(from)?, r.expand(to)?);
+            r.remaps.push(rule);
         }
         Ok(r)
     }
@@ -48,21 +51,29 @@ impl NameResolver {
         join(&self.namespace, &self.node)
     }
 
-    /// The absolute, remapped name for `name`.
+    /// The absolute, remapped name of topic `name`.
     pub fn resolve(&self, name: &str) -> Result<String, KitError> {
-        let abs = self.expand(name)?;
-        Ok(self
-            .remaps
-            .iter()
-            .find(|(from, _)| *from == abs)
-            .map(|(_, to)| to.clone())
-            .unwrap_or(abs))
+        self.resolve_as(RemapKind::Topic, name)
     }
 
     /// [`resolve`](Self::resolve), as a ros2-client [`Name`].
     pub fn ros_name(&self, name: &str) -> Result<Name, KitError> {
-        let abs = self.resolve(name)?;
-        Name::parse(&abs).map_err(|e| KitError::Name(format!("invalid name {abs:?} (from {name:?}): {e:?}")))
+        to_ros_name(name, self.resolve(name)?)
+    }
+
+    /// The absolute, remapped name of service `name`, as a ros2-client [`Name`].
+    pub fn ros_service_name(&self, name: &str) -> Result<Name, KitError> {
+        to_ros_name(name, self.resolve_as(RemapKind::Service, name)?)
+    }
+
+    fn resolve_as(&self, kind: RemapKind, name: &str) -> Result<String, KitError> {
+        let abs = self.expand(name)?;
+        Ok(self
+            .remaps
+            .iter()
+            .find(|(k, from, _)| (*k == RemapKind::Any || *k == kind) && *from == abs)
+            .map(|(_, _, to)| to.clone())
+            .unwrap_or(abs))
     }
 
     fn expand(&self, name: &str) -> Result<String, KitError> {
@@ -78,6 +89,10 @@ impl NameResolver {
         check_tokens(&abs).map_err(|why| KitError::Name(format!("invalid name {name:?}: {why}")))?;
         Ok(abs)
     }
+}
+
+fn to_ros_name(name: &str, abs: String) -> Result<Name, KitError> {
+    Name::parse(&abs).map_err(|e| KitError::Name(format!("invalid name {abs:?} (from {name:?}): {e:?}")))
 }
 
 fn join(ns: &str, rest: &str) -> String {
@@ -131,13 +146,34 @@ mod tests {
 
     #[test]
     fn resolves_relative_private_absolute_and_remapped() {
-        let remaps = vec![("imu".to_owned(), "/shared/imu".to_owned())];
-        let r = NameResolver::new("/run7", "sim", &remaps).unwrap();
+        let args = crate::args::RosArgs::parse([
+            "--ros-args",
+            "-r",
+            "imu:=/shared/imu",
+            "-r",
+            "other:imu:=/not/this",
+            "-r",
+            "sim:rosservice://~/reset:=/run7/reset_sim",
+            "-r",
+            "rostopic://odom:=/run7/odom_topic",
+            "-r",
+            "imu:=/second/rule",
+        ])
+        .unwrap();
+        let r = NameResolver::new("/run7", "sim", &args.remaps_for("sim")).unwrap();
         assert_eq!(r.fully_qualified_node_name(), "/run7/sim");
         assert_eq!(r.resolve("joint_states").unwrap(), "/run7/joint_states");
         assert_eq!(r.resolve("~/reset").unwrap(), "/run7/sim/reset");
         assert_eq!(r.resolve("/clock").unwrap(), "/clock");
         assert_eq!(r.resolve("imu").unwrap(), "/shared/imu");
+        assert_eq!(r.ros_service_name("~/reset").unwrap().to_string(), "/run7/reset_sim");
+        assert_eq!(r.resolve("odom").unwrap(), "/run7/odom_topic");
+        assert_eq!(r.ros_service_name("odom").unwrap().to_string(), "/run7/odom");
+        assert_eq!(
+            r.ros_service_name("imu").unwrap().to_string(),
+            "/shared/imu",
+            "a rule without a scheme renames services too"
+        );
         let root = NameResolver::new("/", "sim", &[]).unwrap();
         assert_eq!(root.resolve("joint_states").unwrap(), "/joint_states");
         assert_eq!(root.ros_name("joint_states").unwrap().to_string(), "/joint_states");

@@ -61,8 +61,12 @@ impl Kit {
         config: ContextConfig,
         shutdown: Shutdown,
     ) -> Result<Kit, KitError> {
-        let node_name = args.node_name.clone().unwrap_or_else(|| default_name.to_owned());
-        let names = NameResolver::new(args.namespace.as_deref().unwrap_or("/"), &node_name, &args.remaps)?;
+        let node_name = args.node_name(default_name).unwrap_or(default_name).to_owned();
+        let names = NameResolver::new(
+            args.namespace(default_name).unwrap_or("/"),
+            &node_name,
+            &args.remaps_for(&node_name),
+        )?;
         if !decls.iter().any(|d| d.name == "use_sim_time") {
             decls.push(ParamDecl::bool(
                 "use_sim_time",
@@ -71,7 +75,11 @@ impl Kit {
             ));
         }
         let params = Params::resolve(decls, &names.fully_qualified_node_name(), &args)?;
-        logging::init(args.log_level.as_deref());
+        let logger = names
+            .fully_qualified_node_name()
+            .trim_start_matches('/')
+            .replace('/', ".");
+        logging::init(&args.log_levels, &logger, !args.disable_stdout_logs);
 
         // Checked before the participant exists, so a bad name is the only
         // line the node prints.
@@ -80,7 +88,9 @@ impl Kit {
         let context = config.create_context()?;
         // No Spinner is ever created (see clock.rs), so ros2-client's own
         // parameter services would never run; say so explicitly.
-        let options = NodeOptions::new().enable_rosout(true).start_parameter_services(false);
+        let options = NodeOptions::new()
+            .enable_rosout(!args.disable_rosout_logs)
+            .start_parameter_services(false);
         let mut node = context
             .new_node(ros_node_name, options)
             .map_err(|e| KitError::Dds(format!("cannot create node {}: {e}", names.fully_qualified_node_name())))?;
@@ -94,10 +104,9 @@ impl Kit {
         } else {
             NodeClock::Wall
         };
-        logging::attach(
-            node.logging_handle().rosout_writer(),
-            &names.fully_qualified_node_name(),
-        );
+        if !args.disable_rosout_logs {
+            logging::attach(node.logging_handle().rosout_writer(), &logger);
+        }
         tracing::info!(
             "node {} up on ROS_DOMAIN_ID={} ({:?}), use_sim_time={}",
             names.fully_qualified_node_name(),
@@ -113,8 +122,8 @@ impl Kit {
             names,
             params,
             shutdown,
+            params_files: args.params_files(),
             user_args: args.user_args,
-            params_files: args.params_files,
             param_services,
             param_poll: std::cell::Cell::new(std::time::Instant::now()),
         })
@@ -195,7 +204,7 @@ impl Kit {
         Req: ros2_client::Message + Clone + 'static,
         Resp: ros2_client::Message + 'static,
     {
-        let (name_ros, ty) = (self.names.ros_name(name)?, service_type(srv_type)?);
+        let (name_ros, ty) = (self.names.ros_service_name(name)?, service_type(srv_type)?);
         self.node
             .create_server(SERVICE_MAPPING, &name_ros, &ty, qos::service(), qos::service())
             .map_err(dds_err(name))
@@ -207,7 +216,7 @@ impl Kit {
         Req: ros2_client::Message + Clone + 'static,
         Resp: ros2_client::Message + 'static,
     {
-        let (name_ros, ty) = (self.names.ros_name(name)?, service_type(srv_type)?);
+        let (name_ros, ty) = (self.names.ros_service_name(name)?, service_type(srv_type)?);
         self.node
             .create_client(SERVICE_MAPPING, &name_ros, &ty, qos::service(), qos::service())
             .map_err(dds_err(name))

@@ -41,7 +41,7 @@ impl ParamServices {
         {
             node.create_server(
                 SERVICE_MAPPING,
-                &names.ros_name(&format!("~/{srv}"))?,
+                &names.ros_service_name(&format!("~/{srv}"))?,
                 &ros2_client::ServiceTypeName::new("rcl_interfaces", ty),
                 qos::service(),
                 qos::service(),

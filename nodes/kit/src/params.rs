@@ -22,7 +22,7 @@ use std::path::{Path, PathBuf};
 use serde_yaml::Value;
 
 use crate::KitError;
-use crate::args::RosArgs;
+use crate::args::{ParamSource, RosArgs};
 
 /// A parameter value, with the ROS 2 parameter types toddler uses.
 #[derive(Clone, Debug, PartialEq)]
@@ -154,6 +154,12 @@ impl ParamDecl {
         };
         let v = match (&self.default, value) {
             (ParamValue::Bool(_), Value::Bool(b)) => ParamValue::Bool(*b),
+            // rcl's YAML parser also reads these plain scalars as bools.
+            (ParamValue::Bool(_), Value::String(s)) => match s.as_str() {
+                "y" | "Y" | "yes" | "Yes" | "YES" | "on" | "On" | "ON" => ParamValue::Bool(true),
+                "n" | "N" | "no" | "No" | "NO" | "off" | "Off" | "OFF" => ParamValue::Bool(false),
+                _ => return Err(wrong_type()),
+            },
             (ParamValue::Integer(_), Value::Number(n)) => ParamValue::Integer(n.as_i64().ok_or_else(wrong_type)?),
             (ParamValue::Double(_), Value::Number(n)) => ParamValue::Double(n.as_f64().ok_or_else(wrong_type)?),
             (ParamValue::String(_), Value::String(s)) => ParamValue::String(s.clone()),
@@ -244,27 +250,74 @@ impl Params {
             }
         }
         let mut params = Params { decls, values };
-        for file in &args.params_files {
-            for FileParam {
-                name,
-                value,
-                wildcard,
-                line,
-                ..
-            } in read_params_file(file, node_fqn)?
-            {
-                // A wildcard section (`/**:`, `/run7/*:`) speaks to several
-                // nodes: a name this node does not declare is another node's,
-                // as in rclcpp. A section whose last token names this node
-                // (`learner:`, `/**/learner:`) must not hold an unknown name.
-                if wildcard && !params.decls.iter().any(|d| d.name == name) {
-                    continue;
+        // rcl reads `-p` and params files, in command-line order, into one
+        // store of node sections, each kept where its key first appeared and
+        // each name overwritten in place; rclcpp then applies the sections
+        // that match the node in that order. So `--params-file f -p seed:=3`
+        // gives 3 and `-p seed:=3 --params-file f` gives f's `/**` seed.
+        struct Set {
+            value: Value,
+            origin: Origin,
+            /// From a wildcard section (`/**:`, `/run7/*:`), which speaks to
+            /// several nodes: a name this node does not declare is another
+            /// node's, as in rclcpp. A section whose last token names this
+            /// node (`learner:`, `/**/learner:`) and `-p` must not hold one.
+            lenient: bool,
+        }
+        let mut sections: Vec<(String, Vec<(String, Set)>)> = Vec::new();
+        // Keys compare as written, as in rcl (`learner` and `/learner` are
+        // two sections).
+        let mut put = |key: &str, name: String, set: Set| {
+            let i = match sections.iter().position(|(k, _)| k == key) {
+                Some(i) => i,
+                None => {
+                    sections.push((key.to_owned(), Vec::new()));
+                    sections.len() - 1
                 }
-                params.set(&name, &value, Origin::File(file.clone(), line))?;
+            };
+            let names = &mut sections[i].1;
+            match names.iter_mut().find(|(n, _)| *n == name) {
+                Some((_, old)) => *old = set,
+                None => names.push((name, set)),
+            }
+        };
+        for source in &args.params {
+            match source {
+                ParamSource::File(file) => {
+                    for p in read_params_file(file, node_fqn)? {
+                        let set = Set {
+                            value: p.value,
+                            origin: Origin::File(file.clone(), p.line),
+                            lenient: p.wildcard,
+                        };
+                        put(&p.section, p.name, set);
+                    }
+                }
+                ParamSource::Param { node, name, value } => {
+                    let key = node.as_deref().unwrap_or("/**");
+                    if node_matches(key, node_fqn) {
+                        let set = Set {
+                            value: value.clone(),
+                            origin: Origin::CommandLine,
+                            lenient: false,
+                        };
+                        put(key, name.clone(), set);
+                    }
+                }
             }
         }
-        for (name, value) in &args.params {
-            params.set(name, value, Origin::CommandLine)?;
+        for (_, names) in sections {
+            for (name, set) in names {
+                // rclcpp's own (`qos_overrides.*`) are read by rclcpp, not
+                // declared by the node.
+                if (set.lenient || is_rclcpp_own(&name)) && !params.decls.iter().any(|d| d.name == name) {
+                    continue;
+                }
+                params.set(&name, &set.value, set.origin)?;
+            }
+        }
+        for (name, value) in &args.forced {
+            params.set(name, value, Origin::Default)?;
         }
         Ok(params)
     }
@@ -794,6 +847,65 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("/nonexistent.yaml") && e.contains("cannot read"), "{e}");
+    }
+
+    #[test]
+    fn bools_take_rcl_spellings() {
+        for (raw, want) in [
+            ("yes", true),
+            ("On", true),
+            ("y", true),
+            ("NO", false),
+            ("off", false),
+            ("False", false),
+        ] {
+            let p = resolve(&["--ros-args", "-p", &format!("use_sim_time:={raw}")]).unwrap();
+            assert_eq!(p.bool("use_sim_time"), want, "{raw}");
+        }
+        assert!(resolve(&["--ros-args", "-p", "use_sim_time:=maybe"]).is_err());
+    }
+
+    #[test]
+    fn params_files_and_dash_p_apply_in_command_line_order_as_in_rcl() {
+        let f = file("/**:\n  ros__parameters:\n    rate: 0.5\n");
+        let path = f.path().to_str().unwrap();
+        let rate = |args: &[&str]| resolve(args).unwrap().double("rate");
+        assert_eq!(rate(&["--ros-args", "-p", "rate:=0.25", "--params-file", path]), 0.5);
+        assert_eq!(rate(&["--ros-args", "--params-file", path, "-p", "rate:=0.25"]), 0.25);
+        // A node prefix is a section key: it must name the node fully.
+        assert_eq!(rate(&["--ros-args", "-p", "/nao/learner:rate:=0.75"]), 0.75);
+        assert_eq!(rate(&["--ros-args", "-p", "/**/learner:rate:=0.75"]), 0.75);
+        assert_eq!(
+            rate(&["--ros-args", "-p", "learner:rate:=0.75"]),
+            0.5,
+            "/learner is not /nao/learner"
+        );
+        // rcl keeps each section where its key first appeared: the node's
+        // own section, read after `/**`, wins over a later `-p` (in `/**`).
+        let own = file("/**:\n  ros__parameters:\n    rate: 0.5\n/nao/learner:\n  ros__parameters:\n    rate: 0.125\n");
+        let own = own.path().to_str().unwrap();
+        assert_eq!(rate(&["--ros-args", "--params-file", own, "-p", "rate:=0.25"]), 0.125);
+        // A later -p for the node itself wins.
+        assert_eq!(
+            rate(&[
+                "--ros-args",
+                "--params-file",
+                own,
+                "-p",
+                "rate:=0.25",
+                "-p",
+                "/nao/learner:rate:=0.375"
+            ]),
+            0.375
+        );
+        // rclcpp's own names pass in the node's own section too.
+        let q = file(
+            "/nao/learner:\n  ros__parameters:\n    qos_overrides:\n      /imu:\n        subscription:\n          depth: 5\n",
+        );
+        assert!(resolve(&["--ros-args", "--params-file", q.path().to_str().unwrap()]).is_ok());
+        // An unknown name in -p for this node is refused, one for another node ignored.
+        assert!(resolve(&["--ros-args", "-p", "/nao/learner:sede:=1"]).is_err());
+        assert!(resolve(&["--ros-args", "-p", "/other:sede:=1"]).is_ok());
     }
 
     #[test]

@@ -137,3 +137,44 @@ fn good_input_starts_and_sigterm_stops_cleanly() {
         "kit_demo ok: node=/run7/demo seed=5 rate=1 label=from_file use_sim_time=false"
     );
 }
+
+/// `--log-level` as rcl reads it: a level for another logger leaves the
+/// node's at INFO, the node's own logger name (`run7.demo`, or an ancestor)
+/// sets its level, `info` keeps the DDS stack quiet, and the rcl output
+/// switches are accepted and do what they say.
+#[test]
+fn log_levels_and_output_switches_follow_rcl() {
+    let run = |extra: &[&str]| {
+        let mut args = vec!["--ros-args", "-r", "__ns:=/run7", "-r", "__node:=demo"];
+        args.extend_from_slice(extra);
+        let out = Proc::spawn(DEMO, &args, &domain(92)).finish(Duration::from_secs(20));
+        assert!(out.status.success(), "{extra:?}: {}", stderr(&out));
+        assert!(stdout(&out).contains("kit_demo ok"), "{extra:?}");
+        stderr(&out)
+    };
+    let up = "node /run7/demo up";
+    for extra in [
+        &["--log-level", "rcl:=warn"][..],
+        &["--log-level", "warn", "--log-level", "run7.demo:=info"],
+        &["--log-level", "run7.demo:=info", "--log-level", "warn"],
+        &["--log-level", "INFO"],
+        &["--enable-rosout-logs", "--enable-external-lib-logs", "-e", "/run7"],
+    ] {
+        let err = run(extra);
+        assert!(err.contains(up), "{extra:?}: the node's INFO line is shown\n{err}");
+        assert_eq!(
+            err.lines().count(),
+            3,
+            "{extra:?}: the node's three lines, no DDS noise\n{err}"
+        );
+    }
+    for extra in [
+        &["--log-level", "run7.demo:=warn"][..],
+        &["--log-level", "run7:=error"],
+        &["--log-level", "WARN"],
+        &["--disable-stdout-logs"],
+    ] {
+        let err = run(extra);
+        assert!(err.is_empty(), "{extra:?}: nothing at INFO\n{err}");
+    }
+}

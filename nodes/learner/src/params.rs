@@ -334,7 +334,12 @@ pub fn node_config(p: &Params) -> Result<NodeConfig, KitError> {
         .find(|r| std::mem::discriminant(r) == rule)
         .expect("every rule is listed");
     match p.double("step_decay") {
-        k if k < 0.0 => {}
+        -1.0 => {}
+        k if k < 0.0 => {
+            return Err(KitError::Param(format!(
+                "parameter 'step_decay' = {k}: expected -1 (the preset's), 0 (constant) or k > 0"
+            )));
+        }
         k => l.step_decay = Some(k).filter(|k| *k > 0.0),
     }
     l.return_kind = choice(
@@ -632,6 +637,7 @@ mod tests {
             ("roll_gains:=[0.1]", "'roll_gains'"),
             ("slope_change:=later", "'slope_change'"),
             ("preset:=fast", "'preset'"),
+            ("step_decay:=-0.5", "'step_decay'"),
         ] {
             let e = config(&[arg]).unwrap_err();
             let msg = e.to_string();

@@ -15,7 +15,7 @@ use std::process::{Child, Command, ExitStatus, Stdio};
 use std::time::{Duration, Instant};
 
 use ros2_client::{Publisher, Subscription};
-use toddler_kit::args::RosArgs;
+use toddler_kit::args::{NodeRule, RosArgs};
 use toddler_kit::context::{ContextConfig, DiscoveryRange};
 use toddler_kit::shutdown::Shutdown;
 use toddler_kit::{Kit, qos};
@@ -126,7 +126,10 @@ struct Peers {
 impl Peers {
     fn new(index: u32) -> Peers {
         let args = RosArgs {
-            namespace: Some(namespace(index)),
+            namespace_rules: vec![NodeRule {
+                node: None,
+                value: namespace(index),
+            }],
             ..Default::default()
         };
         let config = ContextConfig {

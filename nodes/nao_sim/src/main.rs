@@ -145,9 +145,8 @@ fn main() -> ExitCode {
         // so with use_sim_time the reliable /clock writer held every sample
         // unacknowledged and blocked for good once its 8192-sample window was
         // full (every run stalled in its third 30 s episode, at step ~2185).
-        let mut argv: Vec<String> = std::env::args().skip(1).collect();
-        argv.extend(["--ros-args", "-p", "use_sim_time:=false"].map(String::from));
-        let args = RosArgs::parse(argv)?;
+        let mut args = RosArgs::from_env()?;
+        args.force("use_sim_time", false.into());
         let mut kit = Kit::new(
             "nao_sim",
             decls(),
@@ -161,7 +160,10 @@ fn main() -> ExitCode {
             path => std::fs::read_to_string(path)
                 .map_err(|e| KitError::Param(format!("parameter 'urdf_file': cannot read {path:?}: {e}")))?,
         };
-        let sim = NaoSim::from_urdf_str(&urdf, cfg).map_err(|e| KitError::Other(format!("robot model: {e}")))?;
+        let sim = NaoSim::from_urdf_str(&urdf, cfg).map_err(|e| match kit.params().string("urdf_file") {
+            "" => KitError::Other(format!("robot model: {e}")),
+            path => KitError::Param(format!("parameter 'urdf_file': {path:?} is no NAO model: {e}")),
+        })?;
         let resend = Duration::from_secs_f64(kit.params().double("resend_timeout"));
         let status_every = kit.params().integer("status_every") as u32;
         let mut stepper = Stepper::new(sim, &urdf, resend, kit.params().double("settle_secs"), status_every)

@@ -294,7 +294,11 @@ impl Run {
         let Some(values) = self.node_parameters()? else {
             return Ok(false);
         };
+        // The answers may be another run's nodes' (same domain): say that,
+        // not what their parameters differ in.
+        self.check_alone()?;
         self.check_control_periods(&values)?;
+        self.check_seeds(&values)?;
         self.check_params_files(&values)?;
         let nodes = values
             .iter()
@@ -563,6 +567,31 @@ impl Run {
         )))
     }
 
+    /// A run named after a seed (`seed1`, the default name) must run with
+    /// it: another seed from a params file (in any YAML style) or `-p` would
+    /// make the name lie, and the next command without it would be refused as
+    /// the resume of another seed's run.
+    fn check_seeds(&self, values: &NodeValues) -> Result<(), KitError> {
+        let Some(named) = self.cfg.run_id.strip_prefix("seed").and_then(|n| n.parse::<i64>().ok()) else {
+            return Ok(());
+        };
+        let learner = values["learner"].get("seed").map(|v| v.int_value);
+        for (node, seed) in [("supervisor", Some(self.cfg.seed as i64)), ("learner", learner)] {
+            match seed {
+                Some(seed) if seed != named => {
+                    return Err(KitError::Param(format!(
+                        "run '{}' is named after seed {named}, but the {node}'s seed is {seed}: give the seed as \
+                         learn.sh --seed (or -p seed:=…), or name the run another way (learn.sh --run-id, \
+                         parameter run_id)",
+                        self.cfg.run_id
+                    )));
+                }
+                _ => {}
+            }
+        }
+        Ok(())
+    }
+
     fn check_control_periods(&self, values: &NodeValues) -> Result<(), KitError> {
         let ours = self.cfg.control_period;
         for node in ["nao_sim", "learner"] {
@@ -669,7 +698,10 @@ impl Run {
                     .map_or("before its first step".to_string(), |r| {
                         format!("after step {}", r.step)
                     });
-                let why = format!("no progress for {:.1} s {at} (a node died?)", self.cfg.episode_timeout);
+                let why = format!(
+                    "no progress for {:.1} s {at} (a node died, or a reader stopped acknowledging, such as a suspended `ros2 topic echo`, and holds a writer?)",
+                    self.cfg.episode_timeout
+                );
                 let stamp = seen.last_reward.as_ref().map_or(start_time, |r| r.header.stamp);
                 return self.abort(episode, attempt, slope, stamp, 0, why);
             }
