@@ -242,7 +242,8 @@ args_for() {
   for k in "${!VAL[@]}"; do
     [ "${k%%.*}" = "$1" ] && [ -n "${SET[${k#*.}]:-}" ] && ARGS+=(-p "$own${k#*.}:=${VAL[$k]}")
   done
-  ARGS+=(-p "${own}use_sim_time:=true")
+  # nao_sim is the clock source and keeps wall time (it warns when told otherwise).
+  [ "$1" = nao_sim ] || ARGS+=(-p "${own}use_sim_time:=true")
   case "$1" in
     learner) ARGS+=(-p "${own}run_dir:=$(yaml_str "$RUN_DIR")") ;;
     supervisor) ARGS+=(-p "${own}run_id:=$(yaml_str "$RUN_ID")" -p "${own}bags_dir:=$(yaml_str "$BAGS")") ;;

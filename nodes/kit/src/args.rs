@@ -98,8 +98,8 @@ pub struct RosArgs {
     pub enclave: Option<String>,
     /// Arguments that were not ROS arguments, program name excluded.
     pub user_args: Vec<String>,
-    /// Values the node sets over any argument ([`RosArgs::force`]).
-    pub forced: Vec<(String, Value)>,
+    /// Values the node sets over any argument, and why ([`RosArgs::force`]).
+    pub forced: Vec<(String, Value, String)>,
 }
 
 impl RosArgs {
@@ -229,9 +229,10 @@ impl RosArgs {
     }
 
     /// Sets parameter `name` to `value` whatever the arguments say (nao_sim,
-    /// the clock source, never takes its time from `/clock`).
-    pub fn force(&mut self, name: &str, value: Value) {
-        self.forced.push((name.to_owned(), value));
+    /// the clock source, never takes its time from `/clock`); an argument
+    /// that set another value is named in a warning, with `why`.
+    pub fn force(&mut self, name: &str, value: Value, why: &str) {
+        self.forced.push((name.to_owned(), value, why.to_owned()));
     }
 
     /// The `--params-file` paths, in command-line order.

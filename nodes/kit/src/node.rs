@@ -14,7 +14,7 @@ use crate::args::RosArgs;
 use crate::clock::NodeClock;
 use crate::context::ContextConfig;
 use crate::names::NameResolver;
-use crate::param_services::ParamServices;
+use crate::param_services::{self, ParamServices};
 use crate::params::{ParamDecl, Params};
 use crate::service::SERVICE_MAPPING;
 use crate::shutdown::Shutdown;
@@ -107,6 +107,9 @@ impl Kit {
         if !args.disable_rosout_logs {
             logging::attach(node.logging_handle().rosout_writer(), &logger);
         }
+        for line in params.ignored() {
+            tracing::warn!("{line}");
+        }
         tracing::info!(
             "node {} up on ROS_DOMAIN_ID={} ({:?}), use_sim_time={}",
             names.fully_qualified_node_name(),
@@ -115,6 +118,7 @@ impl Kit {
             clock.is_sim()
         );
         let param_services = ParamServices::new(&mut node, &names)?;
+        param_services::announce(&node, &params, clock.now(), &names.fully_qualified_node_name());
         Ok(Kit {
             clock,
             node,

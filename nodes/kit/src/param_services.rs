@@ -30,7 +30,7 @@ pub struct ParamServices {
     set_atomic: Server<SetParametersRequest, SetParametersAtomicallyResponse>,
 }
 
-const READ_ONLY: &str = "toddler parameters are fixed at start; restart the node with -p name:=value";
+const READ_ONLY: &str = "toddler parameters are fixed at start: restart the node with -p name:=value";
 
 impl ParamServices {
     pub fn new(node: &mut Node, names: &NameResolver) -> Result<Self, KitError> {
@@ -106,24 +106,64 @@ impl ParamServices {
                 .map_err(|e| dds(&e))?;
             n += 1;
         }
-        let refused = || raw::SetParametersResult {
-            successful: false,
-            reason: READ_ONLY.to_string(),
-        };
         while let Some((id, req)) = self.set.receive_request().map_err(|e| dds(&e))? {
-            let results = req.parameter.iter().map(|_| refused()).collect();
+            let results = req.parameter.iter().map(|p| refused(params, &p.name)).collect();
             self.set
                 .send_response(id, SetParametersResponse { results })
                 .map_err(|e| dds(&e))?;
             n += 1;
         }
-        while let Some((id, _)) = self.set_atomic.receive_request().map_err(|e| dds(&e))? {
+        while let Some((id, req)) = self.set_atomic.receive_request().map_err(|e| dds(&e))? {
+            // rclcpp: an empty set succeeds; else the first refusal is the answer.
+            let result = req.parameter.first().map_or(
+                raw::SetParametersResult {
+                    successful: true,
+                    reason: String::new(),
+                },
+                |p| refused(params, &p.name),
+            );
             self.set_atomic
-                .send_response(id, SetParametersAtomicallyResponse { result: refused() })
+                .send_response(id, SetParametersAtomicallyResponse { result })
                 .map_err(|e| dds(&e))?;
             n += 1;
         }
         Ok(n)
+    }
+}
+
+/// Publishes every parameter on `/parameter_events` as new, once at start,
+/// as rclcpp does when a node declares them (`ros2 param` tools and
+/// rqt_reconfigure watch it).
+pub(crate) fn announce(node: &Node, params: &Params, stamp: toddler_msgs::ros::Time, fqn: &str) {
+    let event = raw::ParameterEvent {
+        stamp: ros2_client::builtin_interfaces::Time::new(stamp.sec, stamp.nanosec),
+        node: fqn.to_owned(),
+        new_parameters: params
+            .decls()
+            .iter()
+            .map(|d| raw::Parameter {
+                name: d.name.clone(),
+                value: value(params, d),
+            })
+            .collect(),
+        changed_parameters: vec![],
+        deleted_parameters: vec![],
+    };
+    if let Err(e) = node.publish_parameter_event(event) {
+        tracing::warn!("/parameter_events: cannot announce the parameters: {e:?}");
+    }
+}
+
+/// Why setting `name` is refused, in rclcpp's words.
+fn refused(params: &Params, name: &str) -> raw::SetParametersResult {
+    let reason = if params.decls().iter().any(|d| d.name == name) {
+        format!("parameter '{name}' cannot be set because it is read-only ({READ_ONLY})")
+    } else {
+        format!("parameter '{name}' cannot be set because it was not declared")
+    };
+    raw::SetParametersResult {
+        successful: false,
+        reason,
     }
 }
 

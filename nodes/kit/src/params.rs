@@ -233,6 +233,8 @@ impl fmt::Display for Origin {
 pub struct Params {
     decls: Vec<ParamDecl>,
     values: BTreeMap<String, (ParamValue, Origin)>,
+    /// Arguments a forced value overrode ([`RosArgs::force`]), one line each.
+    ignored: Vec<String>,
 }
 
 impl Params {
@@ -249,7 +251,11 @@ impl Params {
                 return Err(KitError::Param(format!("parameter '{}' is declared twice", d.name)));
             }
         }
-        let mut params = Params { decls, values };
+        let mut params = Params {
+            decls,
+            values,
+            ignored: Vec::new(),
+        };
         // rcl reads `-p` and params files, in command-line order, into one
         // store of node sections, each kept where its key first appeared and
         // each name overwritten in place; rclcpp then applies the sections
@@ -316,8 +322,17 @@ impl Params {
                 params.set(&name, &set.value, set.origin)?;
             }
         }
-        for (name, value) in &args.forced {
+        for (name, value, why) in &args.forced {
+            let before = params.values.get(name).cloned();
             params.set(name, value, Origin::Default)?;
+            if let Some((old, origin)) = before
+                && origin != Origin::Default
+                && params.values.get(name).is_some_and(|(new, _)| *new != old)
+            {
+                params
+                    .ignored
+                    .push(format!("parameter '{name}' = {old} ({origin}) is ignored: {why}"));
+            }
         }
         Ok(params)
     }
@@ -335,6 +350,11 @@ impl Params {
         let v = decl.accept(value, &origin)?;
         self.values.insert(name.to_owned(), (v, origin));
         Ok(())
+    }
+
+    /// Arguments that a value the node forces overrode, one line each.
+    pub fn ignored(&self) -> &[String] {
+        &self.ignored
     }
 
     /// Declarations, in declaration order.
@@ -645,33 +665,20 @@ fn flatten(prefix: &str, m: &serde_yaml::Mapping, out: &mut Vec<(String, Value)>
     Ok(())
 }
 
-/// rcl's node-key matching: keys are fully qualified (a missing leading `/`
-/// is added), `**` spans any number of tokens, `*` matches within one token.
+/// rclcpp's node-key matching (`parameter_map_from`): a key without a
+/// leading `/` gets one, each `/*` becomes `(/\w+)` (so `/**` is any number
+/// of tokens, `/*` one), and the result, as a regular expression, must match
+/// the whole fully qualified name. So `*` is a wildcard only after a `/`:
+/// `/run7/*` and `/*_indicator` reach `/run7/learner` and
+/// `/stability_indicator`, `/stability_*` reaches nothing.
 fn node_matches(key: &str, fqn: &str) -> bool {
-    let key = key.strip_prefix('/').unwrap_or(key);
-    let pat: Vec<&str> = key.split('/').collect();
-    let name: Vec<&str> = fqn.trim_start_matches('/').split('/').collect();
-    match_tokens(&pat, &name)
-}
-
-fn match_tokens(pat: &[&str], name: &[&str]) -> bool {
-    match pat.split_first() {
-        None => name.is_empty(),
-        Some((&"**", rest)) => (0..=name.len()).any(|skip| match_tokens(rest, &name[skip..])),
-        Some((p, rest)) => match name.split_first() {
-            Some((n, name_rest)) => glob(p, n) && match_tokens(rest, name_rest),
-            None => false,
-        },
-    }
-}
-
-fn glob(p: &str, s: &str) -> bool {
-    match p.split_once('*') {
-        None => p == s,
-        Some((head, tail)) => {
-            s.starts_with(head) && (head.len()..=s.len()).any(|i| s.is_char_boundary(i) && glob(tail, &s[i..]))
-        }
-    }
+    let key = if key.starts_with('/') {
+        key.to_owned()
+    } else {
+        format!("/{key}")
+    };
+    let pattern = format!("^(?:{})$", key.replace("/*", r"(/\w+)"));
+    regex::Regex::new(&pattern).is_ok_and(|re| re.is_match(fqn))
 }
 
 #[cfg(test)]
@@ -725,7 +732,7 @@ mod tests {
         // The node's own section must not hold a name the node does not
         // declare, also when the namespace part is a wildcard (`learn.sh`
         // writes `/**/learner:`).
-        for key in ["/nao/learner", "/**/learner", "/n*/learner"] {
+        for key in ["/nao/learner", "/**/learner", "/*/learner"] {
             let f = file(&format!("{key}:\n  ros__parameters:\n    sede: 1\n"));
             let e = resolve(&["--ros-args", "--params-file", f.path().to_str().unwrap()])
                 .unwrap_err()
@@ -788,7 +795,7 @@ mod tests {
         let f = file(
             "/**:\n  ros__parameters:\n    seed: 5\n    sede: 6\n    qos_overrides:\n      /tf:\n        depth: 5\n\
              /**/learner:\n  ros__parameters:\n    rate: 0.1\n\
-             /**/sup*:\n  ros__parameters:\n    rate: 0.2\n\
+             /*visor:\n  ros__parameters:\n    rate: 0.2\n\
              /other/**:\n  ros__parameters:\n    nobody: 1\n",
         );
         let nodes = [
@@ -797,7 +804,7 @@ mod tests {
         ];
         let found = unused_in_params_files(&[f.path().to_path_buf()], &nodes).unwrap();
         // seed is declared, qos_overrides is rclcpp's, rate is in a node's own
-        // section; /**/sup* reaches only /supervisor, which has no rate.
+        // section; /*visor reaches only /supervisor, which has no rate.
         let path = f.path().display();
         assert_eq!(
             found,
@@ -810,7 +817,7 @@ mod tests {
                      reaches (/learner, /supervisor), did you mean 'seed'?"
                 ),
                 format!(
-                    "'rate' (from --params-file {path}, section '/**/sup*') is a parameter of none of the nodes it reaches \
+                    "'rate' (from --params-file {path}, section '/*visor') is a parameter of none of the nodes it reaches \
                      (/supervisor); it is a parameter of /learner, which the section does not reach"
                 ),
             ]
@@ -953,7 +960,13 @@ mod tests {
         assert!(node_matches("nao/learner", "/nao/learner"));
         assert!(node_matches("/**/learner", "/nao/learner"));
         assert!(node_matches("/*/learner", "/nao/learner"));
-        assert!(node_matches("/nao/learn*", "/nao/learner"));
+        assert!(node_matches("/*/*", "/nao/learner"));
+        assert!(node_matches("/*_indicator", "/stability_indicator"));
+        assert!(
+            !node_matches("/nao/learn*", "/nao/learner"),
+            "a * not after / is a regex quantifier"
+        );
+        assert!(!node_matches("/stability_*", "/stability_indicator"));
         assert!(node_matches("learner", "/learner"));
         assert!(!node_matches("learner", "/nao/learner"));
         assert!(!node_matches("/nao/sim", "/nao/learner"));

@@ -9,7 +9,8 @@ use common::{Proc, client_kit, domain};
 use ros2_client::parameters::raw::{Parameter, ParameterType, ParameterValue};
 use ros2_client::rcl_interfaces::{
     DescribeParametersRequest, DescribeParametersResponse, GetParametersRequest, GetParametersResponse,
-    ListParametersRequest, ListParametersResponse, SetParametersRequest, SetParametersResponse,
+    ListParametersRequest, ListParametersResponse, SetParametersAtomicallyResponse, SetParametersRequest,
+    SetParametersResponse,
 };
 use toddler_kit::Kit;
 
@@ -62,6 +63,36 @@ fn parameters_are_listed_read_and_described_but_not_set() {
         &d,
     );
     let mut kit = client_kit("param_client", &d);
+
+    // The node announces its parameters on /parameter_events, as rclcpp
+    // does when it declares them (the writer is transient local: a reader
+    // that comes later gets the event too).
+    let topic = kit.context().get_parameter_events_topic();
+    let events = kit
+        .node_mut()
+        .create_subscription::<ros2_client::parameters::raw::ParameterEvent>(&topic, None)
+        .expect("parameter_events subscription");
+    let until = Instant::now() + Duration::from_secs(30);
+    let event = loop {
+        assert!(
+            Instant::now() < until,
+            "no /parameter_events sample from /ptest/kit_demo"
+        );
+        match events.take() {
+            Ok(Some((e, _))) if e.node == "/ptest/kit_demo" => break e,
+            _ => std::thread::sleep(Duration::from_millis(20)),
+        }
+    };
+    let new: Vec<(&str, i64, &str)> = event
+        .new_parameters
+        .iter()
+        .map(|p| (p.name.as_str(), p.value.int_value, p.value.string_value.as_str()))
+        .collect();
+    assert!(
+        new.contains(&("seed", 7, "")) && new.contains(&("label", 0, "walk")),
+        "{new:?}"
+    );
+    assert!(event.changed_parameters.is_empty() && event.deleted_parameters.is_empty());
 
     let list: ListParametersResponse = call(
         &mut kit,
@@ -150,23 +181,45 @@ fn parameters_are_listed_read_and_described_but_not_set() {
         "/ptest/kit_demo/set_parameters",
         "rcl_interfaces/srv/SetParameters",
         SetParametersRequest {
-            parameter: vec![Parameter {
-                name: "seed".into(),
-                value: ParameterValue {
-                    ptype: ParameterType::INTEGER,
-                    boolean_value: false,
-                    int_value: 8,
-                    double_value: 0.0,
-                    string_value: String::new(),
-                    byte_array: vec![],
-                    bool_array: vec![],
-                    int_array: vec![],
-                    double_array: vec![],
-                    string_array: vec![],
-                },
-            }],
+            parameter: ["seed", "sede"]
+                .map(|name| Parameter {
+                    name: name.into(),
+                    value: ParameterValue {
+                        ptype: ParameterType::INTEGER,
+                        boolean_value: false,
+                        int_value: 8,
+                        double_value: 0.0,
+                        string_value: String::new(),
+                        byte_array: vec![],
+                        bool_array: vec![],
+                        int_array: vec![],
+                        double_array: vec![],
+                        string_array: vec![],
+                    },
+                })
+                .into(),
         },
     );
-    assert_eq!(set.results.len(), 1);
-    assert!(!set.results[0].successful && set.results[0].reason.contains("fixed at start"));
+    assert_eq!(set.results.len(), 2);
+    // rclcpp's reasons, naming the parameter.
+    let reason = &set.results[0].reason;
+    assert!(!set.results[0].successful, "{reason}");
+    assert!(
+        reason.starts_with("parameter 'seed' cannot be set because it is read-only")
+            && reason.contains("fixed at start"),
+        "{reason}"
+    );
+    assert!(!set.results[1].successful);
+    assert_eq!(
+        set.results[1].reason,
+        "parameter 'sede' cannot be set because it was not declared"
+    );
+    // Setting nothing at once succeeds, as in rclcpp.
+    let none: SetParametersAtomicallyResponse = call(
+        &mut kit,
+        "/ptest/kit_demo/set_parameters_atomically",
+        "rcl_interfaces/srv/SetParametersAtomically",
+        SetParametersRequest { parameter: vec![] },
+    );
+    assert!(none.result.successful, "{}", none.result.reason);
 }

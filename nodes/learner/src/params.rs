@@ -243,7 +243,8 @@ pub fn decls() -> Vec<ParamDecl> {
         ParamDecl::bool(
             "use_sim_time",
             false,
-            "Take node time (log stamps) from /clock. Answers are stamped with their sample's stamp either way.",
+            "Take node time from /clock (/rosout records carry the system time either way, as rcutils stamps them). \
+             Answers are stamped with their sample's stamp either way.",
         ),
     ]
 }

@@ -146,7 +146,11 @@ fn main() -> ExitCode {
         // unacknowledged and blocked for good once its 8192-sample window was
         // full (every run stalled in its third 30 s episode, at step ~2185).
         let mut args = RosArgs::from_env()?;
-        args.force("use_sim_time", false.into());
+        args.force(
+            "use_sim_time",
+            false.into(),
+            "nao_sim is the clock source (it publishes /clock) and keeps wall time",
+        );
         let mut kit = Kit::new(
             "nao_sim",
             decls(),

@@ -41,6 +41,9 @@ const MAX_ATTEMPTS: u32 = 5;
 /// How long a run under way waits before an episode for another supervisor
 /// on its domain to go (a second run started there stops within seconds).
 const ALONE_WAIT: Duration = Duration::from_secs(30);
+/// How often an episode under way looks for another supervisor (a copy of
+/// discovery's writer list; the run stays in lockstep meanwhile).
+const OTHER_LOOK: Duration = Duration::from_millis(50);
 /// How often the per-step topics are drained while an episode runs. They
 /// wake nothing: one wake-up per sample (about ten per step) cost the
 /// lockstep more CPU than the recording itself, and only the episode's end
@@ -120,6 +123,10 @@ pub struct Run {
     /// episode means another run's supervisor took part in it.
     all_events: Subscription<EpisodeEvent>,
     another_took_part: bool,
+    /// Another supervisor on the domain was logged, and is still there.
+    other_noted: bool,
+    /// When the episode under way last looked for another supervisor.
+    other_looked: Instant,
     reset: Client<ResetRequest, ResetResponse>,
     /// The parameter services of [`PARAM_NODES`], in that order: their
     /// parameters go into run.json, nao_sim's and the learner's
@@ -219,6 +226,8 @@ impl Run {
             events,
             all_events,
             another_took_part: false,
+            other_noted: false,
+            other_looked: Instant::now(),
             reset,
             params,
             theta_init: None,
@@ -463,18 +472,9 @@ impl Run {
     /// `ALONE_WAIT`. False when interrupted.
     fn wait_alone(&mut self, episode: u32) -> Result<bool, KitError> {
         let since = Instant::now();
-        let mut said = false;
-        while self.other_supervisors()? > 0 {
+        while self.note_other_supervisor(&format!("episode {episode} waits until it has stopped"))? {
             if since.elapsed() > ALONE_WAIT {
                 return Err(self.another_run("its supervisor stayed"));
-            }
-            if !said {
-                tracing::warn!(
-                    "another supervisor is on ROS_DOMAIN_ID {} (a second run started there?): \
-                     episode {episode} waits until it has stopped",
-                    self.kit.context().domain_participant().domain_id()
-                );
-                said = true;
             }
             if self.kit.shutdown().requested() {
                 return Ok(false);
@@ -490,6 +490,20 @@ impl Run {
             std::thread::sleep(Duration::from_millis(20));
         }
         Ok(true)
+    }
+
+    /// Whether another supervisor is on the domain; the first time it is
+    /// seen (again), says so and what the run does: `then`.
+    fn note_other_supervisor(&mut self, then: &str) -> Result<bool, KitError> {
+        let present = self.other_supervisors()? > 0;
+        if present && !self.other_noted {
+            tracing::warn!(
+                "another supervisor is on ROS_DOMAIN_ID {} (a second run started there?): {then}",
+                self.kit.context().domain_participant().domain_id()
+            );
+        }
+        self.other_noted = present;
+        Ok(present)
     }
 
     /// Whether an `episode` event of another writer has come since the run
@@ -681,6 +695,15 @@ impl Run {
             }
             if self.kit.shutdown().requested() {
                 return Ok(self.interrupted());
+            }
+            // A newcomer seen during an episode is named at once (it may be
+            // gone by the episode's end: a second run stops when it finds
+            // this one); the wait for it comes before the next episode.
+            if self.other_looked.elapsed() > OTHER_LOOK {
+                self.other_looked = Instant::now();
+                self.note_other_supervisor(&format!(
+                    "episode {episode} goes on; the next waits until it has stopped"
+                ))?;
             }
             // At once: the learner may have dropped this episode for the
             // other run's START, and would leave it without answers.
