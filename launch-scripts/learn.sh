@@ -158,6 +158,8 @@ if [ -z "${SET[seed]:-}" ] && [ -z "$RUN_ID" ]; then
     done < <(grep -nE "^[[:space:]]*[\"']?seed[\"']?[[:space:]]*:" "$f")
   done
 fi
+RUN_ID_GIVEN=0
+[ -n "$RUN_ID" ] && RUN_ID_GIVEN=1
 [ -n "$RUN_ID" ] || RUN_ID="seed$SEED"
 # The nodes' own rule (toddler_kit::context), checked before four of them
 # start to refuse it one by one.
@@ -210,33 +212,23 @@ if ((IDLE_POLL)); then
     say "idle CPUs may halt between steps: /dev/cpu_dma_latency is not writable (it needs root); see --help, --no-idle-poll" >&2
   fi
 fi
-# A node's command line: this script's defaults (a params file of their
-# own, first), then the --params-file (which overrides them), then what was
-# given as an option here (which overrides the file), then where the run
-# lives (the learner and the supervisor must agree on it: always this
-# script's). rcl reads -p and files into one store of sections, each kept
-# where its key (as written) first appeared, so the defaults use no key but
-# `/**/<node>` (a file's `/**:` comes after them) and the options the key
-# `**/<node>`, which no file here writes, so that they come last.
-DEFAULTS="$(mktemp "${TMPDIR:-/tmp}/toddler-launch.XXXXXX.yaml")" || die "cannot create a temp file"
-trap 'idle_poll_stop; rm -f "$DEFAULTS"' EXIT
+# A node's command line: the --params-file(s), then what was given as an
+# option here (which overrides the files), then where the run lives (the
+# learner and the supervisor must agree on it: always this script's). An
+# option not given is the node's own default (this script's defaults are
+# the nodes'). rcl reads -p and files into one store of sections, each kept
+# where its key (as written) first appeared, so an option goes under the
+# key `**/<node>` (a toddler extension of rcl's node prefix), which a file
+# here does not use, so that it comes last.
+trap 'idle_poll_stop' EXIT
 declare -A VAL=([learner.seed]="$SEED" [learner.theta_init]="$THETA" [supervisor.seed]="$SEED"
   [supervisor.episodes]="$EPISODES" [supervisor.episode_secs]="$SECS" [supervisor.slopes]="\"$SLOPES\""
   [supervisor.episodes_per_slope]="$PER_SLOPE" [supervisor.record]="$RECORD")
-for node in learner supervisor; do
-  lines=()
-  for k in "${!VAL[@]}"; do
-    name="${k#*.}"
-    [ "${k%%.*}" = "$node" ] && [ -n "${VAL[$k]}" ] && [ -z "${SET[$name]:-}" ] && lines+=("    $name: ${VAL[$k]}")
-  done
-  echo "/**/$node:"   # whatever the namespace
-  if ((${#lines[@]})); then echo "  ros__parameters:"; printf '%s\n' "${lines[@]}"; else echo "  ros__parameters: {}"; fi
-done > "$DEFAULTS"
 ARGS=()
 args_for() {
   local k
   local own="**/$1:"
-  ARGS=(--ros-args --params-file "$DEFAULTS")
+  ARGS=(--ros-args)
   [ -n "$NAMESPACE" ] && ARGS+=(-r "__ns:=$NAMESPACE")
   for f in "${PARAMS_FILES[@]}"; do ARGS+=(--params-file "$f"); done
   for k in "${!VAL[@]}"; do
@@ -246,7 +238,11 @@ args_for() {
   [ "$1" = nao_sim ] || ARGS+=(-p "${own}use_sim_time:=true")
   case "$1" in
     learner) ARGS+=(-p "${own}run_dir:=$(yaml_str "$RUN_DIR")") ;;
-    supervisor) ARGS+=(-p "${own}run_id:=$(yaml_str "$RUN_ID")" -p "${own}bags_dir:=$(yaml_str "$BAGS")") ;;
+    # Without --run-id the supervisor names the run after its seed, so that
+    # a seed from a params file shows (its run directory is then not the
+    # learner's, which it refuses).
+    supervisor) ARGS+=(-p "${own}bags_dir:=$(yaml_str "$BAGS")")
+      ((RUN_ID_GIVEN)) && ARGS+=(-p "${own}run_id:=$(yaml_str "$RUN_ID")") ;;
   esac
 }
 

@@ -2009,11 +2009,13 @@ fn a_control_period_set_on_one_node_only_stops_the_run_before_its_first_episode(
         "{log}"
     );
 
-    // A seed the run's name does not say, in a YAML style learn.sh's own
-    // check does not read (flow style), is refused by the supervisor.
+    // A seed other than --seed's, in a YAML style learn.sh's own check does
+    // not read (flow style): the supervisor names the run after it, the
+    // learner keeps --seed's directory, and the supervisor refuses the split.
     let log = refused("bags_seed", "/**:\n  ros__parameters: {seed: 5, episodes: 2}\n", &[]);
     assert!(
-        log.contains("run 'seed1' is named after seed 1, but the supervisor's seed is 5"),
+        log.contains("the supervisor writes run seed5 to")
+            && log.contains("the supervisor's seed is 5, the learner's 5"),
         "{log}"
     );
 }

@@ -67,6 +67,13 @@ pub enum ParamSource {
     File(PathBuf),
 }
 
+fn unschemed(name: &str) -> &str {
+    ["rostopic://", "rosservice://"]
+        .iter()
+        .find_map(|scheme| name.strip_prefix(scheme))
+        .unwrap_or(name)
+}
+
 /// One `--log-level`: the default level (`info`), or a logger's
 /// (`learner:=debug`).
 #[derive(Debug, Clone, PartialEq)]
@@ -137,6 +144,12 @@ impl RosArgs {
                     let v = value_of(&arg)?;
                     let (from, to) = split_assign(&arg, &v)?;
                     let (node, from) = node_prefix(&arg, &v, from)?;
+                    // rcl's remap prefix is a node name: one token.
+                    if node.as_deref().is_some_and(|n| n.contains('/')) {
+                        return Err(KitError::Args(format!(
+                            "--ros-args {arg} {v:?}: the node prefix of a remap is a node name, without '/'"
+                        )));
+                    }
                     let rule = |value: &str| NodeRule {
                         node: node.clone(),
                         value: value.to_owned(),
@@ -266,7 +279,9 @@ fn split_assign<'a>(flag: &str, v: &'a str) -> Result<(&'a str, &'a str), KitErr
 fn node_prefix<'a>(flag: &str, v: &str, lhs: &'a str) -> Result<(Option<String>, &'a str), KitError> {
     match lhs.split_once(':') {
         Some((_, rest)) if rest.starts_with("//") => Ok((None, lhs)),
-        Some((node, rest)) if !node.is_empty() && !rest.is_empty() => Ok((Some(node.to_owned()), rest)),
+        Some((node, rest)) if !node.is_empty() && !rest.is_empty() && !unschemed(rest).contains(':') => {
+            Ok((Some(node.to_owned()), rest))
+        }
         Some(_) => Err(KitError::Args(format!(
             "--ros-args {flag} {v:?}: expected [node:]name:=value"
         ))),
@@ -275,10 +290,11 @@ fn node_prefix<'a>(flag: &str, v: &str, lhs: &'a str) -> Result<(Option<String>,
 }
 
 /// One `--log-level`: a level (rcl's `debug`, `info`, `warn`, `error`,
-/// `fatal`, any case, or `trace`, `off`) or `logger:=level`; `fatal` is
+/// `fatal`, `unset`, any case, or `trace`, `off`) or `logger:=level`; `fatal` is
 /// `error` (tracing has no fatal). Anything else is refused.
 fn log_level(value: &str) -> Result<LogLevel, KitError> {
-    const LEVELS: [&str; 7] = ["trace", "debug", "info", "warn", "error", "fatal", "off"];
+    // `unset`: the logger takes its ancestors' level (rcutils).
+    const LEVELS: [&str; 8] = ["trace", "debug", "info", "warn", "error", "fatal", "off", "unset"];
     let level = |l: &str| {
         let l = l.to_ascii_lowercase();
         LEVELS
@@ -286,25 +302,18 @@ fn log_level(value: &str) -> Result<LogLevel, KitError> {
             .then(|| if l == "fatal" { "error".to_string() } else { l })
     };
     let parsed = match value.split_once(":=") {
-        // ROS logger names (`run7.learner`), or a Rust target (`rustdds::rtps`).
-        Some((logger, l))
-            if !logger.is_empty()
-                && logger
-                    .chars()
-                    .all(|c| c.is_ascii_alphanumeric() || matches!(c, '_' | '.' | ':')) =>
-        {
-            level(l).map(|level| LogLevel {
-                logger: Some(logger.to_owned()),
-                level,
-            })
-        }
+        // A ROS logger name (`run7.learner`) or a Rust target (`rustdds::rtps`).
+        Some((logger, l)) if !logger.is_empty() => level(l).map(|level| LogLevel {
+            logger: Some(logger.to_owned()),
+            level,
+        }),
         Some(_) => None,
         None => level(value).map(|level| LogLevel { logger: None, level }),
     };
     parsed.ok_or_else(|| {
         KitError::Args(format!(
-            "--ros-args --log-level {value:?}: not a level (debug, info, warn, error, fatal, trace, off) or \
-             logger:=level"
+            "--ros-args --log-level {value:?}: not a level (debug, info, warn, error, fatal, unset, trace, off) \
+             or logger:=level"
         ))
     })
 }
@@ -438,7 +447,8 @@ mod tests {
             vec!["--ros-args", "-p", "learner::=1"],
             vec!["--ros-args", "--bogus"],
             vec!["--ros-args", "--log-level", "bogus"],
-            vec!["--ros-args", "--log-level", "info,learner:=debug"],
+            vec!["--ros-args", "-p", "a:b:c:=1"],
+            vec!["--ros-args", "-r", "/x/y:chatter:=/z"],
             vec!["--ros-args", "--log-level", "learner:=loud"],
             vec!["--ros-args", "--log-level", ":=debug"],
             vec!["--ros-args", "--log-config-file", "x.config"],

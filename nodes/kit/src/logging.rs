@@ -89,31 +89,35 @@ fn filter_directives(levels: &[LogLevel], node_logger: &str) -> Option<String> {
     }
     const VERBOSITY: [&str; 6] = ["off", "error", "warn", "info", "debug", "trace"];
     let rank = |l: &str| VERBOSITY.iter().position(|v| *v == l).unwrap_or(3);
-    let default = levels
-        .iter()
-        .rev()
-        .find(|l| l.logger.is_none())
-        .map_or("info", |l| l.level.as_str());
+    // The last level given for a logger (or the default) is its level;
+    // `unset` leaves it to its ancestors (the default's: info).
+    let mut default = "info";
+    let mut named: Vec<(&str, &str)> = Vec::new();
+    for l in levels {
+        let level = if l.level == "unset" { "info" } else { l.level.as_str() };
+        match l.logger.as_deref() {
+            None => default = level,
+            Some(n) => {
+                named.retain(|(m, _)| *m != n);
+                if l.level != "unset" {
+                    named.push((n, level));
+                }
+            }
+        }
+    }
     let reaches_node = |logger: &str| node_logger == logger || node_logger.starts_with(&format!("{logger}."));
-    let node_level = levels
+    let node_level = named
         .iter()
-        .filter_map(|l| {
-            l.logger
-                .as_deref()
-                .filter(|n| reaches_node(n))
-                .map(|n| (n.len(), &l.level))
-        })
-        // The most specific; of equals, the last given.
-        .fold(None, |best: Option<(usize, &String)>, (len, level)| match best {
-            Some((b, _)) if b > len => best,
-            _ => Some((len, level)),
-        })
-        .map_or(default, |(_, l)| l.as_str());
-    let named: Vec<(&str, &str)> = levels
-        .iter()
-        .filter_map(|l| l.logger.as_deref().map(|n| (n, l.level.as_str())))
+        .filter(|(n, _)| reaches_node(n))
+        // The most specific.
+        .max_by_key(|(n, _)| n.len())
+        .map_or(default, |(_, l)| l)
+        .to_owned();
+    let named: Vec<(&str, &str)> = named
+        .into_iter()
         .filter(|(n, _)| !reaches_node(n) && n.chars().all(|c| c.is_ascii_alphanumeric() || c == '_' || c == ':'))
         .collect();
+    let node_level = node_level.as_str();
     let mut directives = vec![node_level.to_owned()];
     for item in DEFAULT_FILTER.split(',').skip(1) {
         let (target, level) = item.split_once('=').unwrap_or((item, "info"));
@@ -301,6 +305,8 @@ mod tests {
         assert!(f.contains("ros2_client=error"), "{f}");
         let f = filter(&["rustdds:=debug"], "learner");
         assert!(f.contains("rustdds=debug") && !f.contains("rustdds=error"), "{f}");
-        assert!(EnvFilter::try_new(filter(&["WARN", "rustdds:=debug", "a.b:=info"], "x")).is_ok());
+        assert!(EnvFilter::try_new(filter(&["WARN", "rustdds:=debug", "a.b:=info", "my-node:=debug"], "x")).is_ok());
+        // `unset` gives the node back its ancestors' level.
+        assert!(filter(&["warn", "run7.learner:=debug", "run7.learner:=unset"], "run7.learner").starts_with("warn,"));
     }
 }

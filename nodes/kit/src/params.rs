@@ -558,9 +558,9 @@ fn sections(nodes: &serde_yaml::Mapping) -> Result<Vec<(String, &Value)>, String
         for (k, v) in body {
             match (k.as_str(), v) {
                 (Some("ros__parameters"), _) => out.push((key.clone(), v)),
-                (Some(level), Value::Mapping(_)) => {
-                    section(format!("{key}/{}", level.trim_start_matches('/')), v, out)?
-                }
+                // Joined as rcl joins them, slashes kept (`/a: /b:` is
+                // `/a//b`, which matches no node).
+                (Some(level), Value::Mapping(_)) => section(format!("{key}/{level}"), v, out)?,
                 (Some(name), _) if body.contains_key("ros__parameters") => {
                     return Err(format!(
                         "'{name}' of node '{key}' is outside its `ros__parameters:` mapping"
@@ -576,7 +576,7 @@ fn sections(nodes: &serde_yaml::Mapping) -> Result<Vec<(String, &Value)>, String
         let Some(key) = key.as_str() else {
             return Err(format!("node key {} is not a string", show_yaml(key)));
         };
-        section(key.trim_end_matches('/').to_owned(), body, &mut out)?;
+        section(key.to_owned(), body, &mut out)?;
     }
     Ok(out)
 }
@@ -918,10 +918,11 @@ mod tests {
     #[test]
     fn namespace_levels_join_into_the_node_key_as_in_rcl() {
         // rcl reads `nao: {learner: {ros__parameters: ...}}` as `/nao/learner`,
-        // and a level may hold several nodes and its own parameters.
+        // and a level may hold several nodes; `/nao: /learner:` is
+        // `/nao//learner`, which matches no node.
         let f = file(
-            "nao:\n  learner:\n    ros__parameters:\n      rate: 0.25\n  sim:\n    ros__parameters:\n      bogus: 1\n\
-             /nao:\n  /learner:\n    ros__parameters:\n      seed: 7\n\
+            "nao:\n  learner:\n    ros__parameters:\n      rate: 0.25\n      seed: 7\n  sim:\n    ros__parameters:\n      bogus: 1\n\
+             /nao:\n  /learner:\n    ros__parameters:\n      seed: 8\n\
              other:\n  learner:\n    ros__parameters:\n      rate: 0.75\n",
         );
         let path = f.path().to_str().unwrap();
@@ -929,7 +930,7 @@ mod tests {
         assert_eq!((p.double("rate"), p.integer("seed")), (0.25, 7));
         assert_eq!(
             read_sections(f.path()).unwrap(),
-            ["nao/learner", "nao/sim", "/nao/learner", "other/learner"]
+            ["nao/learner", "nao/sim", "/nao//learner", "other/learner"]
         );
         // The node's own nested section refuses an unknown name, with its line.
         let f = file("# run\nnao:\n  learner:\n    ros__parameters:\n      sede: 1\n");

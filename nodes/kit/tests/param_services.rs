@@ -65,8 +65,8 @@ fn parameters_are_listed_read_and_described_but_not_set() {
     let mut kit = client_kit("param_client", &d);
 
     // The node announces its parameters on /parameter_events, as rclcpp
-    // does when it declares them (the writer is transient local: a reader
-    // that comes later gets the event too).
+    // does when it declares them. ros2-client's writer is transient local
+    // (rclcpp's is volatile), so this reader, which may come later, gets it.
     let topic = kit.context().get_parameter_events_topic();
     let events = kit
         .node_mut()

@@ -3,7 +3,7 @@
 
 use std::collections::{BTreeMap, BTreeSet, HashMap};
 use std::io::Write;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
@@ -307,7 +307,7 @@ impl Run {
         // not what their parameters differ in.
         self.check_alone()?;
         self.check_control_periods(&values)?;
-        self.check_seeds(&values)?;
+        self.check_run_dir(&values)?;
         self.check_params_files(&values)?;
         let nodes = values
             .iter()
@@ -581,29 +581,34 @@ impl Run {
         )))
     }
 
-    /// A run named after a seed (`seed1`, the default name) must run with
-    /// it: another seed from a params file (in any YAML style) or `-p` would
-    /// make the name lie, and the next command without it would be refused as
-    /// the resume of another seed's run.
-    fn check_seeds(&self, values: &NodeValues) -> Result<(), KitError> {
-        let Some(named) = self.cfg.run_id.strip_prefix("seed").and_then(|n| n.parse::<i64>().ok()) else {
+    /// The learner must keep its checkpoint in the run's directory. Without
+    /// a run id each names the run after its own seed, and `learn.sh` gives
+    /// the learner the directory of `--seed`: a seed from a params file (in
+    /// any YAML style) would otherwise split the run in two, its bags under
+    /// one name, its learning under another.
+    fn check_run_dir(&self, values: &NodeValues) -> Result<(), KitError> {
+        let learner = &values["learner"];
+        let (Some(dir), Some(seed)) = (learner.get("run_dir"), learner.get("seed")) else {
             return Ok(());
         };
-        let learner = values["learner"].get("seed").map(|v| v.int_value);
-        for (node, seed) in [("supervisor", Some(self.cfg.seed as i64)), ("learner", learner)] {
-            match seed {
-                Some(seed) if seed != named => {
-                    return Err(KitError::Param(format!(
-                        "run '{}' is named after seed {named}, but the {node}'s seed is {seed}: give the seed as \
-                         learn.sh --seed (or -p seed:=…), or name the run another way (learn.sh --run-id, \
-                         parameter run_id)",
-                        self.cfg.run_id
-                    )));
-                }
-                _ => {}
-            }
+        let theirs = match dir.string_value.as_str() {
+            "" => PathBuf::from("bags").join(format!("seed{}", seed.int_value)),
+            d => PathBuf::from(d),
+        };
+        let ours = self.cfg.run_dir();
+        if theirs == ours {
+            return Ok(());
         }
-        Ok(())
+        Err(KitError::Param(format!(
+            "the learner keeps its checkpoint in {}, the supervisor writes run {} to {}: they must be one \
+             directory (the supervisor's seed is {}, the learner's {}; a seed from a params file? give it as \
+             learn.sh --seed, or name the run with --run-id)",
+            theirs.display(),
+            self.cfg.run_id,
+            ours.display(),
+            self.cfg.seed,
+            seed.int_value
+        )))
     }
 
     fn check_control_periods(&self, values: &NodeValues) -> Result<(), KitError> {
