@@ -317,7 +317,7 @@ trap on_signal INT TERM
 # With a params file the values in effect are the supervisor's to say (its
 # "run ...:" line): the file may set any of them.
 SETTINGS="seed $SEED, $EPISODES episodes of $SECS s, slopes $SLOPES"
-((${#PARAMS_FILES[@]})) && SETTINGS="settings from ${PARAMS_FILES[*]} and the options (the supervisor's first line has them)"
+((${#PARAMS_FILES[@]})) && SETTINGS="settings from ${PARAMS_FILES[*]} and the options (the supervisor's second line has them)"
 say "run $RUN_ID: $SETTINGS, ROS_DOMAIN_ID=$DOMAIN${NAMESPACE:+, namespace $NAMESPACE}, bags in $RUN_DIR$PLACEMENT$IDLE"
 for n in "${NODES[@]}"; do start "$n"; done
 

@@ -2018,6 +2018,16 @@ fn a_control_period_set_on_one_node_only_stops_the_run_before_its_first_episode(
             && log.contains("the supervisor's seed is 5, the learner's 5"),
         "{log}"
     );
+    // The learner's alone: one directory, two seeds.
+    let log = refused(
+        "bags_seed_learner",
+        "learner:\n  ros__parameters: {seed: 5}\n",
+        &["--episodes", "2"],
+    );
+    assert!(
+        log.contains("run seed1 is named after the supervisor's seed 1, but the learner's seed is 5"),
+        "{log}"
+    );
 }
 
 /// (7b'') A run started again with another episode length and slope than it

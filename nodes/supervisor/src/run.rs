@@ -581,11 +581,12 @@ impl Run {
         )))
     }
 
-    /// The learner must keep its checkpoint in the run's directory. Without
-    /// a run id each names the run after its own seed, and `learn.sh` gives
-    /// the learner the directory of `--seed`: a seed from a params file (in
-    /// any YAML style) would otherwise split the run in two, its bags under
-    /// one name, its learning under another.
+    /// The learner must keep its checkpoint in the run's directory, and a
+    /// run named after its seed (no run id) must have one seed. Without a run
+    /// id each names the run after its own seed, and `learn.sh` gives the
+    /// learner the directory of `--seed`: a seed from a params file (in any
+    /// YAML style) would otherwise split the run in two, its bags under one
+    /// name, its learning under another, or run the learner on another seed.
     fn check_run_dir(&self, values: &NodeValues) -> Result<(), KitError> {
         let learner = &values["learner"];
         let (Some(dir), Some(seed)) = (learner.get("run_dir"), learner.get("seed")) else {
@@ -596,8 +597,18 @@ impl Run {
             d => PathBuf::from(d),
         };
         let ours = self.cfg.run_dir();
-        if theirs == ours {
+        // Named after a seed, a run has one (learn.sh gives the learner the
+        // run's directory, so a seed of the learner's alone shows only here).
+        let named_after_seed = self.kit.params().string("run_id").is_empty();
+        if theirs == ours && !(named_after_seed && seed.int_value != self.cfg.seed as i64) {
             return Ok(());
+        }
+        if theirs == ours {
+            return Err(KitError::Param(format!(
+                "run {} is named after the supervisor's seed {}, but the learner's seed is {}: a run has one seed \
+                 (a seed from a params file? give it as learn.sh --seed, or name the run with --run-id)",
+                self.cfg.run_id, self.cfg.seed, seed.int_value
+            )));
         }
         Err(KitError::Param(format!(
             "the learner keeps its checkpoint in {}, the supervisor writes run {} to {}: they must be one \
