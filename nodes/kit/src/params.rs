@@ -453,11 +453,11 @@ pub fn unused_in_params_files(files: &[PathBuf], nodes: &[(String, Vec<String>)]
     let mut out = Vec::new();
     let mut seen: BTreeMap<(PathBuf, String, String), Reach> = BTreeMap::new();
     for file in files {
-        for section in read_sections(file)? {
+        for (section, line) in read_sections(file)? {
             if !all.iter().any(|fqn| node_matches(&section, fqn)) {
                 out.push(format!(
-                    "section '{section}' of --params-file {} reaches none of the run's nodes: {}",
-                    file.display(),
+                    "section '{section}' ({}) reaches none of the run's nodes: {}",
+                    Origin::File(file.clone(), line),
                     all.join(", ")
                 ));
             }
@@ -537,10 +537,18 @@ struct FileParam {
 }
 
 /// The node keys of a params file's sections, in document order.
-fn read_sections(path: &Path) -> Result<Vec<String>, KitError> {
-    let (_, nodes) = read_document(path)?;
+fn read_sections(path: &Path) -> Result<Vec<(String, Option<usize>)>, KitError> {
+    let (text, nodes) = read_document(path)?;
     let sections = sections(&nodes).map_err(|msg| KitError::Param(format!("params file {}: {msg}", path.display())))?;
-    Ok(sections.into_iter().map(|(key, _)| key).collect())
+    Ok(sections
+        .into_iter()
+        .map(|(key, _)| {
+            // The line of its last level's key, where the file has it once.
+            let line = key_line(&text, key.rsplit('/').next().filter(|l| !l.is_empty()).unwrap_or(&key))
+                .or_else(|| key_line(&text, &key));
+            (key, line)
+        })
+        .collect())
 }
 
 /// The sections of a params file, in document order: each node key with its
@@ -810,7 +818,8 @@ mod tests {
             found,
             [
                 format!(
-                    "section '/other/**' of --params-file {path} reaches none of the run's nodes: /learner, /supervisor"
+                    "section '/other/**' (from --params-file {path} line 14) reaches none of the run's nodes: /learner, \
+                     /supervisor"
                 ),
                 format!(
                     "'sede' (from --params-file {path} line 4, section '/**') is a parameter of none of the nodes it \
@@ -930,7 +939,12 @@ mod tests {
         assert_eq!((p.double("rate"), p.integer("seed")), (0.25, 7));
         assert_eq!(
             read_sections(f.path()).unwrap(),
-            ["nao/learner", "nao/sim", "/nao//learner", "other/learner"]
+            [
+                ("nao/learner".to_owned(), None),
+                ("nao/sim".to_owned(), Some(6)),
+                ("/nao//learner".to_owned(), None),
+                ("other/learner".to_owned(), None)
+            ]
         );
         // The node's own nested section refuses an unknown name, with its line.
         let f = file("# run\nnao:\n  learner:\n    ros__parameters:\n      sede: 1\n");
