@@ -35,8 +35,9 @@
 #   --namespace NS         ROS namespace of all four nodes and their topics, e.g. /run7
 #                          (several runs on one domain; /clock stays global, so one
 #                          run per domain when they must not share it)
-#   --params-file FILE     a ROS 2 params YAML passed to every node (repeatable: later
-#                          files override earlier ones, as in rcl): it overrides
+#   --params-file FILE     a ROS 2 params YAML passed to every node (repeatable, read
+#                          in order as rcl reads them: a later section overrides an
+#                          earlier one unless its key appeared first): it overrides
 #                          this script's defaults, the options given here override it;
 #                          use_sim_time, run_dir, run_id and bags_dir are always this
 #                          script's (use --bags / --run-id). A name in a wildcard
