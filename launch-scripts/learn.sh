@@ -67,6 +67,9 @@
 # it stopped (a larger --episodes extends it; another seed, episode length,
 # slope schedule, or a params file that changes a node's parameter, ... is
 # refused).
+# Exit status: 0 the run is complete; 2 an option, or a parameter a node
+# refused at its start; 130 stopped by a signal (resume with the same
+# command); 1 any other failure.
 # Ctrl-C / SIGTERM stops every process; the open episode's bag is finalised
 # (as episode_NNNN.interrupted.mcap). A script that starts learn.sh in the
 # background (&) stops it with SIGTERM: a non-interactive shell starts
@@ -350,6 +353,8 @@ while :; do
     ((${RESPAWNS[$n]:-0} >= 5)) && why="$why after 5 restarts"
     say "$n $why; stopping the run" >&2
     stop_all
+    # A node's usage error (exit 2: a parameter it refused) is the run's.
+    ((rc == 2)) && exit 2
     exit 1
   fi
   RESPAWNS[$n]=$((${RESPAWNS[$n]:-0} + 1))

@@ -1944,16 +1944,17 @@ fn a_params_file_overrides_the_defaults_and_options_override_the_file() {
 /// aborted, without end; now the supervisor compares the nodes' periods with
 /// its own before the first episode and the run stops, naming the node and
 /// both values, with no bag written; so does a misspelt name in a wildcard
-/// section, which every node would ignore, and a seed the run is not named
-/// after. ROS_DOMAIN_ID 227.
+/// section, which every node would ignore, a seed the run is not named
+/// after, and a value a node refuses (learn.sh then exits 2).
+/// ROS_DOMAIN_ID 227.
 #[test]
 fn a_control_period_set_on_one_node_only_stops_the_run_before_its_first_episode() {
     let _serial = serial();
     require_binaries();
     let dir = tmp("period");
     // learn.sh with `yaml` as its params file into bags `name`: it fails,
-    // recording nothing; returns its log.
-    let refused = |name: &str, yaml: &str, extra: &[&str]| -> String {
+    // recording nothing; returns its exit code and log.
+    let refused = |name: &str, yaml: &str, extra: &[&str]| -> (i32, String) {
         let params = params_file(dir.path(), yaml);
         let bags = dir.path().join(name);
         let mut args = vec![
@@ -1976,9 +1977,9 @@ fn a_control_period_set_on_one_node_only_stops_the_run_before_its_first_episode(
             .filter(|f| f.ends_with(".mcap"))
             .collect();
         assert!(recorded.is_empty(), "no episode recorded: {recorded:?}");
-        log
+        (rc, log)
     };
-    let log = refused(
+    let (_, log) = refused(
         "bags",
         "nao_sim:\n  ros__parameters:\n    control_period: 0.02\n",
         &["--episodes", "2"],
@@ -1994,7 +1995,7 @@ fn a_control_period_set_on_one_node_only_stops_the_run_before_its_first_episode(
 
     // A name in a wildcard section that no node declares (each node would
     // ignore it) stops the run the same way, naming it and its line.
-    let log = refused(
+    let (_, log) = refused(
         "bags_typo",
         "/**:\n  ros__parameters:\n    episodes: 2\n    step_alhpa: 0.02\n",
         &[],
@@ -2012,20 +2013,32 @@ fn a_control_period_set_on_one_node_only_stops_the_run_before_its_first_episode(
     // A seed other than --seed's, in a YAML style learn.sh's own check does
     // not read (flow style): the supervisor names the run after it, the
     // learner keeps --seed's directory, and the supervisor refuses the split.
-    let log = refused("bags_seed", "/**:\n  ros__parameters: {seed: 5, episodes: 2}\n", &[]);
+    let (_, log) = refused("bags_seed", "/**:\n  ros__parameters: {seed: 5, episodes: 2}\n", &[]);
     assert!(
         log.contains("the supervisor writes run seed5 to")
             && log.contains("the supervisor's seed is 5, the learner's 5"),
         "{log}"
     );
     // The learner's alone: one directory, two seeds.
-    let log = refused(
+    let (_, log) = refused(
         "bags_seed_learner",
         "learner:\n  ros__parameters: {seed: 5}\n",
         &["--episodes", "2"],
     );
     assert!(
         log.contains("run seed1 is named after the supervisor's seed 1, but the learner's seed is 5"),
+        "{log}"
+    );
+    // A value a node refuses at its start: its own line, and learn.sh's
+    // usage status, as for a refused option.
+    let (rc, log) = refused(
+        "bags_decay",
+        "learner:\n  ros__parameters:\n    step_decay: -0.5\n",
+        &["--episodes", "2"],
+    );
+    assert_eq!(rc, 2, "{log}");
+    assert!(
+        log.contains("learner: error: parameter 'step_decay' = -0.5") && log.contains("stopping the run"),
         "{log}"
     );
 }

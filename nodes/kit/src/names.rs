@@ -25,6 +25,7 @@ impl NameResolver {
     /// `remaps`: the node's rules ([`crate::args::RosArgs::remaps_for`]).
     pub fn new(namespace: &str, node: &str, remaps: &[Remap]) -> Result<Self, KitError> {
         let namespace = normalize_namespace(namespace)?;
+        check_node_name(node).map_err(|why| KitError::Name(format!("invalid node name {node:?}: {why}")))?;
         let mut r = NameResolver {
             namespace,
             node: node.to_owned(),
@@ -120,6 +121,23 @@ fn normalize_namespace(ns: &str) -> Result<String, KitError> {
     Ok(ns)
 }
 
+/// rmw's node name rules (`rmw_validate_node_name`).
+fn check_node_name(node: &str) -> Result<(), &'static str> {
+    if node.is_empty() {
+        return Err("node name must not be empty");
+    }
+    if !node.chars().all(|c| c.is_ascii_alphanumeric() || c == '_') {
+        return Err("node name must not contain characters other than alphanumerics or '_'");
+    }
+    if node.starts_with(|c: char| c.is_ascii_digit()) {
+        return Err("node name must not start with a number");
+    }
+    if node.len() > 255 {
+        return Err("node name must not be longer than 255 characters");
+    }
+    Ok(())
+}
+
 /// ROS 2 name rules: tokens of `[A-Za-z0-9_]`, not starting with a digit, no
 /// `__`, no empty token.
 fn check_tokens(abs: &str) -> Result<(), &'static str> {
@@ -186,5 +204,14 @@ mod tests {
             assert!(r.resolve(bad).is_err(), "{bad}");
         }
         assert!(NameResolver::new("/a b", "sim", &[]).is_err());
+        for (bad, why) in [
+            ("", "must not be empty"),
+            ("9abc", "must not start with a number"),
+            ("a-b", "other than alphanumerics"),
+        ] {
+            let e = NameResolver::new("/", bad, &[]).unwrap_err().to_string();
+            assert!(e.contains(why) && e.contains(&format!("{bad:?}")), "{bad}: {e}");
+        }
+        assert!(NameResolver::new("/", "_a__b9", &[]).is_ok());
     }
 }

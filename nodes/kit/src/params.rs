@@ -152,6 +152,15 @@ impl ParamDecl {
                 self.default.type_name()
             ))
         };
+        // A number beyond i64 is an integer all the same: say so, not "wrong type".
+        let int_of = |e: &Value| match e {
+            Value::Number(n) if n.is_u64() && n.as_i64().is_none() => Err(KitError::Param(format!(
+                "parameter '{}' = {shown} ({origin}) is out of range: an integer parameter holds at most {}",
+                self.name,
+                i64::MAX
+            ))),
+            _ => e.as_i64().ok_or_else(wrong_type),
+        };
         let v = match (&self.default, value) {
             (ParamValue::Bool(_), Value::Bool(b)) => ParamValue::Bool(*b),
             // rcl's YAML parser also reads these plain scalars as bools.
@@ -160,14 +169,12 @@ impl ParamDecl {
                 "n" | "N" | "no" | "No" | "NO" | "off" | "Off" | "OFF" => ParamValue::Bool(false),
                 _ => return Err(wrong_type()),
             },
-            (ParamValue::Integer(_), Value::Number(n)) => ParamValue::Integer(n.as_i64().ok_or_else(wrong_type)?),
+            (ParamValue::Integer(_), Value::Number(_)) => ParamValue::Integer(int_of(value)?),
             (ParamValue::Double(_), Value::Number(n)) => ParamValue::Double(n.as_f64().ok_or_else(wrong_type)?),
             (ParamValue::String(_), Value::String(s)) => ParamValue::String(s.clone()),
-            (ParamValue::IntegerArray(_), Value::Sequence(s)) => ParamValue::IntegerArray(
-                s.iter()
-                    .map(|e| e.as_i64().ok_or_else(wrong_type))
-                    .collect::<Result<_, _>>()?,
-            ),
+            (ParamValue::IntegerArray(_), Value::Sequence(s)) => {
+                ParamValue::IntegerArray(s.iter().map(int_of).collect::<Result<_, _>>()?)
+            }
             (ParamValue::DoubleArray(_), Value::Sequence(s)) => {
                 let elem = |e: &Value| if e.is_number() { e.as_f64() } else { None };
                 ParamValue::DoubleArray(
@@ -764,6 +771,12 @@ mod tests {
         let e = err("seed:=abc");
         assert!(
             e.contains("'seed'") && e.contains("\"abc\"") && e.contains("expected integer"),
+            "{e}"
+        );
+        // Beyond i64 it is still an integer, only too large.
+        let e = err("seed:=9223372036854775808");
+        assert!(
+            e.contains("'seed'") && e.contains("out of range") && e.contains("9223372036854775807"),
             "{e}"
         );
         let e = err("sede:=3");
