@@ -54,7 +54,8 @@
 #                          stability_indicator share the first CPU and the supervisor
 #                          gets the second: ~18 % faster on the 2-core machine the
 #                          figures come from, docs/results/benchmarks.md)
-#   --check-only           check the options and exit (nothing is started or created)
+#   --check-only           check the options and exit (nothing is started or created;
+#                          a params file's values are the nodes' to check, at their start)
 #   --no-idle-poll         let idle CPUs halt. By default, where /dev/cpu_dma_latency is
 #                          writable (root), the run holds a 0 us CPU latency request, as
 #                          real-time setups do: idle CPUs poll instead of halting, so a
