@@ -91,6 +91,13 @@ impl SupervisorConfig {
             }
             id => id.to_string(),
         };
+        // Empty would put the run in the working directory, where the learner's
+        // empty run_dir means bags/seed<seed>: the two would part.
+        if p.string("bags_dir").is_empty() {
+            return Err(KitError::Param(
+                "parameter 'bags_dir' is empty: give a directory (\".\" for the working directory)".into(),
+            ));
+        }
         let slopes = Schedule::parse_slopes(p.string("slopes"))
             .map_err(|e| KitError::Param(format!("parameter 'slopes': {e}")))?;
         Ok(SupervisorConfig {

@@ -379,3 +379,30 @@ fn the_run_line_says_the_settings_in_effect() {
         cfg.describe()
     );
 }
+
+#[test]
+fn parameters_that_would_misplace_the_run_are_refused() {
+    let config = |args: &[&str]| {
+        let args = toddler_kit::args::RosArgs::parse(args.iter().copied()).unwrap();
+        let params = toddler_kit::params::Params::resolve(SupervisorConfig::decls(), "/supervisor", &args).unwrap();
+        SupervisorConfig::from_params(&params).map(|c| c.run_dir())
+    };
+    assert_eq!(
+        config(&["--ros-args", "-p", "seed:=4"]).unwrap(),
+        std::path::Path::new("bags/seed4")
+    );
+    assert_eq!(
+        config(&["--ros-args", "-p", "bags_dir:=.", "-p", "run_id:=r2"]).unwrap(),
+        std::path::Path::new("./r2")
+    );
+    // Empty would be the working directory, where the learner's empty
+    // run_dir is bags/seed<seed>.
+    let e = config(&["--ros-args", "-p", "bags_dir:=''"]).unwrap_err().to_string();
+    assert!(e.contains("'bags_dir' is empty"), "{e}");
+    for id in ["a/b", ".hidden"] {
+        let e = config(&["--ros-args", "-p", &format!("run_id:={id}")])
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("plain directory name"), "{id}: {e}");
+    }
+}
