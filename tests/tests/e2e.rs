@@ -878,6 +878,10 @@ fn assert_aborted_bag(path: &Path, episode: u32) {
         path.display()
     );
     assert!(events.iter().all(|e| e.episode == episode));
+    // The ABORT says how far the attempt got: every step it recorded.
+    let rewards = bag.payloads("/reward").len() as u32;
+    assert!(rewards > 0, "{}: the kill came mid-episode", path.display());
+    assert_eq!(events[1].steps, rewards, "{}: ABORT's steps", path.display());
     assert!(
         bag.payloads("/policy").is_empty(),
         "{}: an aborted attempt has no learner decision",
@@ -1268,9 +1272,11 @@ fn a_stopped_run_resumes_and_ends_as_an_uninterrupted_run_does() {
 
 /// (4d) The supervisor stopped (SIGSTOP) mid-episode until the kernel has
 /// dropped 8000 datagrams on its full sockets (about 2 s in a debug build),
-/// then continued: the writers repair what its recorder lost, and the bag
-/// holds every step of every per-step topic, says complete, and has the
-/// messages of the same run left alone. Without RustDDS patch 5 (repair at
+/// then continued, then stopped 40 times for 0.15 s: the writers repair
+/// what its recorder lost, and the bag holds every step of every per-step
+/// topic in log-time order, says complete, and has the messages of the
+/// same run left alone (before the recorder waited for the `sim_status`
+/// that is due, a late-repaired one was written after later samples). Without RustDDS patch 5 (repair at
 /// 8 KiB per 10 ms, slower than `tf` is published, so the reader withheld
 /// everything behind the gap, then gave up on it) this test failed 3 of 3
 /// times, 8552–8846 of 12000 `tf` samples and 9208–9436 `joint_states`
@@ -1319,6 +1325,20 @@ fn a_supervisor_stopped_until_its_sockets_drop_still_records_every_sample() {
     unsafe {
         libc::kill(supervisor, libc::SIGCONT);
     }
+    // Then many short stops, each long enough to overflow its sockets: the
+    // writers' repairs then come in any order, and the sparse `sim_status`
+    // (every 100 steps) was written after later samples of the others.
+    std::thread::sleep(Duration::from_millis(500));
+    for _ in 0..40 {
+        unsafe {
+            libc::kill(supervisor, libc::SIGSTOP);
+        }
+        std::thread::sleep(Duration::from_millis(150));
+        unsafe {
+            libc::kill(supervisor, libc::SIGCONT);
+        }
+        std::thread::sleep(Duration::from_millis(30));
+    }
     let dropped = udp_drops(supervisor) - before;
     assert_eq!(run.finish(RUN_LIMIT), 0, "{}", run.log_text());
     let log = run.log_text();
@@ -1328,6 +1348,16 @@ fn a_supervisor_stopped_until_its_sockets_drop_still_records_every_sample() {
     );
     let bag = Bag::open(&run_dir.join("episode_0000.mcap"));
     assert_eq!(bag.end_meta("complete").as_deref(), Some("true"), "{log}");
+    let out_of_order: Vec<(String, u64)> = bag
+        .messages()
+        .windows(2)
+        .filter(|w| w[1].1 < w[0].1)
+        .map(|w| (w[1].0.clone(), w[1].1))
+        .collect();
+    assert!(
+        out_of_order.is_empty() && !log.contains("out of log-time order"),
+        "written after later samples: {out_of_order:?}\n{log}"
+    );
     let compared = assert_same_messages(&bag, &Bag::open(&clean.join("episode_0000.mcap")), &[]);
     eprintln!("{dropped} datagrams dropped while stopped; {compared} messages equal to the run left alone");
 }

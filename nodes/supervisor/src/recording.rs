@@ -230,6 +230,28 @@ impl Dedup {
         self.every_step_newest().min().flatten()
     }
 
+    /// Before when every sample has arrived, so that the recorder may write
+    /// it in order: `lag_ns` behind [`all_reached`](Self::all_reached), and
+    /// not past the next `sim_status`, which comes every `status_every_ns`
+    /// of simulated time from the episode's first step. Its writer is not
+    /// one of the every-step topics', so a sample of it repaired late
+    /// (after the recorder's socket overflowed) may come long after theirs;
+    /// without its own bound it was written out of order. `None` for
+    /// `status_every_ns`: nao_sim's period is not known, and only `lag_ns`
+    /// bounds it.
+    pub fn complete_before(&self, lag_ns: u64, status_every_ns: Option<u64>) -> Option<u64> {
+        let reached = self.all_reached()?.saturating_sub(lag_ns);
+        Some(match status_every_ns {
+            Some(every) => {
+                let due = self
+                    .newest("sim_status")
+                    .map_or(self.start, |t| t.saturating_add(every));
+                reached.min(due)
+            }
+            None => reached,
+        })
+    }
+
     /// The time the fastest of those topics has reached.
     pub fn any_reached(&self) -> Option<u64> {
         self.every_step_newest().flatten().max()
@@ -466,5 +488,54 @@ mod tests {
         assert_eq!(d.any_reached(), Some(99 + every.len() as u64));
         assert!(d.is_new("sim_status", 100), "sim_status does not hold the others back");
         assert_eq!(d.all_reached(), Some(100));
+    }
+
+    #[test]
+    fn what_is_complete_waits_for_the_sim_status_that_is_due() {
+        let mut d = Dedup::default();
+        d.clear(1000);
+        let every: Vec<&str> = TOPICS.iter().filter(|t| t.every_step()).map(|t| t.name).collect();
+        assert_eq!(d.complete_before(20, Some(100)), None);
+        for stamp in (1000..=1500).step_by(10) {
+            for name in &every {
+                assert!(d.is_new(name, stamp));
+            }
+        }
+        // The every-step topics are at 1500; no status has come yet (the
+        // first is due at the episode's first step).
+        assert_eq!(d.complete_before(20, None), Some(1480));
+        assert_eq!(d.complete_before(20, Some(100)), Some(1000));
+        assert!(d.is_new("sim_status", 1000));
+        assert_eq!(
+            d.complete_before(20, Some(100)),
+            Some(1100),
+            "the next one is due at 1100"
+        );
+        assert!(d.is_new("sim_status", 1100));
+        assert!(d.is_new("sim_status", 1200));
+        assert!(d.is_new("sim_status", 1300));
+        assert!(d.is_new("sim_status", 1400));
+        assert_eq!(d.complete_before(20, Some(100)), Some(1480), "the lag bounds it again");
+        // Every sample of a status that came late is still held when it comes.
+        let mut r = Reorder::default();
+        let spec = |n: &str| *TOPICS.iter().find(|t| t.name == n).unwrap();
+        let mut d = Dedup::default();
+        d.clear(0);
+        for stamp in (0..=3000).step_by(10) {
+            for name in &every {
+                d.is_new(name, stamp);
+                r.push(spec(name), name.to_string(), stamp, vec![1]);
+            }
+            if stamp == 1000 {
+                r.release_before(d.complete_before(20, Some(1000)).unwrap());
+            }
+        }
+        // The status of 1000 arrives after the others are at 3000.
+        assert!(d.is_new("sim_status", 0));
+        r.release_before(d.complete_before(20, Some(1000)).unwrap());
+        assert!(d.is_new("sim_status", 1000));
+        r.push(spec("sim_status"), "sim_status".into(), 1000, vec![2]);
+        r.release_before(d.complete_before(20, Some(1000)).unwrap());
+        assert_eq!(r.take_late(), 0, "held until its status came");
     }
 }

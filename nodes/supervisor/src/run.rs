@@ -58,9 +58,10 @@ const WATCH_POLL: Duration = Duration::from_millis(5);
 /// took them.
 const PER_STEP_DEPTH: usize = 8192;
 /// How many control steps behind the newest complete step the recorder
-/// writes what it holds (see `Reorder`). A step's samples are all in once
-/// every per-step topic has gone a step further, but for `sim_status`,
-/// which nao_sim sends after the next step's samples; ten leave room.
+/// writes what it holds (see `Reorder`): a step's samples are all in once
+/// every per-step topic has gone a step further; `sim_status`, which comes
+/// every `status_every` steps, after the next step's samples, is waited for
+/// on its own (`Dedup::complete_before`); ten leave room for the events.
 const HOLD_STEPS: f64 = 10.0;
 /// Most payload the recorder holds: past it (a per-step topic that stopped
 /// while the others went on), it writes what the fastest topic has passed,
@@ -90,6 +91,16 @@ struct Seen {
     distance: f64,
     summary: Option<EpisodeSummary>,
     policy: Option<PolicyUpdate>,
+}
+
+impl Seen {
+    /// Where the attempt has got to: the stamp of its last reward and the
+    /// steps done (the episode's start and 0 before the first).
+    fn reached(&self, start: Time) -> (Time, u32) {
+        self.last_reward
+            .as_ref()
+            .map_or((start, 0), |r| (r.header.stamp, r.step + 1))
+    }
 }
 
 /// The nodes whose parameters make the experiment too.
@@ -135,6 +146,9 @@ pub struct Run {
     /// metadata).
     params: [NodeParams; 3],
     theta_init: Option<Vec<f64>>,
+    /// nao_sim's `status_every` in simulated ns: the recorder holds what
+    /// the next `sim_status` may still precede (`Dedup::complete_before`).
+    status_every_ns: Option<u64>,
     /// Raw readers: every recorded topic, or (without recording) the topics
     /// the lifecycle watches (`WATCHED`).
     readers: Vec<(TopicSpec, String, RawReader)>,
@@ -231,6 +245,7 @@ impl Run {
             reset,
             params,
             theta_init: None,
+            status_every_ns: None,
             readers,
             latched: HashMap::new(),
             dedup: Dedup::default(),
@@ -315,6 +330,15 @@ impl Run {
             .collect();
         RunSettings::check_or_write(&self.cfg.run_dir(), &RunSettings::of(&self.cfg, nodes), self.rows.len())
             .map_err(KitError::Other)?;
+        match values["nao_sim"].get("status_every") {
+            Some(v) if v.ptype == ParameterType::INTEGER && v.int_value > 0 => {
+                self.status_every_ns = Some((v.int_value as f64 * self.cfg.control_period * 1e9).round() as u64);
+            }
+            other => tracing::warn!(
+                "nao_sim/get_parameters: no status_every in the answer ({other:?}); a sim_status \
+                 repaired late may be written out of log-time order"
+            ),
+        }
         // θ at start goes into the first bag's metadata.
         match values["learner"].get("theta_init") {
             Some(v) if v.double_array.len() == 9 => self.theta_init = Some(v.double_array.clone()),
@@ -689,8 +713,8 @@ impl Run {
                         "nao_sim's tf_static did not show the ground at slope {slope} within {:.1} s of the reset",
                         self.cfg.episode_timeout
                     );
-                    let stamp = seen.last_reward.as_ref().map_or(start_time, |r| r.header.stamp);
-                    return self.abort(episode, attempt, slope, stamp, 0, why);
+                    let (stamp, steps) = seen.reached(start_time);
+                    return self.abort(episode, attempt, slope, stamp, steps, why);
                 }
                 self.waiter.wait(WATCH_POLL)?;
             }
@@ -724,10 +748,7 @@ impl Run {
             // At once: the learner may have dropped this episode for the
             // other run's START, and would leave it without answers.
             if self.another_run_took_part()? {
-                let (stamp, steps) = seen
-                    .last_reward
-                    .as_ref()
-                    .map_or((start_time, 0), |r| (r.header.stamp, r.step + 1));
+                let (stamp, steps) = seen.reached(start_time);
                 return Err(self.stop_for_another_run(episode, attempt, slope, stamp, steps)?);
             }
             if progress_at.elapsed().as_secs_f64() > self.cfg.episode_timeout {
@@ -741,8 +762,8 @@ impl Run {
                     "no progress for {:.1} s {at} (a node died, or a reader stopped acknowledging, such as a suspended `ros2 topic echo`, and holds a writer?)",
                     self.cfg.episode_timeout
                 );
-                let stamp = seen.last_reward.as_ref().map_or(start_time, |r| r.header.stamp);
-                return self.abort(episode, attempt, slope, stamp, 0, why);
+                let (stamp, steps) = seen.reached(start_time);
+                return self.abort(episode, attempt, slope, stamp, steps, why);
             }
             self.waiter.wait(WATCH_POLL)?;
         };
@@ -1028,7 +1049,7 @@ impl Run {
         // What was complete before this drain read anything: a sample logged
         // earlier, on any topic, is in a reader by now.
         let lag = (HOLD_STEPS * self.cfg.control_period * 1e9) as u64;
-        let complete = self.dedup.all_reached().map(|t| t.saturating_sub(lag));
+        let complete = self.dedup.complete_before(lag, self.status_every_ns);
         let dds = |e: &dyn std::fmt::Display| KitError::Dds(e.to_string());
         for i in 0..self.readers.len() {
             // Clear the reader's wake-up first, once (a syscall each time):
