@@ -18,6 +18,7 @@ For every bag:
   rotation == origin rpy * rotation about the joint axis;
 - with --joint-states-tol TOL: that rotation angle equals the /joint_states
   position of the joint at the same stamp, within TOL rad.
+With --namespace /run7 the four topics are /run7/robot_description, ....
 """
 
 from __future__ import annotations
@@ -147,16 +148,17 @@ def validate(bag: Path, args: Any) -> str:
     parents: dict[str, set[str]] = defaultdict(set)
     transforms = []  # (topic, stamp ns, parent, child, translation, rotation)
     joint_states: dict[int, dict[str, float]] = {}
+    # A run under --namespace /run7 records /run7/tf and so on.
+    ns_topic = {args.namespace.rstrip("/") + t: t for t in ("/robot_description", "/tf", "/tf_static", "/joint_states")}
     with open(bag, "rb") as f:
         reader = SeekingReader(f, validate_crcs=True, decoder_factories=[DecoderFactory()])
-        for schema, channel, message, msg in reader.iter_decoded_messages(
-            topics=["/robot_description", "/tf", "/tf_static", "/joint_states"]
-        ):
-            if channel.topic == "/robot_description":
+        for schema, channel, message, msg in reader.iter_decoded_messages(topics=list(ns_topic)):
+            topic = ns_topic[channel.topic]
+            if topic == "/robot_description":
                 if schema.name not in ("std_msgs/msg/String", "std_msgs/String"):
                     raise Failure(f"/robot_description has type {schema.name}; Foxglove loads URDF only from std_msgs/String")
                 urdf_texts.append(msg.data)
-            elif channel.topic in ("/tf", "/tf_static"):
+            elif topic in ("/tf", "/tf_static"):
                 if schema.name != "tf2_msgs/msg/TFMessage":
                     raise Failure(f"{channel.topic} has type {schema.name}, expected tf2_msgs/msg/TFMessage")
                 for t in msg.transforms:
@@ -164,8 +166,8 @@ def validate(bag: Path, args: Any) -> str:
                     tf_edges[(p, c)] += 1
                     parents[c].add(p)
                     tr, q = t.transform.translation, t.transform.rotation
-                    transforms.append((channel.topic, ns(t.header.stamp), p, c, (tr.x, tr.y, tr.z), (q.x, q.y, q.z, q.w)))
-            elif channel.topic == "/joint_states":
+                    transforms.append((topic, ns(t.header.stamp), p, c, (tr.x, tr.y, tr.z), (q.x, q.y, q.z, q.w)))
+            elif topic == "/joint_states":
                 joint_states[ns(msg.header.stamp)] = dict(zip(msg.name, msg.position))
     if not urdf_texts:
         raise Failure("no /robot_description message")
@@ -240,6 +242,7 @@ def main() -> None:
     def extra(p):
         p.add_argument("--fixed-frame", default="world", help="frame the URDF root must hang below (default world)")
         p.add_argument("--joint-states-tol", type=float, help="also require TF joint angles == /joint_states positions within TOL rad")
+        p.add_argument("--namespace", default="", help="the run's ROS namespace (learn.sh --namespace): /run7 reads /run7/tf, ...")
 
     args = common.parse_args(__doc__.splitlines()[0], extra)
     args.n_bags = len(common.bag_paths(args.bags))

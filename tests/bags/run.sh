@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # Runs all four bag validators on bags or directories of bags.
 #   tests/bags/run.sh BAG_OR_DIR... [--sidecar FILE_OR_DIR] [--expect /t=N,...] [--expect-subset]
-#                     [--fixed-frame F] [--joint-states-tol TOL]
-# --sidecar/--expect go to the three decoders; --fixed-frame/--joint-states-tol to check_urdf_tf.
+#                     [--fixed-frame F] [--joint-states-tol TOL] [--namespace NS]
+# --sidecar/--expect go to the three decoders; --fixed-frame/--joint-states-tol/--namespace to check_urdf_tf.
 # Every validator runs even if an earlier one fails; exit 1 if any failed.
 set -uo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
@@ -14,7 +14,7 @@ while [[ $# -gt 0 ]]; do
   case $1 in
     --sidecar|--expect) common+=("$1" "$2"); shift 2 ;;
     --expect-subset) common+=("$1"); shift ;;
-    --fixed-frame|--joint-states-tol) urdf+=("$1" "$2"); shift 2 ;;
+    --fixed-frame|--joint-states-tol|--namespace) urdf+=("$1" "$2"); shift 2 ;;
     -*) echo "run.sh: unknown option $1" >&2; exit 2 ;;
     *) for b in "$1"; do common+=("$b"); urdf+=("$b"); done; shift ;;
   esac

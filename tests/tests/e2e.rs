@@ -2319,7 +2319,8 @@ fn on_a_terminal_log_lines_and_the_progress_bar_keep_to_their_own_lines() {
 /// (7c) `--namespace /run7` moves every node and topic of the run (as
 /// `-r __ns:=` does) but `/clock`, which is global in ROS: the bag records
 /// every topic under the namespace at the expected count, `/clock` included,
-/// and is complete. ROS_DOMAIN_ID 222.
+/// is complete, and passes the bag validators (`--namespace /run7`).
+/// ROS_DOMAIN_ID 222.
 #[test]
 fn a_namespaced_run_records_its_topics_and_the_global_clock() {
     let _serial = serial();
@@ -2352,6 +2353,29 @@ fn a_namespaced_run_records_its_topics_and_the_global_clock() {
         .collect();
     assert_eq!(got, want, "per-topic counts of a namespaced run");
     assert_eq!(bag.end_meta("complete").as_deref(), Some("true"));
+    // The viewers' decoders read it, and its robot model is whole under the
+    // namespace.
+    let expect = want
+        .iter()
+        .map(|(t, n)| format!("{t}={n}"))
+        .collect::<Vec<_>>()
+        .join(",");
+    let out = output_within(
+        Command::new("bash")
+            .arg(root().join("tests/bags/run.sh"))
+            .arg(&bag.path)
+            .args(["--expect", &expect, "--namespace", "/run7"]),
+        Duration::from_secs(900),
+    );
+    let text = format!(
+        "{}{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(
+        out.status.success() && text.contains("OK check_urdf_tf"),
+        "tests/bags/run.sh --namespace /run7:\n{text}"
+    );
 }
 
 /// (8) `runs.sh -j 2`: two seeds at once, each a full learn.sh run on its
