@@ -17,7 +17,10 @@
     original 2e-06 kg placeholder mass. Bumper, sonar, camera, microphone and touch-sensor frames are
     omitted.
   - RHipYawPitch mimics LHipYawPitch: on the real robot both are one motor (NAOqi drives the pair
-    from LHipYawPitch and ignores commands to RHipYawPitch); the simulator follows this tag.
+    from LHipYawPitch and ignores commands to RHipYawPitch). The simulator by default drives
+    RHipYawPitch's own servo with LHipYawPitch's target, so under load the two angles part by up
+    to a few hundredths of a radian (recorded as they are in joint_states and tf);
+    mimic_constraint couples them exactly (sim/README.md).
 -->
 <robot name="NaoH25V50">
   <material name="white"><color rgba="0.95 0.95 0.95 1"/></material>
