@@ -71,7 +71,7 @@
 # Exit status: 0 the run is complete; 2 an option, or a parameter a node
 # refused at its start; 130 stopped by a signal (resume with the same
 # command); 1 any other failure.
-# Ctrl-C / SIGTERM stops every process; the open episode's bag is finalised
+# Ctrl-C / SIGTERM / SIGHUP stops every process; the open episode's bag is finalised
 # (as episode_NNNN.interrupted.mcap). A script that starts learn.sh in the
 # background (&) stops it with SIGTERM: a non-interactive shell starts
 # background jobs with SIGINT ignored, and bash cannot trap a signal ignored
@@ -267,13 +267,13 @@ fi
 
 declare -A PID STARTED RESPAWNS
 STOPPING=0
-# A node's log lines, prefixed with its name. The prefixer ignores SIGINT and
-# SIGTERM (a terminal's Ctrl-C reaches the whole process group): it ends when
+# A node's log lines, prefixed with its name. The prefixer ignores SIGINT,
+# SIGTERM and SIGHUP (a terminal's Ctrl-C reaches the whole process group): it ends when
 # its node's output closes, after the node's last lines, not before them.
 # On a terminal, each line first clears the line it lands on: the
 # supervisor's progress bar is drawn there (it redraws below at its next tick).
 prefix() {
-  trap '' INT TERM
+  trap '' INT TERM HUP
   local clear=""
   [ -t 1 ] && clear=$'\r\e[K'
   exec sed -u "s/^/$clear[$1] /"
@@ -317,7 +317,9 @@ stop_all() {
   wait 2>/dev/null
 }
 on_signal() { say "stopping (signal); run the same command again to resume"; stop_all; exit 130; }
-trap on_signal INT TERM
+# SIGHUP too: a closed terminal or a dropped ssh session stops the run as
+# Ctrl-C does (the nodes take it so as well), rather than orphaning the nodes.
+trap on_signal INT TERM HUP
 
 # With a params file the values in effect are the supervisor's to say (its
 # "run ...:" line): the file may set any of them.

@@ -79,7 +79,7 @@ check="$(bash "$ROOT/launch-scripts/learn.sh" --check-only "${PASS[@]}" 2>&1)" |
 mkdir -p "$BAGS" || die "cannot create $BAGS"
 declare -A PIDS
 cleanup() { echo "[runs] stopping all runs"; for p in "${!PIDS[@]}"; do kill -TERM "$p" 2>/dev/null; done; wait; exit 130; }
-trap cleanup INT TERM
+trap cleanup INT TERM HUP
 
 # The CPUs this script may use. With two or more runs at a time, each run
 # is pinned whole to a free CPU (learn.sh's own placement is turned off: the

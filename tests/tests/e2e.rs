@@ -604,7 +604,8 @@ fn same_seed_gives_identical_bags_and_summary() {
 }
 
 /// (3) Ctrl-C during an episode (SIGINT to the launch script's process group,
-/// as a terminal sends it): the script and all four nodes are gone within
+/// as a terminal sends it), and then SIGHUP the same way (the terminal
+/// closed, which used to kill every node unfinished): the script and all four nodes are gone within
 /// 5 s; the open episode's bag is finished (from .mcap.part) as
 /// `episode_0000.interrupted.mcap`, has a summary section and says
 /// `complete: false`; the nodes' last log lines, written after the signal,
@@ -614,89 +615,92 @@ fn same_seed_gives_identical_bags_and_summary() {
 fn ctrl_c_during_an_episode_stops_everything_and_finishes_the_bag() {
     let _serial = serial();
     require_binaries();
-    let dir = tmp("ctrlc");
-    let bags = dir.path().join("bags");
-    let mut run = Launch::start(
-        &[
-            "--bags",
-            bags.to_str().unwrap(),
-            "--episodes",
-            "2",
-            "--episode-secs",
-            "120",
-            "--domain",
-            "204",
-        ],
-        &dir.path().join("launch.log"),
-    );
-    let run_dir = bags.join("seed1");
-    let part = run_dir.join("episode_0000.mcap.part");
-    // 1 MiB (uncompressed) zstd chunks of ~150-260 kB: 600 kB on disk is a
-    // few hundred control steps.
-    let ok = wait_for(Duration::from_secs(60), || {
-        file_size(&part) > 600_000 || run.try_wait().is_some()
-    });
-    assert!(
-        ok && run.try_wait().is_none(),
-        "episode 0 never got going\n{}",
-        run.log_text()
-    );
-    let nodes = run.node_pids();
-    assert_eq!(
-        nodes.len(),
-        4,
-        "node processes in the group: {nodes:?}\n{}",
-        run.log_text()
-    );
-    let everyone = run.group_processes();
-
-    run.signal_group(libc::SIGINT);
-    let t0 = Instant::now();
-    let gone = wait_for(Duration::from_secs(5), || {
-        run.try_wait().is_some() && run.group_processes().is_empty()
-    });
-    let took = t0.elapsed();
-    assert!(
-        gone,
-        "still running 5 s after SIGINT: {:?}\n{}",
-        run.group_processes(),
-        run.log_text()
-    );
-    for (name, pid) in &nodes {
-        assert!(!alive(*pid), "{name} (pid {pid}) still alive");
-    }
-    let code = run.try_wait().unwrap().code();
-    eprintln!(
-        "SIGINT: {} processes ({} nodes) gone in {:.2} s; learn.sh exit {code:?}",
-        everyone.len(),
-        nodes.len(),
-        took.as_secs_f64()
-    );
-    assert_eq!(code, Some(130), "learn.sh exit status after SIGINT\n{}", run.log_text());
-    let log = run.log_text();
-    for last in ["[supervisor] ", "[nao_sim] ", "[learner] ", "[stability_indicator] "] {
+    // SIGHUP as a closed terminal or a dropped ssh session sends it.
+    for (sig, name) in [(libc::SIGINT, "SIGINT"), (libc::SIGHUP, "SIGHUP")] {
+        let dir = tmp(&format!("ctrlc-{name}"));
+        let bags = dir.path().join("bags");
+        let mut run = Launch::start(
+            &[
+                "--bags",
+                bags.to_str().unwrap(),
+                "--episodes",
+                "2",
+                "--episode-secs",
+                "120",
+                "--domain",
+                "204",
+            ],
+            &dir.path().join("launch.log"),
+        );
+        let run_dir = bags.join("seed1");
+        let part = run_dir.join("episode_0000.mcap.part");
+        // 1 MiB (uncompressed) zstd chunks of ~150-260 kB: 600 kB on disk is a
+        // few hundred control steps.
+        let ok = wait_for(Duration::from_secs(60), || {
+            file_size(&part) > 600_000 || run.try_wait().is_some()
+        });
         assert!(
-            log.lines().any(|l| l.starts_with(last) && l.contains("shutting down")),
-            "no last line of {last}after SIGINT\n{log}"
+            ok && run.try_wait().is_none(),
+            "episode 0 never got going\n{}",
+            run.log_text()
+        );
+        let nodes = run.node_pids();
+        assert_eq!(
+            nodes.len(),
+            4,
+            "node processes in the group: {nodes:?}\n{}",
+            run.log_text()
+        );
+        let everyone = run.group_processes();
+
+        run.signal_group(sig);
+        let t0 = Instant::now();
+        let gone = wait_for(Duration::from_secs(5), || {
+            run.try_wait().is_some() && run.group_processes().is_empty()
+        });
+        let took = t0.elapsed();
+        assert!(
+            gone,
+            "still running 5 s after {name}: {:?}\n{}",
+            run.group_processes(),
+            run.log_text()
+        );
+        for (name, pid) in &nodes {
+            assert!(!alive(*pid), "{name} (pid {pid}) still alive");
+        }
+        let code = run.try_wait().unwrap().code();
+        eprintln!(
+            "{name}: {} processes ({} nodes) gone in {:.2} s; learn.sh exit {code:?}",
+            everyone.len(),
+            nodes.len(),
+            took.as_secs_f64()
+        );
+        assert_eq!(code, Some(130), "learn.sh exit status after {name}\n{}", run.log_text());
+        let log = run.log_text();
+        for last in ["[supervisor] ", "[nao_sim] ", "[learner] ", "[stability_indicator] "] {
+            assert!(
+                log.lines().any(|l| l.starts_with(last) && l.contains("shutting down")),
+                "no last line of {last}after {name}\n{log}"
+            );
+        }
+
+        let bag = assert_interrupted_bag(&run_dir);
+        let summary = bag.summary();
+        let stats = summary.stats.as_ref().expect("statistics in the summary");
+        let steps = bag.payloads("/clock").len();
+        assert!(steps >= 300, "only {steps} steps recorded before the interrupt");
+        assert_eq!(stats.message_count as usize, bag.messages().len());
+        assert!(!summary.chunk_indexes.is_empty());
+        assert!(
+            read_summary(&run_dir).is_empty(),
+            "an interrupted episode must not get a summary row"
+        );
+        eprintln!(
+            "interrupted bag: {steps} steps, {} messages, {} chunks",
+            stats.message_count,
+            summary.chunk_indexes.len()
         );
     }
-
-    let bag = assert_interrupted_bag(&run_dir);
-    let summary = bag.summary();
-    let stats = summary.stats.as_ref().expect("statistics in the summary");
-    let steps = bag.payloads("/clock").len();
-    assert!(steps >= 300, "only {steps} steps recorded before the interrupt");
-    assert_eq!(stats.message_count as usize, bag.messages().len());
-    assert!(!summary.chunk_indexes.is_empty());
-    assert!(
-        read_summary(&run_dir).is_empty(),
-        "an interrupted episode must not get a summary row"
-    );
-    eprintln!(
-        "interrupted bag: {steps} steps, {} messages, {} chunks",
-        stats.message_count,
-        summary.chunk_indexes.len()
-    );
 }
 
 /// The bag of a run stopped by a signal during its first episode: no `.part`

@@ -1,4 +1,4 @@
-//! Clean shutdown on SIGINT / SIGTERM.
+//! Clean shutdown on SIGINT / SIGTERM / SIGHUP.
 //!
 //! A signal only sets a flag; the node loop checks [`Shutdown::requested`]
 //! (poll with a timeout, e.g. 100 ms) and returns normally, so every DDS
@@ -9,33 +9,36 @@
 //! that arrive together count as one: a terminal's Ctrl-C reaches the whole
 //! process group, and `launch-scripts/learn.sh` forwards it to its nodes as
 //! SIGTERM a moment later; that pair must not kill a node that is finishing
-//! its episode's bag.
+//! its episode's bag. SIGHUP (the terminal closed, an ssh session dropped)
+//! stops a node the same way, so the supervisor still finishes its bag,
+//! unless it was ignored when the node started (`nohup`), which stays so.
 
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::time::{Duration, Instant};
 
-use signal_hook::consts::{SIGINT, SIGTERM};
+use signal_hook::consts::{SIGHUP, SIGINT, SIGTERM};
 
 use crate::KitError;
 
 /// A second SIGINT/SIGTERM later than this after the first exits at once.
 pub const FORCE_AFTER: Duration = Duration::from_secs(1);
 
-/// Shared "please stop" flag, set by SIGINT/SIGTERM or by [`Shutdown::request`].
+/// Shared "please stop" flag, set by SIGINT/SIGTERM/SIGHUP or by [`Shutdown::request`].
 #[derive(Clone, Debug)]
 pub struct Shutdown {
     flag: Arc<AtomicBool>,
 }
 
 impl Shutdown {
-    /// Installs the SIGINT/SIGTERM handlers.
+    /// Installs the SIGINT/SIGTERM/SIGHUP handlers.
     pub fn install() -> Result<Self, KitError> {
         let flag = Arc::new(AtomicBool::new(false));
         let base = Instant::now();
         // Time of the first signal, ns since `base` + 1 (0 = none yet).
         let first = Arc::new(AtomicU64::new(0));
-        for sig in [SIGINT, SIGTERM] {
+        let hup = if ignored(SIGHUP) { None } else { Some(SIGHUP) };
+        for sig in [Some(SIGINT), Some(SIGTERM), hup].into_iter().flatten() {
             let (flag, first) = (Arc::clone(&flag), Arc::clone(&first));
             let handler = move || {
                 // Only atomics and the monotonic clock (clock_gettime, which
@@ -70,5 +73,15 @@ impl Shutdown {
 
     pub fn request(&self) {
         self.flag.store(true, Ordering::Relaxed);
+    }
+}
+
+/// Whether `sig` was set to be ignored when the process started (`nohup`
+/// ignores SIGHUP for the program it starts).
+fn ignored(sig: i32) -> bool {
+    // SAFETY: a null new action only reads the current one into `old`.
+    unsafe {
+        let mut old: libc::sigaction = std::mem::zeroed();
+        libc::sigaction(sig, std::ptr::null(), &mut old) == 0 && old.sa_sigaction == libc::SIG_IGN
     }
 }

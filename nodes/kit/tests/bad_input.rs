@@ -138,6 +138,47 @@ fn good_input_starts_and_sigterm_stops_cleanly() {
     );
 }
 
+/// SIGHUP (a closed terminal) stops a node as SIGTERM does, so it finishes
+/// what it was doing; a node started with SIGHUP ignored (`nohup`) keeps it
+/// ignored.
+#[test]
+fn sighup_stops_cleanly_unless_ignored_at_start() {
+    let args = ["--ros-args", "-p", "linger_ms:=600000"];
+    let hup = |p: &Proc| {
+        let pid = p.0.as_ref().unwrap().id().to_string();
+        assert!(
+            std::process::Command::new("kill")
+                .args(["-HUP", &pid])
+                .status()
+                .unwrap()
+                .success()
+        );
+    };
+    let mut p = Proc::spawn(DEMO, &args, &domain(93));
+    p.wait_for_line("kit_demo ok", Duration::from_secs(60));
+    hup(&p);
+    let out = p.finish(Duration::from_secs(10));
+    assert!(
+        out.status.success(),
+        "SIGHUP must end the node cleanly: {:?} {}",
+        out.status,
+        stderr(&out)
+    );
+
+    // As nohup starts it: the shell's `trap ''` is inherited through exec.
+    let mut shell_args = vec!["-c", "trap '' HUP; exec \"$0\" \"$@\"", DEMO];
+    shell_args.extend(args);
+    let mut p = Proc::spawn("sh", &shell_args, &domain(93));
+    p.wait_for_line("kit_demo ok", Duration::from_secs(60));
+    hup(&p);
+    std::thread::sleep(Duration::from_millis(500));
+    assert!(
+        p.0.as_mut().unwrap().try_wait().unwrap().is_none(),
+        "a node started with SIGHUP ignored stopped on it"
+    );
+    assert!(p.terminate().status.success());
+}
+
 /// `--log-level` as rcl reads it: a level for another logger leaves the
 /// node's at INFO, the node's own logger name (`run7.demo`, or an ancestor)
 /// sets its level, `info` keeps the DDS stack quiet, and the rcl output

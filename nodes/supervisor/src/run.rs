@@ -305,7 +305,8 @@ impl Run {
             self.progress.abandon();
         }
         if !self.progress.is_hidden() {
-            eprintln!();
+            // Not eprintln!, which panics on a terminal that hung up.
+            let _ = std::io::stderr().write_all(b"\n");
         }
     }
 

@@ -3,7 +3,7 @@
 //! finished row and a restarted supervisor knows where to continue.
 
 use std::fs::{File, OpenOptions};
-use std::io::{BufRead, BufReader, Write};
+use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
@@ -123,34 +123,59 @@ impl RunSummary {
     pub const FILE: &'static str = toddler_kit::RUN_SUMMARY_FILE;
 
     /// Opens (creating if needed) the summary of `run_dir` and returns the
-    /// rows already in it.
+    /// rows already in it. A last line without its newline is what a crash
+    /// in the middle of [`append`](Self::append) leaves: a whole row gets its
+    /// newline, a partial one is cut off (with a warning) — that episode is
+    /// then run again, and the learner, which had decided it, repeats its
+    /// decision, as after a stop between the decision and the row.
     pub fn open(run_dir: &Path) -> Result<(RunSummary, Vec<EpisodeRow>), String> {
         let path = run_dir.join(Self::FILE);
+        let at = |e: std::io::Error| format!("{}: {e}", path.display());
+        let text = match std::fs::read(&path) {
+            Ok(bytes) => bytes,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => Vec::new(),
+            Err(e) => return Err(at(e)),
+        };
+        let whole = text.iter().rposition(|&b| b == b'\n').map_or(0, |i| i + 1);
         let mut rows = Vec::new();
-        if path.exists() {
-            let f = File::open(&path).map_err(|e| format!("{}: {e}", path.display()))?;
-            for (i, line) in BufReader::new(f).lines().enumerate() {
-                let line = line.map_err(|e| format!("{}: {e}", path.display()))?;
-                if line.trim().is_empty() {
-                    continue;
+        for (i, line) in text[..whole].split(|&b| b == b'\n').enumerate() {
+            let line = String::from_utf8_lossy(line);
+            if line.trim().is_empty() {
+                continue;
+            }
+            let row = serde_json::from_str(&line)
+                .map_err(|e| format!("{}:{}: not a run-summary row: {e}", path.display(), i + 1))?;
+            rows.push(row);
+        }
+        let mut file = OpenOptions::new().create(true).append(true).open(&path).map_err(at)?;
+        let tail = &text[whole..];
+        if !tail.iter().all(u8::is_ascii_whitespace) {
+            match serde_json::from_slice::<EpisodeRow>(tail) {
+                Ok(row) => {
+                    file.write_all(b"\n").and_then(|()| file.sync_data()).map_err(at)?;
+                    rows.push(row);
                 }
-                let row = serde_json::from_str(&line)
-                    .map_err(|e| format!("{}:{}: not a run-summary row: {e}", path.display(), i + 1))?;
-                rows.push(row);
+                Err(e) => {
+                    tracing::warn!(
+                        "{}: its last row was cut off ({e}; a crash while it was written): dropped, and \
+                         episode {} runs again",
+                        path.display(),
+                        rows.len()
+                    );
+                    file.set_len(whole as u64).and_then(|()| file.sync_data()).map_err(at)?;
+                }
             }
         }
-        let file = OpenOptions::new()
-            .create(true)
-            .append(true)
-            .open(&path)
-            .map_err(|e| format!("{}: {e}", path.display()))?;
         Ok((RunSummary { path, file }, rows))
     }
 
     pub fn append(&mut self, row: &EpisodeRow) -> Result<(), String> {
-        let line = serde_json::to_string(row).map_err(|e| e.to_string())?;
-        writeln!(self.file, "{line}")
-            .and_then(|_| self.file.sync_data())
+        // One write with its newline: a crash leaves no row without it.
+        let mut line = serde_json::to_vec(row).map_err(|e| e.to_string())?;
+        line.push(b'\n');
+        self.file
+            .write_all(&line)
+            .and_then(|()| self.file.sync_data())
             .map_err(|e| format!("{}: {e}", self.path.display()))
     }
 }

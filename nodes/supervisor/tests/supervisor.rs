@@ -328,6 +328,27 @@ fn run_summary_appends_and_reads_back() {
     std::fs::write(dir.path().join(RunSummary::FILE), "{not json}\n").unwrap();
     let err = RunSummary::open(dir.path()).err().unwrap();
     assert!(err.contains("summary.jsonl:1"), "{err}");
+
+    // What a crash in the middle of an append leaves: a whole row without its
+    // newline gets one; a partial row is cut off (its episode runs again).
+    let path = dir.path().join(RunSummary::FILE);
+    let line = |e: u32| format!("{}\n", serde_json::to_string(&row(e)).unwrap());
+    let two = format!("{}{}", line(0), line(1));
+    for (tail, kept) in [
+        (line(2).trim_end().to_string(), 3),
+        (line(2)[..100].to_string(), 2),
+        (String::new(), 2),
+    ] {
+        std::fs::write(&path, format!("{two}{tail}")).unwrap();
+        {
+            let (mut s, rows) = RunSummary::open(dir.path()).unwrap();
+            assert_eq!(rows.len(), kept, "tail {tail:?}");
+            s.append(&row(kept as u32)).unwrap();
+        }
+        let (_, rows) = RunSummary::open(dir.path()).unwrap();
+        assert_eq!(rows, (0..=kept as u32).map(row).collect::<Vec<_>>(), "tail {tail:?}");
+        assert!(std::fs::read_to_string(&path).unwrap().ends_with("}\n"));
+    }
 }
 
 #[test]
