@@ -45,9 +45,11 @@
 #                          its first episode (each node would ignore it)
 #   --no-record            do not write MCAP files
 #   --no-respawn           a node that dies ends the run instead of being restarted.
-#                          By default a node that dies is restarted, at most 5 times;
-#                          one that dies within 2 s of its start (a bad parameter, a
-#                          missing library) is not: the run stops
+#                          By default nao_sim, the learner or the stability indicator
+#                          dying is restarted, at most 5 times; one that dies within
+#                          2 s of its start (a bad parameter, a missing library) is
+#                          not: the run stops. The supervisor is the run: if it dies
+#                          the run stops, and the same command resumes it
 #   --release              use release binaries (target/release)
 #   --no-pin               leave the nodes' placement to the kernel (by default, with
 #                          two or more CPUs allowed, nao_sim, learner and
@@ -336,10 +338,15 @@ while :; do
   for n in "${NODES[@]}"; do [ "${PID[$n]}" = "$DONE" ] && break; done
   if [ "$n" = supervisor ]; then
     stop_all
+    # The supervisor is the run (its episodes, its bags): it is not
+    # restarted under the other nodes; the same command resumes the run.
     case "$rc" in
       0) say "run complete: $RUN_DIR/summary.jsonl" ;;
       130) say "run stopped before its end; run the same command again to resume" >&2 ;;
-      *) say "supervisor failed (exit $rc)" >&2 ;;
+      2) say "the supervisor refused its parameters" >&2 ;;
+      *) ((rc > 128)) && why="killed by signal $((rc - 128))" || why="failed (exit $rc)"
+        say "supervisor $why; the run stops (run the same command again to resume)" >&2
+        rc=1 ;;
     esac
     exit "$rc"
   fi

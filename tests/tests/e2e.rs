@@ -1118,7 +1118,8 @@ fn a_run_stopped_and_continued_mid_episode_carries_on() {
     assert_eq!(rows.len(), 2, "{log}");
 }
 
-/// A supervisor killed (SIGKILL) during an episode leaves its unfinished
+/// A supervisor killed (SIGKILL) during an episode stops the run (learn.sh
+/// exits 1, saying so) and leaves its unfinished
 /// `episode_0000.mcap.part`; the same command run again keeps it, byte for
 /// byte, as `episode_0000.interrupted.mcap.part` and records the episode
 /// anew. ROS_DOMAIN_ID 225.
@@ -1152,11 +1153,11 @@ fn a_killed_supervisors_unfinished_bag_is_kept_by_the_resumed_run() {
     unsafe {
         libc::kill(pid, libc::SIGKILL);
     }
-    assert_ne!(
-        run.finish(RUN_LIMIT),
-        0,
-        "the supervisor was killed\n{}",
-        run.log_text()
+    let code = run.finish(RUN_LIMIT);
+    let log = run.log_text();
+    assert!(
+        code == 1 && log.contains("supervisor killed by signal 9; the run stops"),
+        "the supervisor was killed: learn.sh exit {code}\n{log}"
     );
     let left = std::fs::read(&part).expect("the unfinished recording is left");
     let mut again = Launch::start(&args, &dir.path().join("resumed.log"));
