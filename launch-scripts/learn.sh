@@ -176,6 +176,8 @@ case "$range" in
   OFF) die "ROS_AUTOMATIC_DISCOVERY_RANGE=OFF turns discovery off, and the four nodes find each other only by discovery: use LOCALHOST" ;;
   *) die "ROS_AUTOMATIC_DISCOVERY_RANGE='$ROS_AUTOMATIC_DISCOVERY_RANGE' is not supported (allowed: LOCALHOST, SYSTEM_DEFAULT, SUBNET)" ;;
 esac
+[ "$(tr -d '[:space:]' <<< "${ROS_SECURITY_ENABLE:-}")" = true ] \
+  && die "ROS_SECURITY_ENABLE=true: ROS 2 security (SROS 2 enclaves) is not supported, the nodes' RustDDS has no DDS Security; unset it"
 ((CHECK_ONLY)) && exit 0
 BIN="${TODDLER_BIN:-$ROOT/target/$PROFILE}"
 NODES=(nao_sim learner stability_indicator supervisor)

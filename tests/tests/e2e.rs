@@ -1816,24 +1816,32 @@ fn invalid_launch_arguments_are_refused_before_anything_starts() {
         eprintln!("{case:?} -> exit 2: {}", lines[0]);
     }
     // A discovery range the nodes would refuse, one by one, once started.
-    for range in ["off", "WIDE"] {
-        let bags = dir.path().join(format!("bags_range_{range}"));
+    // And ROS 2 security, which RustDDS here does not have.
+    for (var, value) in [
+        ("ROS_AUTOMATIC_DISCOVERY_RANGE", "off"),
+        ("ROS_AUTOMATIC_DISCOVERY_RANGE", "WIDE"),
+        ("ROS_SECURITY_ENABLE", "true"),
+    ] {
+        let bags = dir.path().join(format!("bags_{var}_{value}"));
         let out = output_within(
             Command::new("bash")
                 .arg(root().join("launch-scripts/learn.sh"))
                 .args(["--bags", bags.to_str().unwrap(), "--domain", "209"])
                 .env("TODDLER_BIN", require_binaries())
-                .env("ROS_AUTOMATIC_DISCOVERY_RANGE", range)
+                .env(var, value)
                 .stdin(std::process::Stdio::null()),
             Duration::from_secs(20),
         );
         let err = String::from_utf8_lossy(&out.stderr);
-        assert_eq!(out.status.code(), Some(2), "{range}: {err}");
+        assert_eq!(out.status.code(), Some(2), "{var}={value}: {err}");
         assert!(
-            err.lines().count() == 1 && err.starts_with("learn.sh: ROS_AUTOMATIC_DISCOVERY_RANGE"),
-            "{range}: {err}"
+            err.lines().count() == 1 && err.starts_with(&format!("learn.sh: {var}")),
+            "{var}={value}: {err}"
         );
-        assert!(out.stdout.is_empty() && !bags.exists(), "{range}: something started");
+        assert!(
+            out.stdout.is_empty() && !bags.exists(),
+            "{var}={value}: something started"
+        );
     }
     // runs.sh checks its own options the same way: two runs with one id would
     // share a directory, and every slope run's slope must be valid.
