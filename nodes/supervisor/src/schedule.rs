@@ -98,6 +98,7 @@ impl Schedule {
         if let Some(s) = slopes.iter().find(|s| s.abs() > 0.5) {
             return Err(format!("slope schedule {text:?}: slope {s} rad is outside [-0.5, 0.5]"));
         }
-        Ok(slopes)
+        // 0.3 - 3 × 0.1 rounds to -0, which would be shown as "-0.0".
+        Ok(slopes.into_iter().map(|s| if s == 0.0 { 0.0 } else { s }).collect())
     }
 }

@@ -16,6 +16,11 @@ fn slope_schedules_parse_ranges_and_lists() {
         vec![-0.01, -0.02, -0.03]
     );
     assert_eq!(Schedule::parse_slopes("0, 0.02,-0.03").unwrap(), vec![0.0, 0.02, -0.03]);
+    // No -0 (shown as "-0.0") from a range that ends at 0, nor from "-0".
+    for text in ["0.3:0:-0.1", "-0"] {
+        let last = *Schedule::parse_slopes(text).unwrap().last().unwrap();
+        assert!(last == 0.0 && last.is_sign_positive(), "{text}: {last:?}");
+    }
     assert!(
         Schedule::parse_slopes("0.01:0.08:-0.01")
             .unwrap_err()
