@@ -99,6 +99,12 @@ impl IndicatorNode {
             }
             EpisodeEvent::PHASE_END if ours => {
                 self.active = None;
+                if self.indicator.steps() == 0 && ev.steps > 0 {
+                    // None of its steps came here: an episode from before this
+                    // indicator started, replayed from the topic's history.
+                    tracing::debug!("END of episode {} from before this indicator's start", ev.episode);
+                    return None;
+                }
                 if self.indicator.steps() != ev.steps {
                     tracing::warn!(
                         "END of episode {} with {} steps, of which this indicator scored {}: no summary",
