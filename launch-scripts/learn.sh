@@ -70,9 +70,10 @@
 # it stopped (a larger --episodes extends it; another seed, episode length,
 # slope schedule, or a params file that changes a node's parameter, ... is
 # refused).
-# Exit status: 0 the run is complete; 2 an option, or a parameter a node
-# refused at its start; 130 stopped by a signal (resume with the same
-# command); 1 any other failure.
+# Exit status: 0 the run is complete; 2 it could not start (an option, the
+# environment or a parameter refused, a missing binary, an unwritable run
+# directory); 130 stopped by a signal (resume with the same command); 1 any
+# other failure.
 # Ctrl-C / SIGTERM / SIGHUP stops every process; the open episode's bag is finalised
 # (as episode_NNNN.interrupted.mcap). A script that starts learn.sh in the
 # background (&) stops it with SIGTERM: a non-interactive shell starts
@@ -345,7 +346,7 @@ while :; do
     case "$rc" in
       0) say "run complete: $RUN_DIR/summary.jsonl" ;;
       130) say "run stopped before its end; run the same command again to resume" >&2 ;;
-      2) say "the supervisor refused its parameters" >&2 ;;
+      2) say "the supervisor could not start (its parameters or environment)" >&2 ;;
       *) ((rc > 128)) && why="killed by signal $((rc - 128))" || why="failed (exit $rc)"
         say "supervisor $why; the run stops (run the same command again to resume)" >&2
         rc=1 ;;

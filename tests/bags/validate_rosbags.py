@@ -37,7 +37,8 @@ from rosbags.interfaces import QosDurability, QosHistory, QosReliability  # noqa
 from rosbags.rosbag2 import Reader  # noqa: E402
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore  # noqa: E402
 
-LATCHED_TOPICS = {"/robot_description", "/tf_static"}
+# Also under a namespace (/run7/tf_static).
+LATCHED_TOPICS = ("/robot_description", "/tf_static")
 
 
 def make_to_py(typestore: Any):
@@ -82,7 +83,7 @@ def validate(bag: Path, args: Any) -> str:
                     raise Failure(f"{c.topic}: QoS reliability {q.reliability}")
                 if q.durability not in (QosDurability.TRANSIENT_LOCAL, QosDurability.VOLATILE):
                     raise Failure(f"{c.topic}: QoS durability {q.durability}")
-                if c.topic in LATCHED_TOPICS and q.durability != QosDurability.TRANSIENT_LOCAL:
+                if c.topic.endswith(LATCHED_TOPICS) and q.durability != QosDurability.TRANSIENT_LOCAL:
                     raise Failure(f"{c.topic}: must be transient local (latched), QoS says {q.durability.name}")
             qos_seen[c.topic] = ext.offered_qos_profiles[0]
         typestore.register(types)

@@ -105,10 +105,14 @@ impl Launch {
         // Out of the harness's process group, the run would outlive a test
         // binary that is killed (not unwound): the script gets SIGTERM then
         // and stops its nodes.
-        // SAFETY: prctl is async-signal-safe.
+        // SIGHUP as a terminal would deliver it, also when the harness was
+        // started with it ignored (`nohup`): bash cannot trap a signal
+        // ignored at its start, and the nodes would inherit the ignoring.
+        // SAFETY: prctl and signal are async-signal-safe.
         unsafe {
             cmd.pre_exec(|| {
                 libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGTERM);
+                libc::signal(libc::SIGHUP, libc::SIG_DFL);
                 Ok(())
             });
         }

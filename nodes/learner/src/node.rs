@@ -701,8 +701,13 @@ pub fn policy_msg(d: &PolicyDecision, stamp: Time) -> PolicyUpdate {
 /// into the old rows or waiting on episodes it takes for done.
 fn check_summary_agrees(run_dir: &Path, last_decided: Option<u32>) -> Result<(), String> {
     let summary = run_dir.join(toddler_kit::RUN_SUMMARY_FILE);
-    let rows = match std::fs::read_to_string(&summary) {
-        Ok(text) => text.lines().filter(|l| !l.trim().is_empty()).count(),
+    // Rows as the supervisor reads them: lines ended by a newline (a last one
+    // without it is a crash's torn write, which the supervisor repairs).
+    let rows = match std::fs::read(&summary) {
+        Ok(bytes) => bytes
+            .split_inclusive(|&b| b == b'\n')
+            .filter(|l| l.ends_with(b"\n") && !l.trim_ascii().is_empty())
+            .count(),
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => 0,
         Err(e) => return Err(format!("{}: {e}", summary.display())),
     };
@@ -1108,6 +1113,15 @@ mod tests {
                 Ok(_) => assert!(ok, "{n} rows accepted"),
                 Err(e) => assert!(!ok && e.contains("decided episodes 0..=1"), "{n} rows: {e}"),
             }
+        }
+        // A torn last line (no newline: a crash mid-write, or garbage after a
+        // power loss) is not a row, as for the supervisor.
+        let path = dir.path().join(toddler_kit::RUN_SUMMARY_FILE);
+        for tail in ["{\"episode\": 2, \"se", "\0\0\0\0"] {
+            std::fs::write(&path, format!("{{}}\n{{}}\n{tail}")).unwrap();
+            assert!(LearnerNode::start(cfg(dir.path())).is_ok(), "2 rows and {tail:?}");
+            std::fs::write(&path, format!("{{}}\n{{}}\n{{}}\n{tail}")).unwrap();
+            assert!(LearnerNode::start(cfg(dir.path())).is_err(), "3 rows and {tail:?}");
         }
     }
 

@@ -232,8 +232,9 @@ impl Dedup {
 
     /// Before when every sample has arrived, so that the recorder may write
     /// it in order: `lag_ns` behind [`all_reached`](Self::all_reached), and
-    /// not past the next `sim_status`, which comes every `status_every_ns`
-    /// of simulated time from the episode's first step. Its writer is not
+    /// not past the next `sim_status`, which comes about every
+    /// `status_every_ns` of simulated time from the episode's first step
+    /// (pass a little less, to absorb the stamps' rounding). Its writer is not
     /// one of the every-step topics', so a sample of it repaired late
     /// (after the recorder's socket overflowed) may come long after theirs;
     /// without its own bound it was written out of order. `None` for

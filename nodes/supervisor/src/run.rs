@@ -146,8 +146,9 @@ pub struct Run {
     /// metadata).
     params: [NodeParams; 3],
     theta_init: Option<Vec<f64>>,
-    /// nao_sim's `status_every` in simulated ns: the recorder holds what
-    /// the next `sim_status` may still precede (`Dedup::complete_before`).
+    /// nao_sim's `status_every` in simulated ns, less half a step: the
+    /// recorder holds what the next `sim_status` may still precede
+    /// (`Dedup::complete_before`).
     status_every_ns: Option<u64>,
     /// Raw readers: every recorded topic, or (without recording) the topics
     /// the lifecycle watches (`WATCHED`).
@@ -322,6 +323,7 @@ impl Run {
         // The answers may be another run's nodes' (same domain): say that,
         // not what their parameters differ in.
         self.check_alone()?;
+        self.summary.repair().map_err(KitError::Other)?;
         self.check_control_periods(&values)?;
         self.check_run_dir(&values)?;
         self.check_params_files(&values)?;
@@ -333,7 +335,12 @@ impl Run {
             .map_err(KitError::Other)?;
         match values["nao_sim"].get("status_every") {
             Some(v) if v.ptype == ParameterType::INTEGER && v.int_value > 0 => {
-                self.status_every_ns = Some((v.int_value as f64 * self.cfg.control_period * 1e9).round() as u64);
+                // Half a step short: stamps are whole ns, rounded from
+                // start + steps × period, so the sum of two rounded spans can
+                // pass the status's own stamp; no sample lies between steps.
+                let ns = |secs: f64| (secs * 1e9).round() as u64;
+                let period = self.cfg.control_period;
+                self.status_every_ns = Some(ns(v.int_value as f64 * period) - ns(period / 2.0));
             }
             other => tracing::warn!(
                 "nao_sim/get_parameters: no status_every in the answer ({other:?}); a sim_status \

@@ -117,17 +117,29 @@ impl EpisodeRow {
 pub struct RunSummary {
     path: PathBuf,
     file: File,
+    /// What a crash in the middle of an append left after the last whole
+    /// line, until [`repair`](Self::repair).
+    torn: Option<Torn>,
+}
+
+/// A last line without its newline.
+enum Torn {
+    /// A whole row (among those [`RunSummary::open`] returned): it gets its
+    /// newline.
+    Row,
+    /// Part of a row, cut off at this length of the file, with why it does
+    /// not parse.
+    Partial { keep: u64, why: String },
 }
 
 impl RunSummary {
     pub const FILE: &'static str = toddler_kit::RUN_SUMMARY_FILE;
 
     /// Opens (creating if needed) the summary of `run_dir` and returns the
-    /// rows already in it. A last line without its newline is what a crash
-    /// in the middle of [`append`](Self::append) leaves: a whole row gets its
-    /// newline, a partial one is cut off (with a warning) — that episode is
-    /// then run again, and the learner, which had decided it, repeats its
-    /// decision, as after a stop between the decision and the row.
+    /// rows already in it, changing nothing in it. A last line without its
+    /// newline is what a crash in the middle of [`append`](Self::append)
+    /// leaves: a whole row counts, and [`repair`](Self::repair) gives it its
+    /// newline; a partial one does not, and `repair` cuts it off.
     pub fn open(run_dir: &Path) -> Result<(RunSummary, Vec<EpisodeRow>), String> {
         let path = run_dir.join(Self::FILE);
         let at = |e: std::io::Error| format!("{}: {e}", path.display());
@@ -147,26 +159,45 @@ impl RunSummary {
                 .map_err(|e| format!("{}:{}: not a run-summary row: {e}", path.display(), i + 1))?;
             rows.push(row);
         }
-        let mut file = OpenOptions::new().create(true).append(true).open(&path).map_err(at)?;
         let tail = &text[whole..];
-        if !tail.iter().all(u8::is_ascii_whitespace) {
+        let torn = if tail.iter().all(u8::is_ascii_whitespace) {
+            None
+        } else {
             match serde_json::from_slice::<EpisodeRow>(tail) {
                 Ok(row) => {
-                    file.write_all(b"\n").and_then(|()| file.sync_data()).map_err(at)?;
                     rows.push(row);
+                    Some(Torn::Row)
                 }
-                Err(e) => {
-                    tracing::warn!(
-                        "{}: its last row was cut off ({e}; a crash while it was written): dropped, and \
-                         episode {} runs again",
-                        path.display(),
-                        rows.len()
-                    );
-                    file.set_len(whole as u64).and_then(|()| file.sync_data()).map_err(at)?;
-                }
+                Err(e) => Some(Torn::Partial {
+                    keep: whole as u64,
+                    why: e.to_string(),
+                }),
+            }
+        };
+        let file = OpenOptions::new().create(true).append(true).open(&path).map_err(at)?;
+        Ok((RunSummary { path, file, torn }, rows))
+    }
+
+    /// Mends what [`open`](Self::open) found torn (once this supervisor
+    /// knows the run is its own: another could be writing that row). A
+    /// partial row's episode then runs again, and the learner, which had
+    /// decided it, repeats its decision, as after a stop between the
+    /// decision and the row.
+    pub fn repair(&mut self) -> Result<(), String> {
+        let at = |e: std::io::Error| format!("{}: {e}", self.path.display());
+        match self.torn.take() {
+            None => return Ok(()),
+            Some(Torn::Row) => self.file.write_all(b"\n").map_err(at)?,
+            Some(Torn::Partial { keep, why }) => {
+                tracing::warn!(
+                    "{}: its last row was cut off ({why}; a crash while it was written): dropped, and its \
+                     episode runs again",
+                    self.path.display()
+                );
+                self.file.set_len(keep).map_err(at)?;
             }
         }
-        Ok((RunSummary { path, file }, rows))
+        self.file.sync_data().map_err(at)
     }
 
     pub fn append(&mut self, row: &EpisodeRow) -> Result<(), String> {

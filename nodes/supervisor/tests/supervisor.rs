@@ -348,6 +348,12 @@ fn run_summary_appends_and_reads_back() {
         {
             let (mut s, rows) = RunSummary::open(dir.path()).unwrap();
             assert_eq!(rows.len(), kept, "tail {tail:?}");
+            assert_eq!(
+                std::fs::read_to_string(&path).unwrap(),
+                format!("{two}{tail}"),
+                "open changes nothing"
+            );
+            s.repair().unwrap();
             s.append(&row(kept as u32)).unwrap();
         }
         let (_, rows) = RunSummary::open(dir.path()).unwrap();

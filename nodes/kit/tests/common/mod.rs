@@ -34,7 +34,17 @@ pub struct Proc(pub Option<Child>);
 
 impl Proc {
     pub fn spawn(bin: &str, args: &[&str], domain: &str) -> Proc {
-        let child = Command::new(bin)
+        let mut cmd = Command::new(bin);
+        // SIGHUP as a terminal delivers it, also when the test itself was
+        // started with it ignored (`nohup`), which a child would inherit.
+        // SAFETY: signal is async-signal-safe.
+        unsafe {
+            std::os::unix::process::CommandExt::pre_exec(&mut cmd, || {
+                libc::signal(libc::SIGHUP, libc::SIG_DFL);
+                Ok(())
+            });
+        }
+        let child = cmd
             .args(args)
             .env("ROS_DOMAIN_ID", domain)
             .env_remove("ROS_AUTOMATIC_DISCOVERY_RANGE")
