@@ -334,7 +334,9 @@ say "run $RUN_ID: $SETTINGS, ROS_DOMAIN_ID=$DOMAIN${NAMESPACE:+, namespace $NAME
 for n in "${NODES[@]}"; do start "$n"; done
 
 while :; do
-  wait -n -p DONE "${PID[@]}"
+  # bash's own "line N: PID Killed ..." notice is left out (unprefixed); the
+  # lines below say it.
+  wait -n -p DONE "${PID[@]}" 2>/dev/null
   rc=$?
   ((STOPPING)) && break
   [ -n "${DONE:-}" ] || continue
@@ -360,8 +362,10 @@ while :; do
     exit 130
   fi
   up=$((SECONDS - STARTED[$n]))
+  how="exited with code $rc"
+  ((rc > 128)) && how="was killed by signal $((rc - 128))"
   if ((RESPAWN == 0)) || ((up < 2)) || ((${RESPAWNS[$n]:-0} >= 5)); then
-    why="exited with code $rc"
+    why="$how"
     ((up < 2)) && why="$why within ${up} s of starting"
     ((${RESPAWNS[$n]:-0} >= 5)) && why="$why after 5 restarts"
     say "$n $why; stopping the run" >&2
@@ -371,6 +375,6 @@ while :; do
     exit 1
   fi
   RESPAWNS[$n]=$((${RESPAWNS[$n]:-0} + 1))
-  say "$n exited with code $rc after ${up} s; restarting it (restart ${RESPAWNS[$n]} of 5)" >&2
+  say "$n $how after ${up} s; restarting it (restart ${RESPAWNS[$n]} of 5)" >&2
   start "$n"
 done

@@ -103,7 +103,7 @@ free_cpu() {
 }
 finish_one() {
   local done_pid rc
-  wait -n -p done_pid; rc=$?
+  wait -n -p done_pid 2>/dev/null; rc=$?  # its own line below, not bash's notice
   if ((rc != 0)); then
     failed=$((failed + 1))
     [ -n "${done_pid:-}" ] && echo "[runs] ${PIDS[$done_pid]:-a run} failed (exit $rc; log $BAGS/${PIDS[$done_pid]:-}.log)"

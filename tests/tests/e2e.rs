@@ -839,9 +839,10 @@ fn run_and_kill_sim(
     let log = run.log_text();
     assert_eq!(code, 0, "the run did not complete after nao_sim was killed\n{log}");
     assert!(
-        log.contains("[launch] nao_sim exited") && log.contains("restarting it"),
+        log.contains("[launch] nao_sim was killed by signal 9 after") && log.contains("restarting it"),
         "no respawn in the log\n{log}"
     );
+    assert!(!log.contains(" Killed "), "bash's own unprefixed notice\n{log}");
     (run_dir, log, episode)
 }
 
