@@ -11,14 +11,35 @@
 #                 each, with the same exploration but no update (min_episodes
 #                 never reached): what the slope does without learning.
 # Then writes the figures and tables (docs/figures.sh) next to the summaries.
-#   docs/experiments.sh [OUT]        default OUT: docs/results/experiments
-# Deterministic: the same command gives the same summaries.
+#   docs/experiments.sh [--episode-secs S] [--max-episodes N] [OUT]
+#                                    default OUT: docs/results/experiments
+#   --episode-secs S   episode length (default 30, the paper's)
+#   --max-episodes N   cap every run at N episodes (a quick check of the
+#                      whole pipeline; the slope runs then end early)
+# Deterministic: the same command gives the same summaries. TODDLER_BIN=DIR
+# uses the episodes_inprocess in DIR instead of building target/release's.
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+SECS=30 CAP=""
+while (($#)); do
+  case "$1" in
+    --episode-secs) SECS="${2:?--episode-secs needs seconds}"; shift 2 ;;
+    --max-episodes) CAP="${2:?--max-episodes needs a number}"; shift 2 ;;
+    -h|--help) sed -n '2,/^set /{/^#/s/^# \{0,1\}//p}' "$0"; exit 0 ;;
+    -*) echo "experiments.sh: unknown option '$1' (see --help)" >&2; exit 2 ;;
+    *) break ;;
+  esac
+done
 OUT="${1:-$ROOT/docs/results/experiments}"
 mkdir -p "$OUT"
-cargo build --release -q -p toddler_inprocess --manifest-path "$ROOT/Cargo.toml"
-BIN="$ROOT/target/release/episodes_inprocess"
+if [ -n "${TODDLER_BIN:-}" ]; then
+  BIN="$TODDLER_BIN/episodes_inprocess"
+else
+  cargo build --release -q -p toddler_inprocess --manifest-path "$ROOT/Cargo.toml"
+  BIN="$ROOT/target/release/episodes_inprocess"
+fi
+# After each run's own options: the runner takes the last --episodes given.
+EXTRA="--episode-secs $SECS${CAP:+ --episodes $CAP}"
 {
   for s in $(seq 1 10); do echo "exp1_seed$s --seed $s --episodes 1000"; done
   for s in $(seq 1 5); do
@@ -28,11 +49,11 @@ BIN="$ROOT/target/release/episodes_inprocess"
   for s in $(seq 1 5); do
     echo "exp2_control_seed$s --seed $s --slopes -0.08:0.08:0.01 --episodes-per-slope 10 --episodes 170 --learner-param min_episodes:=1000000"
   done
-} | xargs -P "$(nproc)" -L 1 sh -c '
+} | sed "s/\$/ $EXTRA/" | xargs -P "$(nproc)" -L 1 sh -c '
   name=$1; shift
-  "$0" --episode-secs 30 --summary "'"$OUT"'/$name.jsonl" "$@" > "'"$OUT"'/$name.log" 2>&1 || { echo "$name failed: see '"$OUT"'/$name.log" >&2; exit 255; }
+  "$0" --summary "'"$OUT"'/$name.jsonl" "$@" > "'"$OUT"'/$name.log" 2>&1 || { echo "$name failed: see '"$OUT"'/$name.log" >&2; exit 255; }
   gzip -f "'"$OUT"'/$name.jsonl"
-  tail -n 2 "'"$OUT"'/$name.log" | head -n 1 | sed "s/^/$name: /"
+  grep "^total: " "'"$OUT"'/$name.log" | sed "s/^/$name: /"
 ' "$BIN"
 "$ROOT/docs/figures.sh" --out "$OUT" --no-per-run "$OUT"/exp1_*.jsonl.gz "$OUT"/exp2_up_*.jsonl.gz \
   "$OUT"/exp2_down_*.jsonl.gz | tee "$OUT/tables.md"
