@@ -20,17 +20,19 @@
 # uses the episodes_inprocess in DIR instead of building target/release's.
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-SECS=30 CAP=""
+SECS=30 CAP="" OUT="$ROOT/docs/results/experiments"
+die() { echo "experiments.sh: $*" >&2; exit 2; }
 while (($#)); do
   case "$1" in
-    --episode-secs) SECS="${2:?--episode-secs needs seconds}"; shift 2 ;;
-    --max-episodes) CAP="${2:?--max-episodes needs a number}"; shift 2 ;;
+    --episode-secs) [[ "${2-}" =~ ^[0-9]+([.][0-9]+)?$ ]] || die "--episode-secs needs seconds, got '${2-}'"
+      SECS="$2"; shift 2 ;;
+    --max-episodes) [[ "${2-}" =~ ^[1-9][0-9]*$ ]] || die "--max-episodes needs a number of episodes, got '${2-}'"
+      CAP="$2"; shift 2 ;;
     -h|--help) sed -n '2,/^set /{/^#/s/^# \{0,1\}//p}' "$0"; exit 0 ;;
-    -*) echo "experiments.sh: unknown option '$1' (see --help)" >&2; exit 2 ;;
-    *) break ;;
+    -*) die "unknown option '$1' (see --help)" ;;
+    *) OUT="$1"; shift ;;
   esac
 done
-OUT="${1:-$ROOT/docs/results/experiments}"
 mkdir -p "$OUT"
 if [ -n "${TODDLER_BIN:-}" ]; then
   BIN="$TODDLER_BIN/episodes_inprocess"
@@ -49,11 +51,11 @@ EXTRA="--episode-secs $SECS${CAP:+ --episodes $CAP}"
   for s in $(seq 1 5); do
     echo "exp2_control_seed$s --seed $s --slopes -0.08:0.08:0.01 --episodes-per-slope 10 --episodes 170 --learner-param min_episodes:=1000000"
   done
-} | sed "s/\$/ $EXTRA/" | xargs -P "$(nproc)" -L 1 sh -c '
+} | sed "s/\$/ $EXTRA/" | OUT="$OUT" xargs -P "$(nproc)" -L 1 sh -c '
   name=$1; shift
-  "$0" --summary "'"$OUT"'/$name.jsonl" "$@" > "'"$OUT"'/$name.log" 2>&1 || { echo "$name failed: see '"$OUT"'/$name.log" >&2; exit 255; }
-  gzip -f "'"$OUT"'/$name.jsonl"
-  grep "^total: " "'"$OUT"'/$name.log" | sed "s/^/$name: /"
+  "$0" --summary "$OUT/$name.jsonl" "$@" > "$OUT/$name.log" 2>&1 || { echo "$name failed: see $OUT/$name.log" >&2; exit 255; }
+  gzip -f "$OUT/$name.jsonl"
+  grep "^total: " "$OUT/$name.log" | sed "s/^/$name: /"
 ' "$BIN"
 "$ROOT/docs/figures.sh" --out "$OUT" --no-per-run "$OUT"/exp1_*.jsonl.gz "$OUT"/exp2_up_*.jsonl.gz \
   "$OUT"/exp2_down_*.jsonl.gz | tee "$OUT/tables.md"

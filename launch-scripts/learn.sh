@@ -334,10 +334,22 @@ say "run $RUN_ID: $SETTINGS, ROS_DOMAIN_ID=$DOMAIN${NAMESPACE:+, namespace $NAME
 for n in "${NODES[@]}"; do start "$n"; done
 
 while :; do
-  # bash's own "line N: PID Killed ..." notice is left out (unprefixed); the
-  # lines below say it.
-  wait -n -p DONE "${PID[@]}" 2>/dev/null
-  rc=$?
+  # A node killed by a signal while this script was not in `wait -n` (while
+  # it started or restarted a node) is dropped from `wait -n`'s jobs by bash,
+  # which keeps its status for `wait PID`: look for one first.
+  DONE=""
+  for n in "${NODES[@]}"; do
+    kill -0 "${PID[$n]}" 2>/dev/null && continue
+    wait "${PID[$n]}" 2>/dev/null
+    rc=$? DONE="${PID[$n]}"
+    break
+  done
+  if [ -z "$DONE" ]; then
+    # bash's own "line N: PID Killed ..." notice is left out (unprefixed);
+    # the lines below say it.
+    wait -n -p DONE "${PID[@]}" 2>/dev/null
+    rc=$?
+  fi
   ((STOPPING)) && break
   [ -n "${DONE:-}" ] || continue
   for n in "${NODES[@]}"; do [ "${PID[$n]}" = "$DONE" ] && break; done

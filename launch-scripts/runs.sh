@@ -128,5 +128,13 @@ for run in "${RUNS[@]}"; do
   [ -n "$cpu" ] && CPU_OF[$!]=$cpu
 done
 while (( $(jobs -rp | wc -l) > 0 )); do finish_one; done
+# A run killed by a signal while this script was not in `wait -n` is dropped
+# from its jobs by bash, which keeps its status for `wait PID`.
+for p in "${!PIDS[@]}"; do
+  wait "$p" 2>/dev/null && continue
+  rc=$?
+  failed=$((failed + 1))
+  echo "[runs] ${PIDS[$p]} failed (exit $rc; log $BAGS/${PIDS[$p]}.log)"
+done
 echo "[runs] ${#RUNS[@]} runs, $failed failed"
 ((failed == 0))
