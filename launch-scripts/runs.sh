@@ -20,7 +20,9 @@
 #                    ("another run is on ROS_DOMAIN_ID")
 # Every other option is passed to learn.sh unchanged (--episodes, --bags, ...).
 # Logs go to <bags>/<run-id>.log, appended to (a resumed run keeps the earlier
-# part); the exit code is non-zero if any run failed.
+# part); the exit code is non-zero if any run failed. Ctrl-C, SIGTERM or
+# SIGHUP stops every run (each finishes its open bag; run the same command
+# again to resume them).
 set -uo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 die() { echo "runs.sh: $*" >&2; exit 2; }
