@@ -46,7 +46,7 @@
 #   --no-record            do not write MCAP files
 #   --no-respawn           a node that dies ends the run instead of being restarted.
 #                          By default nao_sim, the learner or the stability indicator
-#                          dying is restarted, at most 5 times; one that dies within
+#                          is restarted when it dies, at most 5 times; one that dies within
 #                          2 s of its start (a bad parameter, a missing library) is
 #                          not: the run stops. The supervisor is the run: if it dies
 #                          the run stops, and the same command resumes it
