@@ -38,7 +38,7 @@
 #   --params-file FILE     a ROS 2 params YAML passed to every node (repeatable, read
 #                          in order as rcl reads them: a later section overrides an
 #                          earlier one unless its key appeared first): it overrides
-#                          this script's defaults, the options given here override it;
+#                          the nodes' defaults, the options given here override it;
 #                          use_sim_time, run_dir, run_id and bags_dir are always this
 #                          script's (use --bags / --run-id). A name in a wildcard
 #                          section (/**:) that no node declares stops the run before
@@ -353,6 +353,8 @@ while :; do
   ((STOPPING)) && break
   [ -n "${DONE:-}" ] || continue
   for n in "${NODES[@]}"; do [ "${PID[$n]}" = "$DONE" ] && break; done
+  how="exited with code $rc"
+  ((rc > 128)) && how="was killed by signal $((rc - 128))"
   if [ "$n" = supervisor ]; then
     stop_all
     # The supervisor is the run (its episodes, its bags): it is not
@@ -361,8 +363,7 @@ while :; do
       0) say "run complete: $RUN_DIR/summary.jsonl" ;;
       130) say "run stopped before its end; run the same command again to resume" >&2 ;;
       2) say "the supervisor could not start (its parameters or environment)" >&2 ;;
-      *) ((rc > 128)) && why="killed by signal $((rc - 128))" || why="failed (exit $rc)"
-        say "supervisor $why; the run stops (run the same command again to resume)" >&2
+      *) say "supervisor $how; the run stops (run the same command again to resume)" >&2
         rc=1 ;;
     esac
     exit "$rc"
@@ -374,8 +375,6 @@ while :; do
     exit 130
   fi
   up=$((SECONDS - STARTED[$n]))
-  how="exited with code $rc"
-  ((rc > 128)) && how="was killed by signal $((rc - 128))"
   if ((RESPAWN == 0)) || ((up < 2)) || ((${RESPAWNS[$n]:-0} >= 5)); then
     why="$how"
     ((up < 2)) && why="$why within ${up} s of starting"

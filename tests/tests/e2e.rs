@@ -1157,7 +1157,7 @@ fn a_killed_supervisors_unfinished_bag_is_kept_by_the_resumed_run() {
     let code = run.finish(RUN_LIMIT);
     let log = run.log_text();
     assert!(
-        code == 1 && log.contains("supervisor killed by signal 9; the run stops"),
+        code == 1 && log.contains("supervisor was killed by signal 9; the run stops"),
         "the supervisor was killed: learn.sh exit {code}\n{log}"
     );
     let left = std::fs::read(&part).expect("the unfinished recording is left");

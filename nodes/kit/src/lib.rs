@@ -35,6 +35,32 @@ pub use rustdds::coalesce_writes;
 /// when a run resumes.
 pub const RUN_SUMMARY_FILE: &str = "summary.jsonl";
 
+/// The rows of a run summary's bytes, as both nodes read them: the
+/// non-blank lines that end with a newline, with their line numbers (from
+/// 1); and what follows the last newline, which a crash in the middle of a
+/// row's write leaves (empty when none).
+pub fn summary_rows(text: &[u8]) -> (Vec<(usize, &[u8])>, &[u8]) {
+    let whole = text.iter().rposition(|&b| b == b'\n').map_or(0, |i| i + 1);
+    let rows = text[..whole]
+        .split(|&b| b == b'\n')
+        .enumerate()
+        .filter(|(_, l)| !l.trim_ascii().is_empty())
+        .map(|(i, l)| (i + 1, l))
+        .collect();
+    (rows, &text[whole..])
+}
+
+/// A run's directory when neither the learner's `run_dir` nor the
+/// supervisor's `run_id` and `bags_dir` say otherwise.
+pub fn default_run_dir(seed: u64) -> std::path::PathBuf {
+    std::path::Path::new("bags").join(default_run_id(seed))
+}
+
+/// A run's name when none is given: after its seed.
+pub fn default_run_id(seed: u64) -> String {
+    format!("seed{seed}")
+}
+
 use std::process::ExitCode;
 
 /// Everything that stops a node at start-up or at run time. Each variant's

@@ -701,13 +701,10 @@ pub fn policy_msg(d: &PolicyDecision, stamp: Time) -> PolicyUpdate {
 /// into the old rows or waiting on episodes it takes for done.
 fn check_summary_agrees(run_dir: &Path, last_decided: Option<u32>) -> Result<(), String> {
     let summary = run_dir.join(toddler_kit::RUN_SUMMARY_FILE);
-    // Rows as the supervisor reads them: lines ended by a newline (a last one
-    // without it is a crash's torn write, which the supervisor repairs).
+    // Rows as the supervisor reads them (a last line without its newline is
+    // a crash's torn write, which the supervisor repairs).
     let rows = match std::fs::read(&summary) {
-        Ok(bytes) => bytes
-            .split_inclusive(|&b| b == b'\n')
-            .filter(|l| l.ends_with(b"\n") && !l.trim_ascii().is_empty())
-            .count(),
+        Ok(bytes) => toddler_kit::summary_rows(&bytes).0.len(),
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => 0,
         Err(e) => return Err(format!("{}: {e}", summary.display())),
     };

@@ -435,7 +435,7 @@ pub fn node_config(p: &Params) -> Result<NodeConfig, KitError> {
 
     let seed = p.integer("seed") as u64;
     let run_dir = match p.string("run_dir") {
-        "" => PathBuf::from("bags").join(format!("seed{seed}")),
+        "" => toddler_kit::default_run_dir(seed),
         dir => PathBuf::from(dir),
     };
     let limits = match p.string("urdf_file") {

@@ -83,7 +83,7 @@ impl SupervisorConfig {
     pub fn from_params(p: &Params) -> Result<Self, KitError> {
         let seed = p.integer("seed") as u64;
         let run_id = match p.string("run_id") {
-            "" => format!("seed{seed}"),
+            "" => toddler_kit::default_run_id(seed),
             id if id.contains('/') || id.starts_with('.') => {
                 return Err(KitError::Param(format!(
                     "parameter 'run_id': {id:?} must be a plain directory name"

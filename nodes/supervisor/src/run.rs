@@ -61,7 +61,7 @@ const PER_STEP_DEPTH: usize = 8192;
 /// writes what it holds (see `Reorder`): a step's samples are all in once
 /// every per-step topic has gone a step further; `sim_status`, which comes
 /// every `status_every` steps, after the next step's samples, is waited for
-/// on its own (`Dedup::complete_before`); ten leave room for the events.
+/// on its own (`Dedup::complete_before`); the ten are a margin.
 const HOLD_STEPS: f64 = 10.0;
 /// Most payload the recorder holds: past it (a per-step topic that stopped
 /// while the others went on), it writes what the fastest topic has passed,
@@ -625,7 +625,7 @@ impl Run {
             return Ok(());
         };
         let theirs = match dir.string_value.as_str() {
-            "" => PathBuf::from("bags").join(format!("seed{}", seed.int_value)),
+            "" => toddler_kit::default_run_dir(seed.int_value as u64),
             d => PathBuf::from(d),
         };
         let ours = self.cfg.run_dir();

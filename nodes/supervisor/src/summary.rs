@@ -148,18 +148,14 @@ impl RunSummary {
             Err(e) if e.kind() == std::io::ErrorKind::NotFound => Vec::new(),
             Err(e) => return Err(at(e)),
         };
-        let whole = text.iter().rposition(|&b| b == b'\n').map_or(0, |i| i + 1);
+        let (lines, tail) = toddler_kit::summary_rows(&text);
         let mut rows = Vec::new();
-        for (i, line) in text[..whole].split(|&b| b == b'\n').enumerate() {
-            let line = String::from_utf8_lossy(line);
-            if line.trim().is_empty() {
-                continue;
-            }
-            let row = serde_json::from_str(&line)
-                .map_err(|e| format!("{}:{}: not a run-summary row: {e}", path.display(), i + 1))?;
+        for (n, line) in lines {
+            let row = serde_json::from_slice(line)
+                .map_err(|e| format!("{}:{n}: not a run-summary row: {e}", path.display()))?;
             rows.push(row);
         }
-        let tail = &text[whole..];
+        let whole = text.len() - tail.len();
         let torn = if tail.iter().all(u8::is_ascii_whitespace) {
             None
         } else {
