@@ -253,7 +253,9 @@ pub enum ArHorizon {
     /// Mean over the steps the episode lasted (the paper's "average reward").
     /// Measured flaw: an episode that ends in a forward fall after 0.3 s averages
     /// ~4.5 (upright start, r_distance of the lunge) against ~3.4 for 30 s of
-    /// walking, so seed 2 learned to fall at once (66 of 100 episodes).
+    /// walking, and the update rule climbs towards such falls (with a constant
+    /// step, seed 3 fell within 0.36 s in its last 60 of 100 episodes;
+    /// docs/results/learning.md).
     Lasted,
     /// Summed reward over the planned episode length (the supervisor's
     /// `max_steps`, from the START event): the steps a fall loses count as 0, so
