@@ -17,7 +17,7 @@ fn main() {
         collect(&pkg.join("msg"), &name, "msg", &mut entries);
     }
     let mut out = String::from(
-        "/// (package, kind, name, path, text) of every embedded interface file.\npub static FILES: &[(&str, &str, &str, &str)] = &[\n",
+        "/// (package, kind, name, text) of every embedded interface file.\npub static FILES: &[(&str, &str, &str, &str)] = &[\n",
     );
     for (pkg, kind, name, path) in &entries {
         out.push_str(&format!(

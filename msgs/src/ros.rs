@@ -20,9 +20,6 @@ impl Time {
     pub fn as_nanos(&self) -> u64 {
         self.sec.max(0) as u64 * 1_000_000_000 + self.nanosec as u64
     }
-    pub fn from_secs_f64(s: f64) -> Self {
-        Self::from_nanos((s * 1e9).round() as u64)
-    }
     pub fn as_secs_f64(&self) -> f64 {
         self.as_nanos() as f64 * 1e-9
     }

@@ -208,7 +208,8 @@ impl NaoSim {
     }
 
     /// Applies a constant external force, N (world frame), at the torso body's centre of mass
-    /// until changed; `[0, 0, 0]` removes it. For push-recovery tests; a reset clears it.
+    /// until changed; `[0, 0, 0]` removes it. For push experiments (`examples/timing_study.rs`); a reset
+    /// clears it.
     pub fn set_torso_force(&mut self, force: [f64; 3]) {
         self.world.set_body_force(0, force);
     }

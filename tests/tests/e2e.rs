@@ -1058,9 +1058,10 @@ fn theta_changes_exactly_on_accepted_episodes() {
 /// Starting and at once stopping the idle-poll holder never runs the
 /// calling script's EXIT trap: a holder signalled while still a copy of bash
 /// ran it (bench.sh, which once did this to see whether it could, lost its
-/// work directory in 1 run in ~100). Without a writable
-/// /dev/cpu_dma_latency there is no holder, and the loop proves nothing
-/// but that the functions are harmless.
+/// work directory in 1 run in ~100). Every round must have started a holder
+/// where /dev/cpu_dma_latency is writable (root, as in CI); elsewhere there
+/// is none, and the test says so on stderr: it then proves only that the
+/// functions are harmless.
 #[test]
 fn stopping_the_idle_poll_holder_never_runs_the_callers_exit_trap() {
     let _serial = serial(); // 300 fork-exec-kill rounds: not beside a timed run
@@ -1068,17 +1069,27 @@ fn stopping_the_idle_poll_holder_never_runs_the_callers_exit_trap() {
     let script = format!(
         r#"source "{}/launch-scripts/lib/idle_poll.sh"
         w="{}/work"; mkdir "$w"; trap 'rm -rf "$w"' EXIT
+        held=0
         for i in $(seq 300); do
-          idle_poll_start; idle_poll_stop
+          idle_poll_start && [ -n "$IDLE_POLL_PID" ] && held=$((held + 1))
+          idle_poll_stop
           [ -d "$w" ] || {{ echo "gone after $i"; exit 1; }}
         done
-        trap - EXIT; echo survived"#,
+        possible=no; idle_poll_possible && possible=yes
+        trap - EXIT; echo "survived $held $possible""#,
         root().display(),
         dir.path().display()
     );
     let out = output_within(Command::new("bash").args(["-c", &script]), Duration::from_secs(120));
     let text = String::from_utf8_lossy(&out.stdout);
-    assert!(out.status.success() && text.trim() == "survived", "{text}");
+    assert!(out.status.success(), "{text}");
+    match text.split_whitespace().collect::<Vec<_>>()[..] {
+        ["survived", "300", "yes"] => {}
+        ["survived", "0", "no"] => {
+            eprintln!("/dev/cpu_dma_latency is not writable: no holder started, only harmlessness shown")
+        }
+        _ => panic!("every round holds where the device is writable, none elsewhere: {text}"),
+    }
     assert!(dir.path().join("work").is_dir());
 }
 
@@ -1625,13 +1636,13 @@ fn a_slope_run_starts_from_the_given_theta_and_steepens() {
     }
 }
 
-/// (5c) An until-converged slope schedule over DDS learns on every slope: with
-/// the learner's episode cap at 2 episodes (per task), the supervisor moves on
-/// when the cap stops learning on a slope (it used to stay there), and the new
-/// slope is a new task for the learner (it used to stay frozen, so every later
-/// slope got one episode). ROS_DOMAIN_ID 217.
+/// (5c) An until-converged slope schedule over DDS moves on when the learner
+/// stops on a slope: with the learner's episode cap at 2 episodes (per task),
+/// the supervisor moves on when the cap stops learning on a slope (it used to
+/// stay there), and the new slope is a new task for the learner (it used to
+/// stay frozen, so every later slope got one episode). ROS_DOMAIN_ID 217.
 #[test]
-fn an_until_converged_slope_run_learns_on_every_slope() {
+fn an_until_converged_slope_run_moves_on_when_the_learner_stops_on_each_slope() {
     let _serial = serial();
     require_binaries();
     let dir = tmp("until");

@@ -44,8 +44,6 @@ pub struct EpisodeBag {
     schemas: HashMap<String, u16>,
     channels: HashMap<String, (u16, String)>,
     sequence: u32,
-    messages: u64,
-    first_time: Option<u64>,
 }
 
 impl EpisodeBag {
@@ -86,23 +84,7 @@ impl EpisodeBag {
             schemas: HashMap::new(),
             channels: HashMap::new(),
             sequence: 0,
-            messages: 0,
-            first_time: None,
         })
-    }
-
-    /// The final path of the file (after [`finish`](Self::finish)).
-    pub fn path(&self) -> &Path {
-        &self.path
-    }
-
-    pub fn message_count(&self) -> u64 {
-        self.messages
-    }
-
-    /// Log time of the first message written, in ns.
-    pub fn first_time(&self) -> Option<u64> {
-        self.first_time
     }
 
     /// Records one serialised sample (a CDR payload with its 4-byte
@@ -133,8 +115,6 @@ impl EpisodeBag {
                 source,
             })?;
         self.sequence = self.sequence.wrapping_add(1);
-        self.messages += 1;
-        self.first_time.get_or_insert(time_ns);
         Ok(())
     }
 

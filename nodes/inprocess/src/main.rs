@@ -2,12 +2,11 @@
 //! node logic the four DDS nodes run, driven directly, passing the same
 //! messages in memory.
 //!
-//! - simulator: `toddler_nao_sim::Stepper` (what `nao_sim` runs), default
-//!   `SimConfig`, `settle_secs` 0.2 s, resend timeout 50 ms (never reached);
-//! - learner: the `learner` node's own `LearnerNode` (`nodes/learner/src/node.rs`,
-//!   with its `params.rs` and `sensors.rs`, included below by `#[path]`: they
-//!   are modules of the node binary, not of the library), configured from
-//!   the node's parameter declarations with their defaults;
+//! - simulator: `toddler_nao_sim::Stepper` (what `nao_sim` runs), configured
+//!   from the node's parameter declarations with their defaults
+//!   (`toddler_nao_sim::params`; the resend timeout is never reached);
+//! - learner: the `learner` node's own `LearnerNode` (`toddler_learner::node`),
+//!   configured from the node's parameter declarations with their defaults;
 //! - stability indicator: `toddler_stability::node::IndicatorNode`, default config;
 //! - supervisor: its schedule (`toddler_supervisor::Schedule`), its START /
 //!   END events, reset requests and summary rows (`SupervisorConfig::event`,
@@ -26,16 +25,6 @@
 //! recorder's cost without DDS). `--profile` adds the wall time per control
 //! step split by component.
 
-#[allow(dead_code)]
-#[path = "../../learner/src/node.rs"]
-mod node;
-#[allow(dead_code)]
-#[path = "../../learner/src/params.rs"]
-mod params;
-#[allow(dead_code)]
-#[path = "../../learner/src/sensors.rs"]
-mod sensors;
-
 use std::collections::BTreeMap;
 use std::io::Write;
 use std::path::PathBuf;
@@ -46,17 +35,17 @@ use toddler_kit::args::RosArgs;
 use toddler_kit::params::Params;
 use toddler_msgs::cdr::to_cdr;
 use toddler_msgs::{EpisodeEvent, StepReward};
+use toddler_nao_sim::StepMessages;
 use toddler_nao_sim::stepper::Progress;
-use toddler_nao_sim::{StepMessages, Stepper};
-use toddler_sim::{NaoSim, SimConfig};
 use toddler_stability::IndicatorConfig;
 use toddler_stability::node::{IndicatorNode, Part};
 use toddler_supervisor::SupervisorConfig;
-use toddler_supervisor::recording::{TOPICS, TopicSpec};
+use toddler_supervisor::recording::{self, TOPICS, TopicSpec};
 use toddler_supervisor::schedule::{Position, Schedule};
 use toddler_supervisor::summary::EpisodeRow;
 
-use crate::node::{LearnerNode, Sensor};
+use toddler_learner::node::{LearnerNode, Sensor};
+use toddler_learner::params;
 
 /// Nothing aborts in one process, so every episode runs once.
 const ATTEMPT: u32 = 0;
@@ -219,27 +208,22 @@ fn main() {
     );
     let tmp = tempfile::tempdir().expect("temp dir");
     let run_dir = a.run_dir.clone().unwrap_or_else(|| tmp.path().to_path_buf());
-    let sup = SupervisorConfig {
-        run_id: "inprocess".into(),
-        bags_dir: PathBuf::new(),
-        seed: a.seed,
-        schedule: Schedule {
-            slopes: a.slopes.clone(),
-            episodes_per_slope: a.episodes_per_slope,
-            advance_on_convergence: true,
-            max_episodes: a.episodes,
-        },
-        episode_secs: a.episode_secs,
-        control_period: SimConfig::default().control_period,
-        friction: 1.0,
-        record: a.record.is_some(),
-        episode_timeout: 10.0,
-        progress: false,
-    };
-
-    let urdf = NaoSim::default_urdf().to_string();
-    let sim = NaoSim::from_urdf_str(&urdf, SimConfig::default()).expect("robot model");
-    let mut stepper = Stepper::new(sim, &urdf, Duration::from_millis(50), 0.2, 100).expect("stepper");
+    // The nodes' own parameter declarations with their defaults, and this
+    // command line's run on top.
+    let defaults = |decls, node| Params::resolve(decls, node, &RosArgs::parse(["inprocess"]).expect("args"));
+    let mut sup =
+        SupervisorConfig::from_params(&defaults(SupervisorConfig::decls(), "/supervisor").expect("supervisor"))
+            .expect("supervisor config");
+    sup.run_id = "inprocess".into();
+    sup.seed = a.seed;
+    sup.schedule.slopes = a.slopes.clone();
+    sup.schedule.episodes_per_slope = a.episodes_per_slope;
+    sup.schedule.max_episodes = a.episodes;
+    sup.episode_secs = a.episode_secs;
+    sup.record = a.record.is_some();
+    sup.progress = false;
+    let sim_params = defaults(toddler_nao_sim::params::decls(), "/nao_sim").expect("nao_sim parameters");
+    let mut stepper = toddler_nao_sim::params::stepper(&sim_params).expect("stepper");
     let mut learner = learner_node(a.seed, run_dir, &a.learner_params);
     let mut indicator = IndicatorNode::new(IndicatorConfig::default());
     let mut summary_file = a
@@ -268,7 +252,7 @@ fn main() {
                 ("episode".to_string(), episode.to_string()),
                 ("seed".to_string(), seed.to_string()),
             ]);
-            let bag = EpisodeBag::create(&dir.join(format!("episode_{episode:04}.mcap")), &meta).expect("bag");
+            let bag = EpisodeBag::create(&dir.join(recording::bag_name(episode)), &meta).expect("bag");
             Recorder { bag }
         });
 

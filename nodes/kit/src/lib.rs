@@ -4,7 +4,7 @@
 //! - [`args`], [`params`], [`names`]: the `--ros-args` subset, typed validated parameters, name resolution
 //! - [`qos`]: the named QoS profiles; [`service`]: the service wire mapping
 //! - [`clock`]: `use_sim_time` from `/clock` (`rosgraph_msgs/msg/Clock`)
-//! - [`logging`]: `tracing` to stderr and `/rosout`; [`shutdown`]: SIGINT/SIGTERM
+//! - [`logging`]: `tracing` to stderr and `/rosout`; [`shutdown`]: SIGINT/SIGTERM/SIGHUP
 //! - [`lockstep`], [`sync`]: DDS-free step protocol and exact-time join; [`lockstep_dds`]: their DDS adapter
 //! - [`Kit`]: all of it for one node; [`run`]: a `main` that turns errors into one line and an exit code
 

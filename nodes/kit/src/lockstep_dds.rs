@@ -10,7 +10,6 @@
 use std::collections::BTreeMap;
 use std::time::{Duration, Instant};
 
-use ros2_client::dds::rustdds::mio1::{Events, Interest, Poll, Token};
 use ros2_client::{Gid, Publisher, Subscription};
 use serde::Serialize;
 use serde::de::DeserializeOwned;
@@ -18,24 +17,12 @@ use serde::de::DeserializeOwned;
 use crate::KitError;
 use crate::lockstep::{Requester, RequesterStats, Responder, ResponderStats, Verdict};
 use crate::shutdown::Shutdown;
+use crate::waiter::{MAX_WAIT, Waiter};
 
-/// Longest single wait, so that shutdown is seen promptly.
-pub const MAX_WAIT: Duration = Duration::from_millis(100);
-
-fn new_poll<M: DeserializeOwned>(sub: &mut Subscription<M>) -> Result<Poll, KitError> {
-    let poll = Poll::new().map_err(|e| KitError::Other(format!("mio poll: {e}")))?;
-    poll.registry()
-        .register(sub, Token(0), Interest::READABLE)
-        .map_err(|e| KitError::Other(format!("mio register: {e}")))?;
-    Ok(poll)
-}
-
-fn wait(poll: &mut Poll, events: &mut Events, timeout: Duration) -> Result<(), KitError> {
-    match poll.poll(events, Some(timeout.min(MAX_WAIT))) {
-        Ok(()) => Ok(()),
-        Err(e) if e.kind() == std::io::ErrorKind::Interrupted => Ok(()),
-        Err(e) => Err(KitError::Other(format!("mio poll: {e}"))),
-    }
+fn waiter_on<M: DeserializeOwned>(sub: &mut Subscription<M>) -> Result<Waiter, KitError> {
+    let mut waiter = Waiter::new()?;
+    waiter.register(sub)?;
+    Ok(waiter)
 }
 
 fn publish<M: Serialize + Clone>(p: &Publisher<M>, m: &M) -> Result<(), KitError> {
@@ -48,8 +35,7 @@ pub struct LockstepClient<K, Req: Serialize, Ans> {
     subscription: Subscription<Ans>,
     requester: Requester<K, Req>,
     key_of: fn(&Ans) -> K,
-    poll: Poll,
-    events: Events,
+    waiter: Waiter,
 }
 
 impl<K, Req, Ans> LockstepClient<K, Req, Ans>
@@ -65,14 +51,13 @@ where
         resend_timeout: Duration,
         key_of: fn(&Ans) -> K,
     ) -> Result<Self, KitError> {
-        let poll = new_poll(&mut subscription)?;
+        let waiter = waiter_on(&mut subscription)?;
         Ok(LockstepClient {
             publisher,
             subscription,
             requester: Requester::new(1, resend_timeout),
             key_of,
-            poll,
-            events: Events::with_capacity(8),
+            waiter,
         })
     }
 
@@ -98,11 +83,7 @@ where
             let now = Instant::now();
             self.requester.poll(now, |r| publish(publisher, r))?;
             let deadline = self.requester.deadline().unwrap_or(now + MAX_WAIT);
-            wait(
-                &mut self.poll,
-                &mut self.events,
-                deadline.saturating_duration_since(now),
-            )?;
+            self.waiter.wait(deadline.saturating_duration_since(now))?;
         }
     }
 
@@ -123,8 +104,7 @@ pub struct LockstepServer<K, Req, Ans: Serialize> {
     publisher: Publisher<Ans>,
     responders: BTreeMap<Gid, Responder<K, Ans>>,
     key_of: fn(&Req) -> K,
-    poll: Poll,
-    events: Events,
+    waiter: Waiter,
 }
 
 impl<K, Req, Ans> LockstepServer<K, Req, Ans>
@@ -138,14 +118,13 @@ where
         publisher: Publisher<Ans>,
         key_of: fn(&Req) -> K,
     ) -> Result<Self, KitError> {
-        let poll = new_poll(&mut subscription)?;
+        let waiter = waiter_on(&mut subscription)?;
         Ok(LockstepServer {
             subscription,
             publisher,
             responders: BTreeMap::new(),
             key_of,
-            poll,
-            events: Events::with_capacity(8),
+            waiter,
         })
     }
 
@@ -155,7 +134,7 @@ where
     pub fn serve_once(&mut self, timeout: Duration, mut handler: impl FnMut(&Req) -> Ans) -> Result<usize, KitError> {
         let mut handled = self.drain(&mut handler)?;
         if handled == 0 {
-            wait(&mut self.poll, &mut self.events, timeout)?;
+            self.waiter.wait(timeout)?;
             handled = self.drain(&mut handler)?;
         }
         Ok(handled)

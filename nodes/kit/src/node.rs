@@ -40,7 +40,7 @@ pub struct Kit {
 
 impl Kit {
     /// The usual start: command line from `std::env::args()`, domain and
-    /// discovery range from the environment, SIGINT/SIGTERM handlers.
+    /// discovery range from the environment, SIGINT/SIGTERM/SIGHUP handlers.
     /// `use_sim_time` is declared for every node.
     pub fn from_env(default_name: &str, decls: Vec<ParamDecl>) -> Result<Kit, KitError> {
         let args = RosArgs::from_env()?;

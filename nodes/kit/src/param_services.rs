@@ -201,9 +201,7 @@ fn value(params: &Params, decl: &ParamDecl) -> raw::ParameterValue {
         ParamValue::Integer(i) => (v.ptype, v.int_value) = (raw::ParameterType::INTEGER, i),
         ParamValue::Double(d) => (v.ptype, v.double_value) = (raw::ParameterType::DOUBLE, d),
         ParamValue::String(s) => (v.ptype, v.string_value) = (raw::ParameterType::STRING, s),
-        ParamValue::IntegerArray(a) => (v.ptype, v.int_array) = (raw::ParameterType::INTEGER_ARRAY, a),
         ParamValue::DoubleArray(a) => (v.ptype, v.double_array) = (raw::ParameterType::DOUBLE_ARRAY, a),
-        ParamValue::StringArray(a) => (v.ptype, v.string_array) = (raw::ParameterType::STRING_ARRAY, a),
     }
     v
 }

@@ -31,9 +31,7 @@ pub enum ParamValue {
     Integer(i64),
     Double(f64),
     String(String),
-    IntegerArray(Vec<i64>),
     DoubleArray(Vec<f64>),
-    StringArray(Vec<String>),
 }
 
 impl ParamValue {
@@ -44,9 +42,7 @@ impl ParamValue {
             ParamValue::Integer(_) => "integer",
             ParamValue::Double(_) => "double",
             ParamValue::String(_) => "string",
-            ParamValue::IntegerArray(_) => "integer array",
             ParamValue::DoubleArray(_) => "double array",
-            ParamValue::StringArray(_) => "string array",
         }
     }
 }
@@ -58,9 +54,7 @@ impl fmt::Display for ParamValue {
             ParamValue::Integer(i) => write!(f, "{i}"),
             ParamValue::Double(d) => write!(f, "{d:?}"),
             ParamValue::String(s) => write!(f, "{s:?}"),
-            ParamValue::IntegerArray(v) => write!(f, "{v:?}"),
             ParamValue::DoubleArray(v) => write!(f, "{v:?}"),
-            ParamValue::StringArray(v) => write!(f, "{v:?}"),
         }
     }
 }
@@ -111,17 +105,10 @@ impl ParamDecl {
     pub fn string(name: &str, default: &str, description: &str) -> Self {
         Self::new(name, ParamValue::String(default.to_owned()), description)
     }
-    pub fn integer_array(name: &str, default: &[i64], description: &str) -> Self {
-        Self::new(name, ParamValue::IntegerArray(default.to_vec()), description)
-    }
     pub fn double_array(name: &str, default: &[f64], description: &str) -> Self {
         Self::new(name, ParamValue::DoubleArray(default.to_vec()), description)
     }
-    pub fn string_array(name: &str, default: &[&str], description: &str) -> Self {
-        let v = default.iter().map(|s| s.to_string()).collect();
-        Self::new(name, ParamValue::StringArray(v), description)
-    }
-    /// Inclusive integer range (also element-wise for an integer array).
+    /// Inclusive integer range.
     pub fn int_range(mut self, min: i64, max: i64) -> Self {
         self.range = Some(Range::Integer { min, max });
         self
@@ -172,9 +159,6 @@ impl ParamDecl {
             (ParamValue::Integer(_), Value::Number(_)) => ParamValue::Integer(int_of(value)?),
             (ParamValue::Double(_), Value::Number(n)) => ParamValue::Double(n.as_f64().ok_or_else(wrong_type)?),
             (ParamValue::String(_), Value::String(s)) => ParamValue::String(s.clone()),
-            (ParamValue::IntegerArray(_), Value::Sequence(s)) => {
-                ParamValue::IntegerArray(s.iter().map(int_of).collect::<Result<_, _>>()?)
-            }
             (ParamValue::DoubleArray(_), Value::Sequence(s)) => {
                 let elem = |e: &Value| if e.is_number() { e.as_f64() } else { None };
                 ParamValue::DoubleArray(
@@ -183,11 +167,6 @@ impl ParamDecl {
                         .collect::<Result<_, _>>()?,
                 )
             }
-            (ParamValue::StringArray(_), Value::Sequence(s)) => ParamValue::StringArray(
-                s.iter()
-                    .map(|e| e.as_str().map(str::to_owned).ok_or_else(wrong_type))
-                    .collect::<Result<_, _>>()?,
-            ),
             _ => return Err(wrong_type()),
         };
         self.check_range(&v, origin)?;
@@ -198,7 +177,6 @@ impl ParamDecl {
         let Some(range) = self.range else { return Ok(()) };
         let ok = match (range, v) {
             (Range::Integer { min, max }, ParamValue::Integer(i)) => (min..=max).contains(i),
-            (Range::Integer { min, max }, ParamValue::IntegerArray(a)) => a.iter().all(|i| (min..=max).contains(i)),
             (Range::Double { min, max }, ParamValue::Double(d)) => (min..=max).contains(d),
             (Range::Double { min, max }, ParamValue::DoubleArray(a)) => a.iter().all(|d| (min..=max).contains(d)),
             _ => true,
@@ -402,22 +380,10 @@ impl Params {
             other => panic!("parameter '{name}' is {}, not string", other.type_name()),
         }
     }
-    pub fn integer_array(&self, name: &str) -> &[i64] {
-        match self.get(name) {
-            ParamValue::IntegerArray(v) => v,
-            other => panic!("parameter '{name}' is {}, not integer array", other.type_name()),
-        }
-    }
     pub fn double_array(&self, name: &str) -> &[f64] {
         match self.get(name) {
             ParamValue::DoubleArray(v) => v,
             other => panic!("parameter '{name}' is {}, not double array", other.type_name()),
-        }
-    }
-    pub fn string_array(&self, name: &str) -> &[String] {
-        match self.get(name) {
-            ParamValue::StringArray(v) => v,
-            other => panic!("parameter '{name}' is {}, not string array", other.type_name()),
         }
     }
 }

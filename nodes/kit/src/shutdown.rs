@@ -21,10 +21,10 @@ use signal_hook::consts::{SIGHUP, SIGINT, SIGTERM};
 
 use crate::KitError;
 
-/// A second SIGINT/SIGTERM later than this after the first exits at once.
+/// A second stop signal later than this after the first exits at once.
 pub const FORCE_AFTER: Duration = Duration::from_secs(1);
 
-/// Shared "please stop" flag, set by SIGINT/SIGTERM/SIGHUP or by [`Shutdown::request`].
+/// Shared "please stop" flag, set by SIGINT/SIGTERM/SIGHUP.
 #[derive(Clone, Debug)]
 pub struct Shutdown {
     flag: Arc<AtomicBool>,
@@ -69,10 +69,6 @@ impl Shutdown {
 
     pub fn requested(&self) -> bool {
         self.flag.load(Ordering::Relaxed)
-    }
-
-    pub fn request(&self) {
-        self.flag.store(true, Ordering::Relaxed);
     }
 }
 

@@ -1,5 +1,4 @@
-//! Checkpoints: the learner's whole state (configuration, seed, RNG stream position,
-//! θ, eNAC statistics, update-rule history and counters, CPG state, the open episode
+//! Checkpoints: the learner's whole state (configuration, seed, θ, eNAC statistics, update-rule history and counters, CPG state, the open episode
 //! if any, and the driving node's opaque annex) in `<run_dir>/learner_checkpoint.json`.
 //!
 //! Format: a one-line JSON header `{"format":"toddler_learner checkpoint","version":1,

@@ -89,8 +89,7 @@ impl Reason {
     }
 }
 
-/// The learner's decision after an episode, field for field `PolicyUpdate.msg`
-/// (plus `episode_cap_reached`). `w`, `fisher_rank`, `fisher_condition` are zero when
+/// The learner's decision after an episode, field for field `PolicyUpdate.msg`. `w`, `fisher_rank`, `fisher_condition` are zero when
 /// no regression was solved (reasons `evaluating`, `finished`, `no_rewards`,
 /// `no_episode`).
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -312,9 +311,6 @@ impl Learner {
         self.state.episode = None;
     }
 
-    /// Ends the open episode and applies Schema 1 and the AR > GAR rule. The
-    /// terminal basis is ψ = `terminal_basis_scale`·F with F the left hip pitch of the
-    /// episode's last sample (the paper: "F is the joint value of hip").
     /// Sets the open episode's planned length in control steps (the
     /// supervisor's `max_steps`), which `ArHorizon::Planned` averages over.
     pub fn plan_episode_length(&mut self, steps: u32) {
@@ -323,6 +319,9 @@ impl Learner {
         }
     }
 
+    /// Ends the open episode and applies Schema 1 and the AR > GAR rule. The
+    /// terminal basis is ψ = `terminal_basis_scale`·F with F the left hip pitch of the
+    /// episode's last sample (the paper: "F is the joint value of hip").
     pub fn end_episode(&mut self) -> PolicyDecision {
         let st = &mut self.state;
         let lc = &st.cfg.learning;
@@ -430,10 +429,6 @@ impl Learner {
     /// The eNAC sufficient statistics.
     pub fn statistics(&self) -> &Enac {
         &self.state.enac
-    }
-
-    pub fn config(&self) -> &LearnerConfig {
-        &self.state.cfg
     }
 
     pub fn seed(&self) -> u64 {

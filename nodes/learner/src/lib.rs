@@ -7,7 +7,10 @@
 //! [`sensor_neuron`] (Eq. 10, App. A), [`roll`], [`cpg`] (Eq. 9), [`actor`]
 //! (Eq. 13–16, A1–A4), [`enac`] (Schema 1, Eq. 21–29), [`update_rule`] (AR > GAR),
 //! [`checkpoint`], [`config`], [`limits`] (the URDF's joint limits the commands are
-//! kept within), and the façade [`learner::Learner`].
+//! kept within), and the façade [`learner::Learner`]. The node's logic without DDS:
+//! [`node`] (episodes, lockstep answers, checkpoints, decisions), [`params`] (its ROS
+//! parameters) and [`sensors`] (messages → sensor-neuron input); `main.rs` only
+//! moves messages.
 
 pub mod actor;
 pub mod checkpoint;
@@ -18,8 +21,11 @@ pub mod hopf;
 pub mod learner;
 pub mod limits;
 pub mod motorneuron;
+pub mod node;
+pub mod params;
 pub mod roll;
 pub mod sensor_neuron;
+pub mod sensors;
 pub mod update_rule;
 
 pub use checkpoint::CheckpointError;

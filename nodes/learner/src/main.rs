@@ -13,10 +13,6 @@
 //! Exit: 0 on SIGINT/SIGTERM; 2 on a bad parameter; 1 on a corrupt or
 //! mismatched checkpoint (one line naming the file) or a failed checkpoint write.
 
-mod node;
-mod params;
-mod sensors;
-
 use std::process::ExitCode;
 
 use ros2_client::{Publisher, Subscription};
@@ -26,7 +22,8 @@ use toddler_kit::{Kit, KitError, qos, run};
 use toddler_msgs::ros::{Imu, JointState};
 use toddler_msgs::{CpgState, EpisodeEvent, EpisodeSummary, FootPressure, PolicyUpdate};
 
-use crate::node::{Answer, LearnerNode, Sensor};
+use toddler_learner::node::{Answer, LearnerNode, Sensor};
+use toddler_learner::params;
 
 fn main() -> ExitCode {
     run(|| {

@@ -45,12 +45,12 @@
 
 use std::path::{Path, PathBuf};
 
+use crate::actor::Theta;
+use crate::limits::JointLimits;
+use crate::{Command, CpgSnapshot, Learner, PolicyDecision, checkpoint};
 use serde::{Deserialize, Serialize};
 use toddler_kit::lockstep::Responder;
 use toddler_kit::sync::ExactSync;
-use toddler_learner::actor::Theta;
-use toddler_learner::limits::JointLimits;
-use toddler_learner::{Command, CpgSnapshot, Learner, PolicyDecision, checkpoint};
 use toddler_msgs::cdr::{from_cdr, to_cdr};
 use toddler_msgs::ros::{Header, Imu, JointState, Time};
 use toddler_msgs::{CpgState, EpisodeEvent, EpisodeSummary, FootPressure, PolicyUpdate};
@@ -701,8 +701,10 @@ pub fn policy_msg(d: &PolicyDecision, stamp: Time) -> PolicyUpdate {
 /// into the old rows or waiting on episodes it takes for done.
 fn check_summary_agrees(run_dir: &Path, last_decided: Option<u32>) -> Result<(), String> {
     let summary = run_dir.join(toddler_kit::RUN_SUMMARY_FILE);
-    // Rows as the supervisor reads them (a last line without its newline is
-    // a crash's torn write, which the supervisor repairs).
+    // Rows that end in a newline. A last line without one is a crash's torn
+    // write: the supervisor keeps it if it is a whole row (the last decided
+    // episode's) and drops it otherwise, so it may count one row more than
+    // here, which the check below allows.
     let rows = match std::fs::read(&summary) {
         Ok(bytes) => toddler_kit::summary_rows(&bytes).0.len(),
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => 0,
@@ -729,8 +731,8 @@ fn check_summary_agrees(run_dir: &Path, last_decided: Option<u32>) -> Result<(),
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::{JOINT_NAMES, LearnerConfig, SensorInput};
     use std::path::Path;
-    use toddler_learner::{JOINT_NAMES, LearnerConfig, SensorInput};
     use toddler_msgs::ros::Quaternion;
 
     const SEED: u64 = 3;
@@ -1112,7 +1114,7 @@ mod tests {
             }
         }
         // A torn last line (no newline: a crash mid-write, or garbage after a
-        // power loss) is not a row, as for the supervisor.
+        // power loss) is not counted.
         let path = dir.path().join(toddler_kit::RUN_SUMMARY_FILE);
         for tail in ["{\"episode\": 2, \"se", "\0\0\0\0"] {
             std::fs::write(&path, format!("{{}}\n{{}}\n{tail}")).unwrap();

@@ -11,18 +11,16 @@
 //!
 //! A resumed run must be started with the same parameters: the checkpoint stores
 //! the configuration and the seed, and a difference stops the node naming the
-//! field (see `toddler_learner::checkpoint`).
+//! field (see `crate::checkpoint`).
 
 use std::path::PathBuf;
 
+use crate::LearnerConfig;
+use crate::actor::N_THETA;
+use crate::config::{ArHorizon, Directions, FastHalf, KneeChannel, ReturnKind, RollMode, SlopeChange, StepRule};
+use crate::limits::JointLimits;
 use toddler_kit::KitError;
 use toddler_kit::params::{ParamDecl, Params};
-use toddler_learner::LearnerConfig;
-use toddler_learner::actor::N_THETA;
-use toddler_learner::config::{
-    ArHorizon, Directions, FastHalf, KneeChannel, ReturnKind, RollMode, SlopeChange, StepRule,
-};
-use toddler_learner::limits::JointLimits;
 
 /// What the node runs with.
 #[derive(Clone, Debug, PartialEq)]

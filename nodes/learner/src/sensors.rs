@@ -1,6 +1,6 @@
 //! From the simulator's messages to the learner's [`SensorInput`].
 
-use toddler_learner::SensorInput;
+use crate::SensorInput;
 use toddler_msgs::FootPressure;
 use toddler_msgs::ros::{Imu, JointState, Quaternion};
 

@@ -7,100 +7,12 @@ use std::time::{Duration, Instant};
 use ros2_client::Publisher;
 use toddler_kit::args::RosArgs;
 use toddler_kit::context::ContextConfig;
-use toddler_kit::params::{ParamDecl, Params};
 use toddler_kit::shutdown::Shutdown;
 use toddler_kit::waiter::Waiter;
 use toddler_kit::{Kit, KitError, qos};
 use toddler_msgs::{ResetRequest, ResetResponse, SimStatus};
 use toddler_nao_sim::stepper::Progress;
-use toddler_nao_sim::{StepMessages, Stepper};
-use toddler_sim::{NaoSim, SimConfig};
-
-fn decls() -> Vec<ParamDecl> {
-    let d = SimConfig::default();
-    vec![
-        ParamDecl::double(
-            "physics_dt",
-            d.physics_dt,
-            "Physics step, s; must divide control_period (see sim/README.md)",
-        )
-        .range(1e-4, 0.05),
-        ParamDecl::double(
-            "control_period",
-            d.control_period,
-            "Control period, s (NAOqi DCM: 10 ms)",
-        )
-        .range(1e-3, 0.1),
-        ParamDecl::integer(
-            "solver_iterations",
-            d.solver_iterations as i64,
-            "Rapier substeps per physics step",
-        )
-        .int_range(1, 64),
-        ParamDecl::integer(
-            "stabilization_iterations",
-            d.stabilization_iterations as i64,
-            "Rapier stabilisation iterations (0 removes the creep)",
-        )
-        .int_range(0, 16),
-        ParamDecl::double("kp", d.kp, "Servo stiffness, N m/rad").range(0.0, 1e5),
-        ParamDecl::double("kd", d.kd, "Servo damping, N m s/rad").range(0.0, 1e4),
-        ParamDecl::double("armature", d.armature, "Armature per joint DoF, kg m^2").range(0.0, 1.0),
-        ParamDecl::double(
-            "contact_threshold",
-            d.contact_threshold,
-            "Foot contact when its normal force exceeds this, N",
-        )
-        .range(0.0, 100.0),
-        ParamDecl::bool(
-            "mimic_constraint",
-            d.mimic_constraint,
-            "Couple RHipYawPitch to LHipYawPitch by a constraint (else: same target)",
-        ),
-        ParamDecl::string("urdf_file", "", "Robot model; empty = the built-in sim/urdf/nao.urdf"),
-        ParamDecl::double(
-            "settle_secs",
-            0.2,
-            "StandInit simulated after each reset, before t = 0 (not published)",
-        )
-        .range(0.0, 10.0),
-        ParamDecl::double(
-            "resend_timeout",
-            0.05,
-            "Wall-clock seconds before an unanswered sample is sent again",
-        )
-        .range(0.001, 60.0),
-        ParamDecl::integer(
-            "status_every",
-            100,
-            "Publish sim_status every this many steps (and at episode end)",
-        )
-        .int_range(1, 1_000_000),
-    ]
-}
-
-fn sim_config(p: &Params) -> Result<SimConfig, KitError> {
-    let cfg = SimConfig {
-        physics_dt: p.double("physics_dt"),
-        control_period: p.double("control_period"),
-        solver_iterations: p.integer("solver_iterations") as usize,
-        stabilization_iterations: p.integer("stabilization_iterations") as usize,
-        kp: p.double("kp"),
-        kd: p.double("kd"),
-        armature: p.double("armature"),
-        contact_threshold: p.double("contact_threshold"),
-        mimic_constraint: p.bool("mimic_constraint"),
-        ..SimConfig::default()
-    };
-    let steps = cfg.control_period / cfg.physics_dt;
-    if (steps - steps.round()).abs() > 1e-9 {
-        return Err(KitError::Param(format!(
-            "parameter 'physics_dt': {} s does not divide control_period {} s",
-            cfg.physics_dt, cfg.control_period
-        )));
-    }
-    Ok(cfg)
-}
+use toddler_nao_sim::{StepMessages, params};
 
 struct Outputs {
     clock: Publisher<toddler_msgs::ros::Clock>,
@@ -153,25 +65,12 @@ fn main() -> ExitCode {
         );
         let mut kit = Kit::new(
             "nao_sim",
-            decls(),
+            params::decls(),
             args,
             ContextConfig::from_env()?,
             Shutdown::install()?,
         )?;
-        let cfg = sim_config(kit.params())?;
-        let urdf = match kit.params().string("urdf_file") {
-            "" => NaoSim::default_urdf().to_string(),
-            path => std::fs::read_to_string(path)
-                .map_err(|e| KitError::Param(format!("parameter 'urdf_file': cannot read {path:?}: {e}")))?,
-        };
-        let sim = NaoSim::from_urdf_str(&urdf, cfg).map_err(|e| match kit.params().string("urdf_file") {
-            "" => KitError::Other(format!("robot model: {e}")),
-            path => KitError::Param(format!("parameter 'urdf_file': {path:?} is no NAO model: {e}")),
-        })?;
-        let resend = Duration::from_secs_f64(kit.params().double("resend_timeout"));
-        let status_every = kit.params().integer("status_every") as u32;
-        let mut stepper = Stepper::new(sim, &urdf, resend, kit.params().double("settle_secs"), status_every)
-            .map_err(KitError::Other)?;
+        let mut stepper = params::stepper(kit.params())?;
 
         let out = Outputs {
             clock: kit.publisher("/clock", qos::clock())?,

@@ -49,7 +49,7 @@ impl SupervisorConfig {
             ParamDecl::double(
                 "control_period",
                 0.01,
-                "Control period, s (NAOqi DCM: 10 ms); must equal nao_sim's",
+                "Control period, s (NAOqi DCM: 10 ms); must equal nao_sim's and the learner's",
             )
             .range(0.001, 0.1),
             ParamDecl::string(

@@ -9,7 +9,7 @@ use std::process::ExitCode;
 use toddler_kit::Kit;
 use toddler_supervisor::SupervisorConfig;
 
-/// Exit code of a run stopped by SIGINT/SIGTERM before its end (128 + SIGINT,
+/// Exit code of a run stopped by SIGINT/SIGTERM/SIGHUP before its end (128 + SIGINT,
 /// as a shell reports it), so a launcher can tell it from a completed run.
 const EXIT_INTERRUPTED: u8 = 130;
 

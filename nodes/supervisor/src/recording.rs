@@ -36,6 +36,11 @@ pub struct TopicSpec {
 /// records depend on wall-clock events (re-send notices, timings; nao_sim's
 /// carry wall-clock stamps), which would make two runs with the same seed
 /// record different bytes.
+/// A finished episode's file name in the run directory.
+pub fn bag_name(episode: u32) -> String {
+    format!("episode_{episode:04}.mcap")
+}
+
 pub const TOPICS: &[TopicSpec] = &[
     TopicSpec {
         name: "/clock",
@@ -76,7 +81,7 @@ pub const TOPICS: &[TopicSpec] = &[
     TopicSpec {
         name: "joint_commands",
         type_name: "sensor_msgs/msg/JointState",
-        qos: OfferedQos::SENSOR,
+        qos: OfferedQos::COMMAND,
         kind: Kind::PerStep,
     },
     TopicSpec {
@@ -88,7 +93,7 @@ pub const TOPICS: &[TopicSpec] = &[
     TopicSpec {
         name: "reward",
         type_name: "toddler_msgs/msg/StepReward",
-        qos: OfferedQos::SENSOR,
+        qos: OfferedQos::COMMAND,
         kind: Kind::PerStep,
     },
     TopicSpec {

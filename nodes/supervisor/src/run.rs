@@ -21,7 +21,7 @@ use toddler_msgs::cdr::{from_cdr, to_cdr};
 use toddler_msgs::ros::Time;
 use toddler_msgs::{EpisodeEvent, EpisodeSummary, GroundTruth, PolicyUpdate, ResetRequest, ResetResponse, StepReward};
 use toddler_supervisor::SupervisorConfig;
-use toddler_supervisor::recording::{Dedup, Kind, Reorder, TOPICS, TopicSpec, shows_ground_at, stamp_ns};
+use toddler_supervisor::recording::{self, Dedup, Kind, Reorder, TOPICS, TopicSpec, shows_ground_at, stamp_ns};
 use toddler_supervisor::schedule::Position;
 use toddler_supervisor::settings::RunSettings;
 use toddler_supervisor::summary::{EpisodeRow, RunSummary};
@@ -494,7 +494,7 @@ impl Run {
         KitError::Other(format!(
             "another run is on ROS_DOMAIN_ID {} (namespace {:?}): {what}, and the runs would take each other's \
              samples for their own; give each run its own domain (learn.sh --domain, runs.sh --domain-base)",
-            self.kit.context().domain_participant().domain_id(),
+            self.kit.domain_id(),
             self.kit.names().namespace(),
         ))
     }
@@ -531,7 +531,7 @@ impl Run {
         if present && !self.other_noted {
             tracing::warn!(
                 "another supervisor is on ROS_DOMAIN_ID {} (a second run started there?): {then}",
-                self.kit.context().domain_participant().domain_id()
+                self.kit.domain_id()
             );
         }
         self.other_noted = present;
@@ -586,10 +586,6 @@ impl Run {
         Ok(Some(out))
     }
 
-    /// nao_sim and the learner must step on the supervisor's
-    /// `control_period`: on another one every sample looks like another
-    /// episode's step, nothing is answered and each attempt is aborted. So a
-    /// mismatch stops the run before its first episode, saying where.
     /// A params-file section that reaches none of the run's four nodes, or a
     /// name in a wildcard section that none of them declares, stops the run
     /// before its first episode: every node ignores it (as in rclcpp), so a
@@ -654,6 +650,10 @@ impl Run {
         )))
     }
 
+    /// nao_sim and the learner must step on the supervisor's
+    /// `control_period`: on another one every sample looks like another
+    /// episode's step, nothing is answered and each attempt is aborted. So a
+    /// mismatch stops the run before its first episode, saying where.
     fn check_control_periods(&self, values: &NodeValues) -> Result<(), KitError> {
         let ours = self.cfg.control_period;
         for node in ["nao_sim", "learner"] {
@@ -674,10 +674,6 @@ impl Run {
             }
         }
         Ok(())
-    }
-
-    fn bag_name(episode: u32) -> String {
-        format!("episode_{episode:04}.mcap")
     }
 
     fn episode(&mut self, episode: u32, attempt: u32, slope: f64) -> Result<Outcome, KitError> {
@@ -820,7 +816,7 @@ impl Run {
         let policy = seen.policy.take().expect("waited for it");
         let summary = seen.summary.take().expect("waited for it");
         let bag = if self.cfg.record {
-            Self::bag_name(episode)
+            recording::bag_name(episode)
         } else {
             String::new()
         };
@@ -889,7 +885,7 @@ impl Run {
             ),
             ("ros_distro".to_string(), toddler_kit::ROS_DISTRO.to_string()),
         ]);
-        let path = self.cfg.run_dir().join(Self::bag_name(episode));
+        let path = self.cfg.run_dir().join(recording::bag_name(episode));
         Self::keep_interrupted(&path)?;
         self.bag = Some(EpisodeBag::create(&path, &meta).map_err(|e| KitError::Other(e.to_string()))?);
         self.latched_due = true;
@@ -1252,11 +1248,7 @@ impl Run {
 
     /// An aborted attempt's bag is kept, marked incomplete, under its own name.
     fn close_aborted(&mut self, episode: u32, attempt: u32, why: &str) -> Result<(), KitError> {
-        let end = BTreeMap::from([
-            ("complete".to_string(), "false".to_string()),
-            ("aborted".to_string(), why.to_string()),
-        ]);
-        self.finish_bag(&end, Close::Aborted { episode, attempt })
+        self.finish_bag(&incomplete(why), Close::Aborted { episode, attempt })
     }
 
     /// SIGINT/SIGTERM during an episode: its bag is finished (readable,
@@ -1272,14 +1264,18 @@ impl Run {
     ///
     /// [`keep_interrupted`]: Self::keep_interrupted
     fn close_open_bag(&mut self, why: &str) {
-        let end = BTreeMap::from([
-            ("complete".to_string(), "false".to_string()),
-            ("aborted".to_string(), why.to_string()),
-        ]);
-        if let Err(e) = self.finish_bag(&end, Close::Interrupted) {
+        if let Err(e) = self.finish_bag(&incomplete(why), Close::Interrupted) {
             tracing::error!("while finishing the open bag: {e}");
         }
     }
+}
+
+/// The end metadata of a bag that is not a finished episode.
+fn incomplete(why: &str) -> BTreeMap<String, String> {
+    BTreeMap::from([
+        ("complete".to_string(), "false".to_string()),
+        ("aborted".to_string(), why.to_string()),
+    ])
 }
 
 /// GAR as the learner logs it: `-` before it exists (NaN).
