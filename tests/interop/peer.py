@@ -22,6 +22,9 @@
     (what a second supervisor on the domain would send) aborts that episode
     (the learner discards it) and stops before it becomes a row, keeps its
     bag as interrupted and names the domain.
+(i) there too: undecodable samples from a foreign writer on `joint_commands`
+    and `imu` are skipped with a warning by nao_sim, the learner and the
+    indicator, and the run completes.
 Prints one PASS/FAIL line per check, then "N passed, M failed".
 """
 
@@ -310,6 +313,51 @@ def main():
             check("a run another supervisor takes part in aborts that episode and stops, its bag kept as interrupted",
                   sent and run.returncode not in (0, None) and n >= 1 and stopped and kept and discarded,
                   f"event sent {sent}, run exit {run.returncode}, {n} rows, files {files}, "
+                  f"log tail {text[-600:]!r}")
+
+    # (i) a foreign writer's undecodable samples (a JointState and an Imu
+    # type name with another layout) on the lockstep's topics mid-episode:
+    # every node skips them with a warning and the run completes.
+    if run_domain:
+        @dataclasses.dataclass
+        class BadJointState(IdlStruct, typename="sensor_msgs::msg::dds_::JointState_"):
+            sec: t.int32
+
+        @dataclasses.dataclass
+        class BadImu(IdlStruct, typename="sensor_msgs::msg::dds_::Imu_"):
+            sec: t.int32
+
+        dp_bad = DomainParticipant(int(run_domain))
+        with tempfile.TemporaryDirectory() as bags, tempfile.TemporaryFile("w+") as log:
+            run = subprocess.Popen(
+                [str(ROOT.parent / "launch-scripts" / "learn.sh"), "--episodes", "1", "--episode-secs", "30",
+                 "--no-idle-poll", "--bags", bags, "--domain", run_domain],
+                stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
+            part = os.path.join(bags, "seed1", "episode_0000.mcap.part")
+            end, writers = time.monotonic() + 6 * TIMEOUT, None
+            try:
+                while run.poll() is None and time.monotonic() < end:
+                    if writers is None and os.path.exists(part):
+                        writers = [DataWriter(dp_bad, Topic(dp_bad, f"rt/{name}", cls), qos=RELIABLE)
+                                   for name, cls in (("joint_commands", BadJointState), ("imu", BadImu))]
+                    if writers:
+                        writers[0].write(BadJointState(sec=1))
+                        writers[1].write(BadImu(sec=1))
+                    time.sleep(0.02)
+            finally:
+                if run.poll() is None:
+                    os.killpg(run.pid, signal.SIGTERM)
+                run.wait()
+            log.seek(0)
+            text = log.read()
+            lines = text.splitlines()
+            wanted = (("nao_sim", "joint_commands"), ("learner", "imu"), ("stability_indicator", "imu"))
+            missing = [f"{node} {name}" for node, name in wanted
+                       if not any(f"[{node}]" in line and f"{name}: an undecodable sample skipped" in line
+                                  for line in lines)]
+            check("undecodable samples of a foreign writer are skipped by every node and the run completes",
+                  writers is not None and run.returncode == 0 and not missing,
+                  f"writers {writers is not None}, run exit {run.returncode}, no skip logged by {missing}, "
                   f"log tail {text[-600:]!r}")
 
     passed = sum(results)

@@ -24,7 +24,9 @@
 //! - `latched` is depth 1 as in ROS 2 (`tf_static`, `robot_description`).
 //!   `event` keeps 10 so that an episode END followed at once by the next START
 //!   cannot overwrite each other before a live reader has them; a late joiner
-//!   gets up to 10 old events and must take the newest.
+//!   gets the last 10 acknowledged events plus any not yet acknowledged (up to
+//!   16 more: RustDDS patch 1 asks for acknowledgements every 16 samples) and
+//!   must take the newest.
 //! - Publisher and subscriber use the same profile, so a transient-local
 //!   reader always finds a transient-local writer.
 

@@ -6,8 +6,26 @@
 use std::time::Duration;
 
 use ros2_client::dds::rustdds::mio1::{Events, Interest, Poll, Token, event::Source};
+use ros2_client::{ReadError, Subscription};
+use serde::de::DeserializeOwned;
 
 use crate::KitError;
+
+/// The next sample of `sub` on `topic`, if any. One that cannot be decoded
+/// (a foreign writer's malformed payload) is logged and skipped, as rclcpp
+/// does: RustDDS consumes a sample whether it decodes or not, so it costs that
+/// sample, not the node. Any other read error stops the node.
+pub fn take<M: DeserializeOwned + 'static>(sub: &Subscription<M>, topic: &str) -> Result<Option<M>, KitError> {
+    loop {
+        match sub.take() {
+            Ok(sample) => return Ok(sample.map(|(m, _)| m)),
+            Err(ReadError::Deserialization { reason }) => {
+                tracing::warn!("{topic}: an undecodable sample skipped: {reason}")
+            }
+            Err(e) => return Err(KitError::Dds(format!("{topic}: {e}"))),
+        }
+    }
+}
 
 /// Longest single wait, so that a shutdown request is seen promptly.
 pub const MAX_WAIT: Duration = Duration::from_millis(100);

@@ -17,7 +17,7 @@ use std::process::ExitCode;
 
 use ros2_client::{Publisher, Subscription};
 use serde::de::DeserializeOwned;
-use toddler_kit::waiter::{MAX_WAIT, Waiter};
+use toddler_kit::waiter::{MAX_WAIT, Waiter, take};
 use toddler_kit::{Kit, KitError, qos, run};
 use toddler_msgs::ros::{Imu, JointState};
 use toddler_msgs::{CpgState, EpisodeEvent, EpisodeSummary, FootPressure, PolicyUpdate};
@@ -75,23 +75,23 @@ fn main() -> ExitCode {
             waiter.wait(MAX_WAIT)?;
             // Events first, so that a START and the episode's first sample that
             // arrive together are handled in that order.
-            for ev in drain(&events, "episode") {
+            for ev in drain(&events, "episode")? {
                 if let Some(p) = node.on_event(&ev).map_err(KitError::Other)? {
                     publish(&policy, p, "policy")?;
                 }
             }
-            for s in drain(&summaries, "episode_summary") {
+            for s in drain(&summaries, "episode_summary")? {
                 if let Some(p) = node.on_summary(&s).map_err(KitError::Other)? {
                     publish(&policy, p, "policy")?;
                 }
             }
-            for m in drain(&joints, "joint_states") {
+            for m in drain(&joints, "joint_states")? {
                 answer(node.on_sensor(Sensor::Joints(m)))?;
             }
-            for m in drain(&imu, "imu") {
+            for m in drain(&imu, "imu")? {
                 answer(node.on_sensor(Sensor::Imu(m)))?;
             }
-            for m in drain(&feet, "foot_pressure") {
+            for m in drain(&feet, "foot_pressure")? {
                 answer(node.on_sensor(Sensor::Feet(m)))?;
             }
             // An END whose last sample was answered only now.
@@ -117,21 +117,13 @@ fn main() -> ExitCode {
     })
 }
 
-/// Everything a subscription holds now (readers notify edge-triggered). A sample
-/// that cannot be read is logged and skipped.
-fn drain<M: DeserializeOwned + 'static>(sub: &Subscription<M>, topic: &str) -> Vec<M> {
+/// Everything a subscription holds now (readers notify edge-triggered).
+fn drain<M: DeserializeOwned + 'static>(sub: &Subscription<M>, topic: &str) -> Result<Vec<M>, KitError> {
     let mut out = Vec::new();
-    loop {
-        match sub.take() {
-            Ok(Some((m, _))) => out.push(m),
-            Ok(None) => break,
-            Err(e) => {
-                tracing::warn!("{topic}: cannot read a sample: {e}");
-                break;
-            }
-        }
+    while let Some(m) = take(sub, topic)? {
+        out.push(m);
     }
-    out
+    Ok(out)
 }
 
 fn publish<M: serde::Serialize>(p: &Publisher<M>, m: M, topic: &str) -> Result<(), KitError> {

@@ -8,7 +8,7 @@ use ros2_client::Publisher;
 use toddler_kit::args::RosArgs;
 use toddler_kit::context::ContextConfig;
 use toddler_kit::shutdown::Shutdown;
-use toddler_kit::waiter::Waiter;
+use toddler_kit::waiter::{Waiter, take};
 use toddler_kit::{Kit, KitError, qos};
 use toddler_msgs::{ResetRequest, ResetResponse, SimStatus};
 use toddler_nao_sim::stepper::Progress;
@@ -135,10 +135,10 @@ fn main() -> ExitCode {
                 Progress::Ended(status) | Progress::Stepped(Some(status)) => statuses.push(status),
                 Progress::Stepped(None) | Progress::Waiting => {}
             };
-            while let Some((cmd, _)) = commands.take().map_err(|e| dds(&e))? {
+            while let Some(cmd) = take(&commands, "joint_commands")? {
                 note(stepper.on_command(cmd, Instant::now(), send)?);
             }
-            while let Some((r, _)) = rewards.take().map_err(|e| dds(&e))? {
+            while let Some(r) = take(&rewards, "reward")? {
                 note(stepper.on_reward(r, Instant::now(), send)?);
             }
             for status in statuses {

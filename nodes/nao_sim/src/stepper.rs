@@ -152,21 +152,37 @@ impl Stepper {
         if let Some((_, resp)) = self.last_reset.as_ref().filter(|(last, _)| *last == id) {
             return (resp.clone(), false);
         }
-        if !(req.slope.is_finite()
-            && req.slope.abs() <= 0.5
-            && req.friction.is_finite()
-            && req.friction >= 0.0
-            && req.max_steps > 0)
-        {
+        let problems: Vec<String> = [
+            (!(req.slope.is_finite() && req.slope.abs() <= 0.5))
+                .then(|| format!("slope {} (must be within ±0.5 rad)", req.slope)),
+            (!(req.friction.is_finite() && req.friction >= 0.0))
+                .then(|| format!("friction {} (must be >= 0)", req.friction)),
+            (req.max_steps == 0).then(|| "max_steps 0 (must be > 0)".to_string()),
+        ]
+        .into_iter()
+        .flatten()
+        .collect();
+        if !problems.is_empty() {
             let resp = ResetResponse {
                 success: false,
-                message: format!(
-                    "invalid reset: slope {} (|slope| <= 0.5 rad), friction {} (>= 0), max_steps {} (> 0)",
-                    req.slope, req.friction, req.max_steps
-                ),
+                message: format!("invalid reset: {}", problems.join(", ")),
                 ..Default::default()
             };
             return (resp, false);
+        }
+        if let Some(ep) = self.episode {
+            // The supervisor resets during an episode only to retry it after
+            // a stall; a reset from anyone else (`ros2 service call`) ends the
+            // run's episode and takes its clock back.
+            tracing::warn!(
+                "reset for episode {} attempt {} while episode {} was at step {} of {}: that episode ends here \
+                 (a retry after a stall, or another client of the reset service)",
+                req.episode,
+                req.attempt,
+                ep.episode,
+                ep.step,
+                ep.max_steps
+            );
         }
         self.sim.reset(req.slope, req.friction);
         if self.settle_periods > 0 {

@@ -149,6 +149,19 @@ fn a_repeated_reset_request_is_answered_without_resetting_again() {
         ..reset_req(5, 0, 10, 0)
     });
     assert!(!bad.success && !fresh && bad.message.contains("slope"));
+    // A refusal names what is wrong, and only that.
+    let (bad, _) = st.reset(&reset_req(5, 0, 0, 0));
+    assert_eq!(bad.message, "invalid reset: max_steps 0 (must be > 0)");
+    let (bad, _) = st.reset(&ResetRequest {
+        slope: 0.6,
+        friction: -1.0,
+        ..reset_req(5, 0, 10, 0)
+    });
+    assert_eq!(
+        bad.message,
+        "invalid reset: slope 0.6 (must be within ±0.5 rad), friction -1 (must be >= 0)"
+    );
+    assert_eq!(st.step(), Some(0), "a refused reset leaves the episode as it was");
 }
 
 #[test]

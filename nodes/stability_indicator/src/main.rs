@@ -5,7 +5,7 @@ use std::process::ExitCode;
 use std::time::Duration;
 
 use toddler_kit::params::{ParamDecl, Params};
-use toddler_kit::waiter::Waiter;
+use toddler_kit::waiter::{Waiter, take};
 use toddler_kit::{Kit, KitError, qos};
 use toddler_stability::IndicatorConfig;
 use toddler_stability::node::{IndicatorNode, Part};
@@ -83,16 +83,16 @@ fn main() -> ExitCode {
         waiter.register(&mut events)?;
         let dds = |e: &dyn std::fmt::Display| KitError::Dds(e.to_string());
         while !kit.shutdown().requested() {
-            while let Some((ev, _)) = events.take().map_err(|e| dds(&e))? {
+            while let Some(ev) = take(&events, "episode")? {
                 if let Some(summary) = node.on_event(&ev) {
                     summaries.publish(summary).map_err(|e| dds(&e))?;
                 }
             }
             loop {
-                let part = match imu.take().map_err(|e| dds(&e))? {
-                    Some((m, _)) => Part::Imu(m),
-                    None => match truth.take().map_err(|e| dds(&e))? {
-                        Some((m, _)) => Part::Truth(m),
+                let part = match take(&imu, "imu")? {
+                    Some(m) => Part::Imu(m),
+                    None => match take(&truth, "ground_truth")? {
+                        Some(m) => Part::Truth(m),
                         None => break,
                     },
                 };

@@ -763,7 +763,7 @@ impl Run {
                         format!("after step {}", r.step)
                     });
                 let why = format!(
-                    "no progress for {:.1} s {at} (a node died, or a reader stopped acknowledging, such as a suspended `ros2 topic echo`, and holds a writer?)",
+                    "no progress for {:.1} s {at} (a node died; another client reset the simulator, see nao_sim's log; or a reader stopped acknowledging, such as a suspended `ros2 topic echo`, and holds a writer?)",
                     self.cfg.episode_timeout
                 );
                 let (stamp, steps) = seen.reached(start_time);
