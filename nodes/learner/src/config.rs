@@ -183,6 +183,13 @@ pub struct CpgConfig {
     pub control_period: f64,
 }
 
+impl CpgConfig {
+    /// Number of CPG sub-steps per control period.
+    pub fn substeps(&self) -> usize {
+        (self.control_period / self.dt).round() as usize
+    }
+}
+
 impl Default for CpgConfig {
     fn default() -> Self {
         Self {
@@ -384,11 +391,6 @@ impl LearnerConfig {
         c.learning.ar_horizon = ArHorizon::Lasted;
         c.learning.step_decay = None;
         c
-    }
-
-    /// Number of CPG sub-steps per control period.
-    pub fn substeps(&self) -> usize {
-        (self.cpg.control_period / self.cpg.dt).round() as usize
     }
 
     /// Checks every constraint the code relies on.

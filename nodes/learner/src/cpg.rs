@@ -37,7 +37,7 @@ impl Cpg {
             hopf: Hopf::new(&cfg.hopf),
             neurons: Motorneurons::new(cfg.motorneuron_rate, cfg.dt),
             dt: cfg.dt,
-            substeps: (cfg.control_period / cfg.dt).round() as usize,
+            substeps: cfg.substeps(),
             cfg: cfg.clone(),
         }
     }

@@ -46,8 +46,9 @@
 use std::path::{Path, PathBuf};
 
 use crate::actor::Theta;
+use crate::checkpoint::{self, hex};
 use crate::limits::JointLimits;
-use crate::{Command, CpgSnapshot, Learner, PolicyDecision, checkpoint};
+use crate::{Command, CpgSnapshot, Learner, PolicyDecision};
 use serde::{Deserialize, Serialize};
 use toddler_kit::lockstep::Responder;
 use toddler_kit::sync::ExactSync;
@@ -112,10 +113,6 @@ struct Annex {
     /// mean policy).
     #[serde(default)]
     theta_start: Option<Theta>,
-}
-
-fn hex(bytes: &[u8]) -> String {
-    bytes.iter().map(|b| format!("{b:02x}")).collect()
 }
 
 fn unhex(s: &str) -> Option<Vec<u8>> {

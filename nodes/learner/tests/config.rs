@@ -9,7 +9,7 @@ fn presets_are_valid_and_differ_where_the_paper_is_printed_differently() {
     let (g, p) = (LearnerConfig::default(), LearnerConfig::paper());
     g.validate().unwrap();
     p.validate().unwrap();
-    assert_eq!(g.substeps(), 10);
+    assert_eq!(g.cpg.substeps(), 10);
     assert_eq!(
         (g.cpg.directions, g.cpg.knee),
         (Directions::AppendixA1, KneeChannel::SwingHalf { gain: 0.5 })
