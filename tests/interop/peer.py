@@ -22,7 +22,7 @@
     (what a second supervisor on the domain would send) aborts that episode
     (the learner discards it) and stops before it becomes a row, keeps its
     bag as interrupted and names the domain.
-(i) there too: undecodable samples from a foreign writer on `joint_commands`
+(i) with INTEROP_FAULT_DOMAIN set, a run there: undecodable samples from a foreign writer on `joint_commands`
     and `imu` are skipped with a warning by nao_sim, the learner and the
     indicator, and the run completes.
 Prints one PASS/FAIL line per check, then "N passed, M failed".
@@ -317,8 +317,10 @@ def main():
 
     # (i) a foreign writer's undecodable samples (a JointState and an Imu
     # type name with another layout) on the lockstep's topics mid-episode:
-    # every node skips them with a warning and the run completes.
-    if run_domain:
+    # every node skips them with a warning and the run completes. A domain of
+    # its own: (h)'s `episode` writer stays on run_domain.
+    fault_domain = os.environ.get("INTEROP_FAULT_DOMAIN")
+    if fault_domain:
         @dataclasses.dataclass
         class BadJointState(IdlStruct, typename="sensor_msgs::msg::dds_::JointState_"):
             sec: t.int32
@@ -327,11 +329,11 @@ def main():
         class BadImu(IdlStruct, typename="sensor_msgs::msg::dds_::Imu_"):
             sec: t.int32
 
-        dp_bad = DomainParticipant(int(run_domain))
+        dp_bad = DomainParticipant(int(fault_domain))
         with tempfile.TemporaryDirectory() as bags, tempfile.TemporaryFile("w+") as log:
             run = subprocess.Popen(
                 [str(ROOT.parent / "launch-scripts" / "learn.sh"), "--episodes", "1", "--episode-secs", "30",
-                 "--no-idle-poll", "--bags", bags, "--domain", run_domain],
+                 "--no-idle-poll", "--bags", bags, "--domain", fault_domain],
                 stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
             part = os.path.join(bags, "seed1", "episode_0000.mcap.part")
             end, writers = time.monotonic() + 6 * TIMEOUT, None

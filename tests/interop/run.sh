@@ -22,6 +22,9 @@ export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
 export CYCLONEDDS_URI="file://$here/cyclone-lo-unicast.xml"
 export INTEROP_NS=/interop INTEROP_NODE=interop_node
 export INTEROP_RUN_DOMAIN=$(( ROS_DOMAIN_ID < 232 ? ROS_DOMAIN_ID + 1 : ROS_DOMAIN_ID - 1 ))  # check (g): a short learn.sh run of its own
+# check (i): one more, away from (h)'s Cyclone `episode` writer, which would
+# stop a later run there as "another run".
+export INTEROP_FAULT_DOMAIN=$(( ROS_DOMAIN_ID >= 2 ? ROS_DOMAIN_ID - 2 : ROS_DOMAIN_ID + 2 ))
 
 log="$(mktemp)"
 "$node_bin" --ros-args -r __ns:=$INTEROP_NS -r __node:=$INTEROP_NODE >"$log" 2>&1 &

@@ -88,8 +88,13 @@ fn sim_config(p: &Params) -> Result<SimConfig, KitError> {
         mimic_constraint: p.bool("mimic_constraint"),
         ..SimConfig::default()
     };
-    cfg.steps_per_control()
-        .map_err(|e| KitError::Param(format!("parameter 'physics_dt': {e}")))?;
+    // Its only other refusal, no solver iteration, is outside the declared range.
+    cfg.steps_per_control().map_err(|_| {
+        KitError::Param(format!(
+            "parameter 'physics_dt': {} s does not divide control_period {} s",
+            cfg.physics_dt, cfg.control_period
+        ))
+    })?;
     Ok(cfg)
 }
 

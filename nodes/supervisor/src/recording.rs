@@ -32,15 +32,15 @@ pub struct TopicSpec {
     pub kind: Kind,
 }
 
-/// Every topic of an episode (docs/protocol.md). `rosout` is left out: its
-/// records depend on wall-clock events (re-send notices, timings; nao_sim's
-/// carry wall-clock stamps), which would make two runs with the same seed
-/// record different bytes.
 /// A finished episode's file name in the run directory.
 pub fn bag_name(episode: u32) -> String {
     format!("episode_{episode:04}.mcap")
 }
 
+/// Every topic of an episode (docs/protocol.md). `rosout` is left out: its
+/// records depend on wall-clock events (re-send notices, timings; nao_sim's
+/// carry wall-clock stamps), which would make two runs with the same seed
+/// record different bytes.
 pub const TOPICS: &[TopicSpec] = &[
     TopicSpec {
         name: "/clock",
