@@ -2102,7 +2102,8 @@ fn a_control_period_set_on_one_node_only_stops_the_run_before_its_first_episode(
 /// began with (`run.json`) is refused before its next episode, naming both
 /// settings with their old and new values; so is one with the same options
 /// but a params file that changes a learner and a nao_sim parameter, named
-/// `node.parameter`; the run is left as it was, and the same settings with
+/// `node.parameter`; so is one whose learner decided its first episode but
+/// whose summary has no row yet; the run is left as it was, and the same settings with
 /// a larger `--episodes` still extend it, and a smaller one runs nothing,
 /// saying so. ROS_DOMAIN_ID 228.
 #[test]
@@ -2175,6 +2176,35 @@ fn a_run_started_again_with_other_settings_is_refused_and_left_as_it_was() {
     );
     assert!(log.contains("nao_sim.kp ") && log.contains(" → 12.5"), "{log}");
     assert!(before == snapshot(), "the refused start changed the run directory");
+
+    // A stop between the learner's first decision and its summary row
+    // leaves a checkpoint and no row: the run is under way all the same.
+    let summary = run_dir.join("summary.jsonl");
+    let rows = std::fs::read(&summary).unwrap();
+    std::fs::write(&summary, b"").unwrap();
+    let mut other = Launch::start(
+        &[
+            "--bags",
+            bags.to_str().unwrap(),
+            "--episodes",
+            "1",
+            "--episode-secs",
+            "2",
+            "--domain",
+            "228",
+        ],
+        &dir.path().join("no_row.log"),
+    );
+    let rc = other.finish(RUN_LIMIT);
+    let log = other.log_text();
+    assert_ne!(rc, 0, "{log}");
+    assert!(
+        log.contains("was started with other settings (episode_secs 1.0 → 2.0)"),
+        "{log}"
+    );
+    std::fs::write(&summary, rows).unwrap();
+    assert!(before == snapshot(), "the refused start changed the run directory");
+
     let run_dir = run_ok(dir.path(), &[&base[..], &["--episodes", "2"]].concat(), "seed1");
     assert_eq!(read_summary(&run_dir).len(), 2, "the same settings extend the run");
     // A smaller cap runs nothing, and says why.

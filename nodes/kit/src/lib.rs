@@ -35,6 +35,11 @@ pub use rustdds::coalesce_writes;
 /// when a run resumes.
 pub const RUN_SUMMARY_FILE: &str = "summary.jsonl";
 
+/// The learner's checkpoint in the run directory, written at its first
+/// decision and after every later one: the supervisor takes a run that has
+/// one for a run under way, even before its first summary row.
+pub const LEARNER_CHECKPOINT_FILE: &str = "learner_checkpoint.json";
+
 /// The rows of a run summary's bytes, as both nodes read them: the
 /// non-blank lines that end with a newline, with their line numbers (from
 /// 1); and what follows the last newline, which a crash in the middle of a

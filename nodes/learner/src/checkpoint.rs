@@ -21,7 +21,7 @@ use sha2::{Digest, Sha256};
 use crate::config::LearnerConfig;
 use crate::learner::LearnerState;
 
-pub const FILE_NAME: &str = "learner_checkpoint.json";
+pub const FILE_NAME: &str = toddler_kit::LEARNER_CHECKPOINT_FILE;
 pub const FORMAT: &str = "toddler_learner checkpoint";
 /// Bump when [`LearnerState`]'s layout or meaning changes.
 pub const VERSION: u32 = 1;

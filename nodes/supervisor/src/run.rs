@@ -331,8 +331,10 @@ impl Run {
             .iter()
             .map(|(node, params)| (node.clone(), params.iter().map(|(k, v)| (k.clone(), json(v))).collect()))
             .collect();
-        RunSettings::check_or_write(&self.cfg.run_dir(), &RunSettings::of(&self.cfg, nodes), self.rows.len())
-            .map_err(KitError::Other)?;
+        // check_run_dir made the learner's checkpoint directory the run's.
+        let run_dir = self.cfg.run_dir();
+        let started = !self.rows.is_empty() || run_dir.join(toddler_kit::LEARNER_CHECKPOINT_FILE).exists();
+        RunSettings::check_or_write(&run_dir, &RunSettings::of(&self.cfg, nodes), started).map_err(KitError::Other)?;
         match values["nao_sim"].get("status_every") {
             Some(v) if v.ptype == ParameterType::INTEGER && v.int_value > 0 => {
                 // Half a step short: stamps are whole ns, rounded from

@@ -94,15 +94,17 @@ impl RunSettings {
         out
     }
 
-    /// A run that has finished episodes (`done`) must go on with the
-    /// settings it has in `run_dir`; the error says which differ and what to
-    /// do. A run without any takes the settings it is started with: it has
-    /// no summary row the new ones would be mixed with (an interrupted or
-    /// aborted first episode keeps its bag, which says its own settings).
-    pub fn check_or_write(run_dir: &Path, now: &RunSettings, done: usize) -> Result<(), String> {
+    /// A run under way (`started`: it has summary rows, or the learner has
+    /// decided an episode, which a stop can leave before its row) must go on
+    /// with the settings it has in `run_dir`; the error says which differ and
+    /// what to do. A run that has not decided anything takes the settings it
+    /// is started with: nothing of it would be mixed with the new ones (an
+    /// interrupted or aborted first episode keeps its bag, which says its own
+    /// settings).
+    pub fn check_or_write(run_dir: &Path, now: &RunSettings, started: bool) -> Result<(), String> {
         let path = run_dir.join(FILE);
         match std::fs::read_to_string(&path) {
-            Ok(text) if done > 0 => {
+            Ok(text) if started => {
                 let was: RunSettings = serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
                 let diff = was.differences(now);
                 if diff.is_empty() {
@@ -188,7 +190,7 @@ mod tests {
     fn a_run_keeps_its_settings_and_refuses_others() {
         let dir = tempfile::tempdir().unwrap();
         let first = cfg(dir.path());
-        RunSettings::check_or_write(dir.path(), &settings(&first), 0).unwrap();
+        RunSettings::check_or_write(dir.path(), &settings(&first), false).unwrap();
         let written: RunSettings =
             serde_json::from_str(&std::fs::read_to_string(dir.path().join(FILE)).unwrap()).unwrap();
         assert_eq!(written, settings(&first));
@@ -212,12 +214,12 @@ mod tests {
             .get_mut("nao_sim")
             .unwrap()
             .insert("resend_timeout".into(), Value::from(0.2));
-        RunSettings::check_or_write(dir.path(), &RunSettings::of(&more, elsewhere), 1).unwrap();
+        RunSettings::check_or_write(dir.path(), &RunSettings::of(&more, elsewhere), true).unwrap();
 
         let mut other = first.clone();
         other.episode_secs = 5.0;
         other.schedule.slopes = vec![0.05];
-        let e = RunSettings::check_or_write(dir.path(), &settings(&other), 1).unwrap_err();
+        let e = RunSettings::check_or_write(dir.path(), &settings(&other), true).unwrap_err();
         assert!(
             e.contains("episode_secs 30.0 → 5.0") && e.contains("slopes [0.0] → [0.05]"),
             "{e}"
@@ -229,15 +231,15 @@ mod tests {
             "a refused start leaves the run's settings as they were"
         );
         // Another node's parameter, named with its node.
-        let e = RunSettings::check_or_write(dir.path(), &RunSettings::of(&first, nodes(0.02, 40.0)), 1).unwrap_err();
+        let e = RunSettings::check_or_write(dir.path(), &RunSettings::of(&first, nodes(0.02, 40.0)), true).unwrap_err();
         assert!(e.contains("learner.step_alpha 0.01 → 0.02") && !e.contains("kp"), "{e}");
         let mut fewer = nodes(0.01, 40.0);
         fewer.remove("nao_sim");
-        let e = RunSettings::check_or_write(dir.path(), &RunSettings::of(&first, fewer), 1).unwrap_err();
+        let e = RunSettings::check_or_write(dir.path(), &RunSettings::of(&first, fewer), true).unwrap_err();
         assert!(e.contains("nao_sim.kp 40.0 → \"none\""), "{e}");
-        // Before its first finished episode a run takes the new settings.
-        RunSettings::check_or_write(dir.path(), &settings(&other), 0).unwrap();
-        RunSettings::check_or_write(dir.path(), &settings(&other), 1).unwrap();
+        // Before its first decision a run takes the new settings.
+        RunSettings::check_or_write(dir.path(), &settings(&other), false).unwrap();
+        RunSettings::check_or_write(dir.path(), &settings(&other), true).unwrap();
     }
 
     /// A run.json of an earlier version has no `nodes`: the supervisor's
@@ -249,10 +251,10 @@ mod tests {
         let mut old = serde_json::to_value(settings(&first)).unwrap();
         old.as_object_mut().unwrap().remove("nodes");
         std::fs::write(dir.path().join(FILE), old.to_string()).unwrap();
-        RunSettings::check_or_write(dir.path(), &RunSettings::of(&first, nodes(0.5, 1.0)), 1).unwrap();
+        RunSettings::check_or_write(dir.path(), &RunSettings::of(&first, nodes(0.5, 1.0)), true).unwrap();
         let mut other = first.clone();
         other.friction = 0.5;
-        let e = RunSettings::check_or_write(dir.path(), &settings(&other), 1).unwrap_err();
+        let e = RunSettings::check_or_write(dir.path(), &settings(&other), true).unwrap_err();
         assert!(e.contains("friction 1.0 → 0.5") && !e.contains("learner"), "{e}");
     }
 
@@ -260,7 +262,7 @@ mod tests {
     fn an_unreadable_settings_file_is_an_error_naming_it() {
         let dir = tempfile::tempdir().unwrap();
         std::fs::write(dir.path().join(FILE), "{ not json").unwrap();
-        let e = RunSettings::check_or_write(dir.path(), &settings(&cfg(dir.path())), 1).unwrap_err();
+        let e = RunSettings::check_or_write(dir.path(), &settings(&cfg(dir.path())), true).unwrap_err();
         assert!(e.contains(FILE), "{e}");
     }
 }
