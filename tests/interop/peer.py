@@ -23,8 +23,8 @@
     (the learner discards it) and stops before it becomes a row, keeps its
     bag as interrupted and names the domain.
 (i) with INTEROP_FAULT_DOMAIN set, a run there: undecodable samples from a foreign writer on `joint_commands`
-    and `imu` are skipped with a warning by nao_sim, the learner and the
-    indicator, and the run completes.
+    and `imu` are skipped by nao_sim, the learner and the indicator, each
+    warning once per topic, and the run completes.
 Prints one PASS/FAIL line per check, then "N passed, M failed".
 """
 
@@ -354,12 +354,14 @@ def main():
             text = log.read()
             lines = text.splitlines()
             wanted = (("nao_sim", "joint_commands"), ("learner", "imu"), ("stability_indicator", "imu"))
-            missing = [f"{node} {name}" for node, name in wanted
-                       if not any(f"[{node}]" in line and f"{name}: an undecodable sample skipped" in line
-                                  for line in lines)]
-            check("undecodable samples of a foreign writer are skipped by every node and the run completes",
-                  writers is not None and run.returncode == 0 and not missing,
-                  f"writers {writers is not None}, run exit {run.returncode}, no skip logged by {missing}, "
+            # One warning per node and topic, however many come (the rest at
+            # debug level).
+            counts = {f"{node} {name}": sum(f"[{node}]" in line and f"{name}: an undecodable sample skipped" in line
+                                            for line in lines)
+                      for node, name in wanted}
+            check("undecodable samples of a foreign writer are skipped by every node, warned once, and the run completes",
+                  writers is not None and run.returncode == 0 and set(counts.values()) == {1},
+                  f"writers {writers is not None}, run exit {run.returncode}, warnings {counts}, "
                   f"log tail {text[-600:]!r}")
 
     passed = sum(results)

@@ -178,8 +178,18 @@ impl RosArgs {
                     let v = value_of(&arg)?;
                     let (name, raw) = split_assign(&arg, &v)?;
                     let (node, name) = node_prefix(&arg, &v, name)?;
-                    let value = parse_value(raw)
-                        .map_err(|e| KitError::Args(format!("--ros-args -p {v}: value is not valid YAML: {e}")))?;
+                    let value = parse_value(raw).map_err(|e| {
+                        KitError::Args(if is_integer_literal(raw) {
+                            // YAML reads it as an integer; serde_yaml holds none this large.
+                            format!(
+                                "--ros-args -p {v}: the integer is out of range (a parameter holds {} to {})",
+                                i64::MIN,
+                                i64::MAX
+                            )
+                        } else {
+                            format!("--ros-args -p {v}: value is not valid YAML: {e}")
+                        })
+                    })?;
                     out.params.push(ParamSource::Param {
                         node,
                         name: name.to_owned(),
@@ -319,6 +329,12 @@ fn log_level(value: &str) -> Result<LogLevel, KitError> {
 }
 
 /// rcl parses `-p` values as YAML; an empty value is the empty string.
+/// A plain decimal integer (YAML 1.2 core schema), of any size.
+fn is_integer_literal(raw: &str) -> bool {
+    let digits = raw.strip_prefix(['-', '+']).unwrap_or(raw);
+    !digits.is_empty() && digits.bytes().all(|b| b.is_ascii_digit())
+}
+
 fn parse_value(raw: &str) -> Result<Value, serde_yaml::Error> {
     if raw.is_empty() {
         return Ok(Value::String(String::new()));
@@ -336,6 +352,21 @@ mod tests {
             name: name.to_owned(),
             value,
         }
+    }
+
+    /// Beyond what serde_yaml holds (i128 territory) an integer is out of
+    /// range, not invalid YAML; what is not YAML still says so.
+    #[test]
+    fn an_integer_too_large_for_the_yaml_reader_is_out_of_range() {
+        let err = |arg: &str| RosArgs::parse(["--ros-args", "-p", arg]).unwrap_err().to_string();
+        for big in ["-9223372036854775809", "18446744073709551616"] {
+            let e = err(&format!("seed:={big}"));
+            assert!(
+                e.contains(&format!("seed:={big}: the integer is out of range")) && !e.contains("YAML"),
+                "{e}"
+            );
+        }
+        assert!(err("seed:=[1, 2").contains("not valid YAML"));
     }
 
     #[test]

@@ -3,6 +3,8 @@
 //! Readers notify edge-triggered, so after a wake-up the caller drains every
 //! reader it owns; the waiter only says "something may be ready".
 
+use std::collections::BTreeSet;
+use std::sync::Mutex;
 use std::time::Duration;
 
 use ros2_client::dds::rustdds::mio1::{Events, Interest, Poll, Token, event::Source};
@@ -19,9 +21,7 @@ pub fn take<M: DeserializeOwned + 'static>(sub: &Subscription<M>, topic: &str) -
     loop {
         match sub.take() {
             Ok(sample) => return Ok(sample.map(|(m, _)| m)),
-            Err(ReadError::Deserialization { reason }) => {
-                tracing::warn!("{topic}: an undecodable sample skipped: {reason}")
-            }
+            Err(ReadError::Deserialization { reason }) => undecodable(topic, &reason),
             Err(e) => return Err(KitError::Dds(format!("{topic}: {e}"))),
         }
     }
@@ -29,6 +29,18 @@ pub fn take<M: DeserializeOwned + 'static>(sub: &Subscription<M>, topic: &str) -
 
 /// Longest single wait, so that a shutdown request is seen promptly.
 pub const MAX_WAIT: Duration = Duration::from_millis(100);
+
+/// Logs a sample of `topic` that could not be decoded and was skipped: the
+/// first of a topic as a warning, later ones as debug lines, so that a writer
+/// sending them at the control rate does not flood the log.
+pub fn undecodable(topic: &str, why: &dyn std::fmt::Display) {
+    static WARNED: Mutex<BTreeSet<String>> = Mutex::new(BTreeSet::new());
+    if WARNED.lock().map_or(true, |mut w| w.insert(topic.to_owned())) {
+        tracing::warn!("{topic}: an undecodable sample skipped (later ones on this topic at debug level): {why}")
+    } else {
+        tracing::debug!("{topic}: an undecodable sample skipped: {why}")
+    }
+}
 
 pub struct Waiter {
     poll: Poll,

@@ -1073,7 +1073,7 @@ impl Run {
                 match toddler_msgs::cdr_message_len(spec.type_name, &bytes) {
                     Ok(n) => bytes.truncate(n),
                     Err(e) => {
-                        tracing::warn!("{topic}: undecodable {} sample ignored: {e}", spec.type_name);
+                        toddler_kit::waiter::undecodable(&topic, &format!("not a {}: {e}", spec.type_name));
                         continue;
                     }
                 }
@@ -1314,7 +1314,7 @@ fn watch(spec: &TopicSpec, bytes: &[u8], seen: &mut Seen) {
         _ => Ok(()),
     };
     if let Err(e) = decoded {
-        tracing::warn!("{}: undecodable sample: {e}", spec.name);
+        toddler_kit::waiter::undecodable(spec.name, &e);
     }
 }
 
