@@ -90,6 +90,28 @@ def topic(ns, rel):
     return "rt" + (ns if ns != "/" else "") + "/" + rel
 
 
+def learn_run(domain, bags, episodes, each, limit, log=subprocess.DEVNULL):
+    """Runs launch-scripts/learn.sh (30 s episodes unless `episodes` is a
+    pair (episodes, seconds)) on `domain` with its bags under `bags`, calling
+    `each()` every 10 ms until it exits or `limit` seconds pass; then stops
+    its process group if it still runs. Returns its exit status."""
+    n, secs = episodes if isinstance(episodes, tuple) else (episodes, 30)
+    run = subprocess.Popen(
+        [str(ROOT.parent / "launch-scripts" / "learn.sh"), "--episodes", str(n), "--episode-secs", str(secs),
+         "--no-idle-poll", "--bags", bags, "--domain", str(domain)],
+        stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
+    end = time.monotonic() + limit
+    try:
+        while run.poll() is None and time.monotonic() < end:
+            each()
+            time.sleep(0.01)
+    finally:
+        if run.poll() is None:
+            os.killpg(run.pid, signal.SIGTERM)
+        run.wait()
+    return run.returncode
+
+
 def main():
     dp = DomainParticipant(int(os.environ.get("ROS_DOMAIN_ID", "0")))
     reg = Registry()
@@ -254,25 +276,17 @@ def main():
         dp_run = DomainParticipant(int(run_domain))
         run_r = DataReader(dp_run, Topic(dp_run, "ros_discovery_info", ParticipantEntitiesInfo), qos=DISCOVERY)
         want = {"nao_sim", "learner", "stability_indicator", "supervisor"}
+        listed = set()
+
+        def note_listed():
+            for s in run_r.take(N=64):
+                if isinstance(s, ParticipantEntitiesInfo):  # not a writer-gone notice
+                    listed.update(n.node_name for n in s.node_entities_info_seq)
+
         with tempfile.TemporaryDirectory() as bags:
-            run = subprocess.Popen(
-                [str(ROOT.parent / "launch-scripts" / "learn.sh"), "--episodes", "1", "--episode-secs", "1",
-                 "--no-idle-poll", "--bags", bags, "--domain", run_domain],
-                stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
-            listed, end = set(), time.monotonic() + 4 * TIMEOUT
-            try:
-                while run.poll() is None and time.monotonic() < end:
-                    for s in run_r.take(N=64):
-                        if isinstance(s, ParticipantEntitiesInfo):  # not a writer-gone notice
-                            listed |= {n.node_name for n in s.node_entities_info_seq}
-                    time.sleep(0.02)
-            finally:
-                if run.poll() is None:
-                    os.killpg(run.pid, signal.SIGTERM)
-                run.wait()
+            rc = learn_run(run_domain, bags, (1, 1), note_listed, 4 * TIMEOUT)
         check("an observer there before a run starts gets every node's ros_discovery_info",
-              want <= listed and run.returncode == 0,
-              f"run exit {run.returncode}, listed {sorted(listed)}")
+              want <= listed and rc == 0, f"run exit {rc}, listed {sorted(listed)}")
 
     # (h) another run's supervisor taking part in an episode: a Cyclone
     # writer of `episode` that appears while episode 1 runs (a writer there
@@ -280,26 +294,19 @@ def main():
     # and sends an END of an episode no node of the run knows.
     if run_domain:
         with tempfile.TemporaryDirectory() as bags, tempfile.TemporaryFile("w+") as log:
-            run = subprocess.Popen(
-                [str(ROOT.parent / "launch-scripts" / "learn.sh"), "--episodes", "4", "--episode-secs", "30",
-                 "--no-idle-poll", "--bags", bags, "--domain", run_domain],
-                stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
             run_dir = os.path.join(bags, "seed1")
-            end, sent = time.monotonic() + 6 * TIMEOUT, False
-            try:
-                while run.poll() is None and time.monotonic() < end:
-                    if not sent and os.path.exists(os.path.join(run_dir, "episode_0001.mcap.part")):
-                        ev_cls = reg.get("toddler_msgs/EpisodeEvent")
-                        other = dataclasses.replace(reg.canonical("toddler_msgs/EpisodeEvent"), run_id="other",
-                                                    episode=999, attempt=7, phase=1)
-                        ev_w = DataWriter(dp_run, Topic(dp_run, "rt/episode", ev_cls), qos=EVENT)
-                        ev_w.write(other)
-                        sent = True
-                    time.sleep(0.01)
-            finally:
-                if run.poll() is None:
-                    os.killpg(run.pid, signal.SIGTERM)
-                run.wait()
+            writers = []
+
+            def send_other_end():
+                if not writers and os.path.exists(os.path.join(run_dir, "episode_0001.mcap.part")):
+                    ev_cls = reg.get("toddler_msgs/EpisodeEvent")
+                    other = dataclasses.replace(reg.canonical("toddler_msgs/EpisodeEvent"), run_id="other",
+                                                episode=999, attempt=7, phase=1)
+                    writers.append(DataWriter(dp_run, Topic(dp_run, "rt/episode", ev_cls), qos=EVENT))
+                    writers[0].write(other)
+
+            rc = learn_run(run_domain, bags, 4, send_other_end, 6 * TIMEOUT, log)
+            sent = bool(writers)
             log.seek(0)
             text = log.read()
             rows = open(os.path.join(run_dir, "summary.jsonl")).read().splitlines() if sent else []
@@ -311,8 +318,8 @@ def main():
             # Aborted before its END: the learner learned nothing of it.
             discarded = f"episode {n} aborted (another run took part in episode {n}): discarded" in text
             check("a run another supervisor takes part in aborts that episode and stops, its bag kept as interrupted",
-                  sent and run.returncode not in (0, None) and n >= 1 and stopped and kept and discarded,
-                  f"event sent {sent}, run exit {run.returncode}, {n} rows, files {files}, "
+                  sent and rc != 0 and n >= 1 and stopped and kept and discarded,
+                  f"event sent {sent}, run exit {rc}, {n} rows, files {files}, "
                   f"log tail {text[-600:]!r}")
 
     # (i) a foreign writer's undecodable samples (a JointState and an Imu
@@ -331,25 +338,18 @@ def main():
 
         dp_bad = DomainParticipant(int(fault_domain))
         with tempfile.TemporaryDirectory() as bags, tempfile.TemporaryFile("w+") as log:
-            run = subprocess.Popen(
-                [str(ROOT.parent / "launch-scripts" / "learn.sh"), "--episodes", "1", "--episode-secs", "30",
-                 "--no-idle-poll", "--bags", bags, "--domain", fault_domain],
-                stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
             part = os.path.join(bags, "seed1", "episode_0000.mcap.part")
-            end, writers = time.monotonic() + 6 * TIMEOUT, None
-            try:
-                while run.poll() is None and time.monotonic() < end:
-                    if writers is None and os.path.exists(part):
-                        writers = [DataWriter(dp_bad, Topic(dp_bad, f"rt/{name}", cls), qos=RELIABLE)
-                                   for name, cls in (("joint_commands", BadJointState), ("imu", BadImu))]
-                    if writers:
-                        writers[0].write(BadJointState(sec=1))
-                        writers[1].write(BadImu(sec=1))
-                    time.sleep(0.02)
-            finally:
-                if run.poll() is None:
-                    os.killpg(run.pid, signal.SIGTERM)
-                run.wait()
+            writers = []
+
+            def send_bad():
+                if not writers and os.path.exists(part):
+                    writers.extend(DataWriter(dp_bad, Topic(dp_bad, f"rt/{name}", cls), qos=RELIABLE)
+                                   for name, cls in (("joint_commands", BadJointState), ("imu", BadImu)))
+                if writers:
+                    writers[0].write(BadJointState(sec=1))
+                    writers[1].write(BadImu(sec=1))
+
+            rc = learn_run(fault_domain, bags, 1, send_bad, 6 * TIMEOUT, log)
             log.seek(0)
             text = log.read()
             lines = text.splitlines()
@@ -360,8 +360,8 @@ def main():
                                             for line in lines)
                       for node, name in wanted}
             check("undecodable samples of a foreign writer are skipped by every node, warned once, and the run completes",
-                  writers is not None and run.returncode == 0 and set(counts.values()) == {1},
-                  f"writers {writers is not None}, run exit {run.returncode}, warnings {counts}, "
+                  bool(writers) and rc == 0 and set(counts.values()) == {1},
+                  f"writers {bool(writers)}, run exit {rc}, warnings {counts}, "
                   f"log tail {text[-600:]!r}")
 
     passed = sum(results)

@@ -328,13 +328,13 @@ fn log_level(value: &str) -> Result<LogLevel, KitError> {
     })
 }
 
-/// rcl parses `-p` values as YAML; an empty value is the empty string.
 /// A plain decimal integer (YAML 1.2 core schema), of any size.
 fn is_integer_literal(raw: &str) -> bool {
     let digits = raw.strip_prefix(['-', '+']).unwrap_or(raw);
     !digits.is_empty() && digits.bytes().all(|b| b.is_ascii_digit())
 }
 
+/// rcl parses `-p` values as YAML; an empty value is the empty string.
 fn parse_value(raw: &str) -> Result<Value, serde_yaml::Error> {
     if raw.is_empty() {
         return Ok(Value::String(String::new()));

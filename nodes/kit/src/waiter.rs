@@ -1,5 +1,6 @@
 //! Waiting on several DDS readers at once (subscriptions, service ends, raw
-//! readers): one mio `Poll`, every wait capped so shutdown is noticed.
+//! readers): one mio `Poll`, every wait capped so shutdown is noticed; and
+//! draining them past undecodable samples ([`take`], [`undecodable`]).
 //! Readers notify edge-triggered, so after a wake-up the caller drains every
 //! reader it owns; the waiter only says "something may be ready".
 

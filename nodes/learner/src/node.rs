@@ -45,16 +45,17 @@
 
 use std::path::{Path, PathBuf};
 
-use crate::actor::Theta;
-use crate::checkpoint::{self, hex};
-use crate::limits::JointLimits;
-use crate::{Command, CpgSnapshot, Learner, PolicyDecision};
 use serde::{Deserialize, Serialize};
 use toddler_kit::lockstep::Responder;
 use toddler_kit::sync::ExactSync;
 use toddler_msgs::cdr::{from_cdr, to_cdr};
 use toddler_msgs::ros::{Header, Imu, JointState, Time};
 use toddler_msgs::{CpgState, EpisodeEvent, EpisodeSummary, FootPressure, PolicyUpdate};
+
+use crate::actor::Theta;
+use crate::checkpoint::{self, hex, unhex};
+use crate::limits::JointLimits;
+use crate::{Command, CpgSnapshot, Learner, PolicyDecision};
 
 use crate::params::NodeConfig;
 use crate::sensors::sensor_input;
@@ -113,16 +114,6 @@ struct Annex {
     /// mean policy).
     #[serde(default)]
     theta_start: Option<Theta>,
-}
-
-fn unhex(s: &str) -> Option<Vec<u8>> {
-    if !s.len().is_multiple_of(2) {
-        return None;
-    }
-    (0..s.len())
-        .step_by(2)
-        .map(|i| u8::from_str_radix(s.get(i..i + 2)?, 16).ok())
-        .collect()
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
