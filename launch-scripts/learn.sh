@@ -56,8 +56,9 @@
 #                          stability_indicator share the first CPU and the supervisor
 #                          gets the second: ~18 % faster on the 2-core machine the
 #                          figures come from, docs/results/benchmarks.md)
-#   --check-only           check the options and exit (nothing is started or created;
-#                          a params file's values are the nodes' to check, at their start)
+#   --check-only           check the options and exit (nothing is started or created);
+#                          each node binary checks its parameters, params files included,
+#                          as it would start with them (not when the binaries are not built yet)
 #   --no-idle-poll         let idle CPUs halt. By default, where /dev/cpu_dma_latency is
 #                          writable (root), the run holds a 0 us CPU latency request, as
 #                          real-time setups do: idle CPUs poll instead of halting, so a
@@ -179,49 +180,6 @@ case "$range" in
 esac
 [ "$(tr -d '[:space:]' <<< "${ROS_SECURITY_ENABLE:-}")" = true ] \
   && die "ROS_SECURITY_ENABLE=true: ROS 2 security (SROS 2 enclaves) is not supported, the nodes' RustDDS has no DDS Security; unset it"
-((CHECK_ONLY)) && exit 0
-BIN="${TODDLER_BIN:-$ROOT/target/$PROFILE}"
-NODES=(nao_sim learner stability_indicator supervisor)
-missing=()
-for n in "${NODES[@]}"; do [ -x "$BIN/$n" ] || missing+=("$n"); done
-if ((${#missing[@]})); then
-  if [ -z "${TODDLER_BIN:-}" ] && [ "$PROFILE" = debug ]; then
-    say "building the nodes (first run; later runs reuse the build)"
-    bash "$ROOT/launch-scripts/setup.sh" >&2 || die "setup failed"
-  fi
-  missing=()
-  for n in "${NODES[@]}"; do [ -x "$BIN/$n" ] || missing+=("$n"); done
-  ((${#missing[@]})) && die "missing node binaries in $BIN: ${missing[*]} (run launch-scripts/setup.sh, or cargo build --release for --release)"
-fi
-# After a pull or an edit, the binaries would run what was built before.
-if [ -z "${TODDLER_BIN:-}" ]; then
-  newer="$(find "$ROOT/nodes" "$ROOT/msgs" "$ROOT/sim" "$ROOT/third_party" "$ROOT/Cargo.lock" -newer "$BIN/supervisor" \
-    \( -name '*.rs' -o -name '*.msg' -o -name '*.srv' -o -name Cargo.toml -o -name Cargo.lock -o -name '*.urdf' \) \
-    -print -quit 2>/dev/null)"
-  [ -n "$newer" ] && say "the node binaries in $BIN are older than ${newer#"$ROOT"/}: rebuild them (launch-scripts/setup.sh, or cargo build --release for --release) to run what is checked out" >&2
-fi
-
-mkdir -p "$BAGS" || die "cannot create $BAGS"
-BAGS="$(cd "$BAGS" && pwd)"
-RUN_DIR="$BAGS/$RUN_ID"
-mkdir -p "$RUN_DIR" || die "cannot create $RUN_DIR"
-# Before any node starts: a read-only or full run directory would stop the
-# supervisor only after all four are up.
-probe="$(mktemp -p "$RUN_DIR" .write-probe.XXXXXX 2>/dev/null)" && rm -f "$probe" \
-  || die "cannot write to the run directory $RUN_DIR"
-
-export ROS_DOMAIN_ID="$DOMAIN"
-# The idle-poll helper is forked before this script sets any trap: a signal
-# between its fork and its exec then finds no trap of ours to run in it.
-source "$ROOT/launch-scripts/lib/idle_poll.sh"
-IDLE=""
-if ((IDLE_POLL)); then
-  if idle_poll_start; then
-    IDLE=", idle CPUs poll (a 0 us request on /dev/cpu_dma_latency; --no-idle-poll lets them halt)"
-  else
-    say "idle CPUs may halt between steps: /dev/cpu_dma_latency is not writable (it needs root); see --help, --no-idle-poll" >&2
-  fi
-fi
 # A node's command line: the --params-file(s), then what was given as an
 # option here (which overrides the files), then where the run lives (the
 # learner and the supervisor must agree on it: always this script's). An
@@ -230,7 +188,6 @@ fi
 # where its key (as written) first appeared, so an option goes under the
 # key `**/<node>` (a toddler extension of rcl's node prefix), which a file
 # here does not use, so that it comes last.
-trap 'idle_poll_stop' EXIT
 declare -A VAL=([learner.seed]="$SEED" [learner.theta_init]="$THETA" [supervisor.seed]="$SEED"
   [supervisor.episodes]="$EPISODES" [supervisor.episode_secs]="$SECS" [supervisor.slopes]="\"$SLOPES\""
   [supervisor.episodes_per_slope]="$PER_SLOPE" [supervisor.record]="$RECORD")
@@ -255,6 +212,73 @@ args_for() {
       ((RUN_ID_GIVEN)) && ARGS+=(-p "${own}run_id:=$(yaml_str "$RUN_ID")") ;;
   esac
 }
+
+# Where the run will live (made below, after the checks).
+BAGS="$(realpath -m -- "$BAGS")"
+RUN_DIR="$BAGS/$RUN_ID"
+BIN="${TODDLER_BIN:-$ROOT/target/$PROFILE}"
+NODES=(nao_sim learner stability_indicator supervisor)
+# Each node checks its command line as it would start with it (the params
+# files' values and the configuration they make), then exits: a bad value
+# stops the run here, before any node starts.
+check_nodes() {
+  local n out
+  for n in "${NODES[@]}"; do
+    args_for "$n"
+    out="$(ROS_DOMAIN_ID="$DOMAIN" "$BIN/$n" --check-params "${ARGS[@]}" 2>&1 >/dev/null)" \
+      || die "$n refuses its parameters: ${out#"$n: error: "}"
+  done
+}
+missing=()
+for n in "${NODES[@]}"; do [ -x "$BIN/$n" ] || missing+=("$n"); done
+if ((CHECK_ONLY)); then
+  if ((${#missing[@]})); then
+    ((${#PARAMS_FILES[@]})) && say "the params files' values are not checked: no node binaries in $BIN yet (launch-scripts/setup.sh builds them)" >&2
+  else
+    check_nodes
+  fi
+  exit 0
+fi
+if ((${#missing[@]})); then
+  if [ -z "${TODDLER_BIN:-}" ] && [ "$PROFILE" = debug ]; then
+    say "building the nodes (first run; later runs reuse the build)"
+    bash "$ROOT/launch-scripts/setup.sh" >&2 || die "setup failed"
+  fi
+  missing=()
+  for n in "${NODES[@]}"; do [ -x "$BIN/$n" ] || missing+=("$n"); done
+  ((${#missing[@]})) && die "missing node binaries in $BIN: ${missing[*]} (run launch-scripts/setup.sh, or cargo build --release for --release)"
+fi
+# After a pull or an edit, the binaries would run what was built before.
+if [ -z "${TODDLER_BIN:-}" ]; then
+  newer="$(find "$ROOT/nodes" "$ROOT/msgs" "$ROOT/sim" "$ROOT/third_party" "$ROOT/Cargo.lock" -newer "$BIN/supervisor" \
+    \( -name '*.rs' -o -name '*.msg' -o -name '*.srv' -o -name Cargo.toml -o -name Cargo.lock -o -name '*.urdf' \) \
+    -print -quit 2>/dev/null)"
+  [ -n "$newer" ] && say "the node binaries in $BIN are older than ${newer#"$ROOT"/}: rebuild them (launch-scripts/setup.sh, or cargo build --release for --release) to run what is checked out" >&2
+fi
+
+check_nodes
+mkdir -p "$BAGS" || die "cannot create $BAGS"
+BAGS="$(cd "$BAGS" && pwd)"
+RUN_DIR="$BAGS/$RUN_ID"
+mkdir -p "$RUN_DIR" || die "cannot create $RUN_DIR"
+# Before any node starts: a read-only or full run directory would stop the
+# supervisor only after all four are up.
+probe="$(mktemp -p "$RUN_DIR" .write-probe.XXXXXX 2>/dev/null)" && rm -f "$probe" \
+  || die "cannot write to the run directory $RUN_DIR"
+
+export ROS_DOMAIN_ID="$DOMAIN"
+# The idle-poll helper is forked before this script sets any trap: a signal
+# between its fork and its exec then finds no trap of ours to run in it.
+source "$ROOT/launch-scripts/lib/idle_poll.sh"
+IDLE=""
+if ((IDLE_POLL)); then
+  if idle_poll_start; then
+    IDLE=", idle CPUs poll (a 0 us request on /dev/cpu_dma_latency; --no-idle-poll lets them halt)"
+  else
+    say "idle CPUs may halt between steps: /dev/cpu_dma_latency is not writable (it needs root); see --help, --no-idle-poll" >&2
+  fi
+fi
+trap 'idle_poll_stop' EXIT
 
 # Placement: the three lockstep nodes hand each step to one another, and on
 # a CPU of their own those hand-offs stay on it; the supervisor (the

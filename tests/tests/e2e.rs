@@ -1766,8 +1766,35 @@ fn invalid_launch_arguments_are_refused_before_anything_starts() {
     // another (learn.sh's --seed, default 1).
     let seeded = params_file(dir.path(), "learner:\n  ros__parameters:\n    seed: 5\n");
     let seeded = seeded.to_str().unwrap();
+    // A value each node refuses (a type, a range, a model file that is not
+    // there: the last only the simulator's configuration finds), checked by
+    // the node binaries themselves before any of them starts.
+    // (in flow style too), with the file's line of its key.
+    let refused: Vec<(String, usize)> = [
+        ("learner:\n  ros__parameters:\n    step_alpha: abc\n", 3),
+        ("stability_indicator:\n  ros__parameters:\n    gamma: 2.0\n", 3),
+        ("supervisor:\n  ros__parameters:\n    episode_timeout: -1.0\n", 3),
+        (
+            "nao_sim:\n  ros__parameters:\n    urdf_file: /nonexistent/nao.urdf\n",
+            3,
+        ),
+        ("learner:\n  ros__parameters: {seed: 1, step_decay: -0.5}\n", 2),
+    ]
+    .iter()
+    .enumerate()
+    .map(|(i, (yaml, line))| {
+        let p = dir.path().join(format!("refused{i}.yaml"));
+        std::fs::write(&p, yaml).unwrap();
+        (p.to_str().unwrap().to_string(), *line)
+    })
+    .collect();
     let cases: &[&[&str]] = &[
         &["--params-file", seeded],
+        &["--params-file", &refused[0].0],
+        &["--params-file", &refused[1].0],
+        &["--params-file", &refused[2].0],
+        &["--params-file", &refused[3].0],
+        &["--params-file", &refused[4].0],
         &["--theta", "1,2,3,4,5,6,7,8,9,"],
         &["--seed", "x"],
         &["--seed", "-1"],
@@ -1819,6 +1846,13 @@ fn invalid_launch_arguments_are_refused_before_anything_starts() {
         let lines: Vec<&str> = log.lines().collect();
         assert_eq!(lines.len(), 1, "{case:?}: want one line, got {lines:?}");
         assert!(lines[0].starts_with("learn.sh: "), "{case:?}: {lines:?}");
+        if let Some((file, line)) = refused.iter().find(|(f, _)| case.contains(&f.as_str())) {
+            // The node's own message, naming the file and line.
+            assert!(
+                lines[0].contains("refuses its parameters") && lines[0].contains(&format!("{file} line {line})")),
+                "{case:?}: {lines:?}"
+            );
+        }
         assert!(!bags.exists(), "{case:?}: {} was created", bags.display());
         assert!(
             run.group_processes().is_empty(),
@@ -2000,7 +2034,8 @@ fn a_params_file_overrides_the_defaults_and_options_override_the_file() {
 /// its own before the first episode and the run stops, naming the node and
 /// both values, with no bag written; so does a misspelt name in a wildcard
 /// section, which every node would ignore, a seed the run is not named
-/// after, and a value a node refuses (learn.sh then exits 2).
+/// after (a value a node refuses stops learn.sh before any node starts:
+/// test 7).
 /// ROS_DOMAIN_ID 227.
 #[test]
 fn a_control_period_set_on_one_node_only_stops_the_run_before_its_first_episode() {
@@ -2082,18 +2117,6 @@ fn a_control_period_set_on_one_node_only_stops_the_run_before_its_first_episode(
     );
     assert!(
         log.contains("run seed1 is named after the supervisor's seed 1, but the learner's seed is 5"),
-        "{log}"
-    );
-    // A value a node refuses at its start: its own line, and learn.sh's
-    // usage status, as for a refused option.
-    let (rc, log) = refused(
-        "bags_decay",
-        "learner:\n  ros__parameters:\n    step_decay: -0.5\n",
-        &["--episodes", "2"],
-    );
-    assert_eq!(rc, 2, "{log}");
-    assert!(
-        log.contains("learner: error: parameter 'step_decay' = -0.5") && log.contains("stopping the run"),
         "{log}"
     );
 }

@@ -38,53 +38,47 @@ pub struct Kit {
     param_poll: std::cell::Cell<std::time::Instant>,
 }
 
-impl Kit {
-    /// The usual start: command line from `std::env::args()`, domain and
-    /// discovery range from the environment, SIGINT/SIGTERM/SIGHUP handlers.
-    /// `use_sim_time` is declared for every node.
-    pub fn from_env(default_name: &str, decls: Vec<ParamDecl>) -> Result<Kit, KitError> {
-        let args = RosArgs::from_env()?;
-        Kit::new(
-            default_name,
-            decls,
-            args,
-            ContextConfig::from_env()?,
-            Shutdown::install()?,
-        )
+/// The node argument (before `--ros-args`) that makes a node check its
+/// command line, parameters and configuration and exit, 0 when all are
+/// valid, before it joins the ROS graph ([`Setup::check_only`]). A launcher
+/// runs each node so before starting any of them.
+pub const CHECK_PARAMS: &str = "--check-params";
+
+/// A node before it joins the ROS graph: command line, names and parameters
+/// resolved and checked, logging set up, no DDS participant yet. A node maps
+/// its parameters to its configuration here, so that a bad value or
+/// combination stops it before any network traffic.
+pub struct Setup {
+    args: RosArgs,
+    config: ContextConfig,
+    names: NameResolver,
+    params: Params,
+    logger: String,
+    ros_node_name: NodeName,
+}
+
+impl Setup {
+    pub fn params(&self) -> &Params {
+        &self.params
     }
 
-    /// The same with every input explicit (tests, in-process setups).
-    pub fn new(
-        default_name: &str,
-        mut decls: Vec<ParamDecl>,
-        args: RosArgs,
-        config: ContextConfig,
-        shutdown: Shutdown,
-    ) -> Result<Kit, KitError> {
-        let node_name = args.node_name(default_name).unwrap_or(default_name).to_owned();
-        let names = NameResolver::new(
-            args.namespace(default_name).unwrap_or("/"),
-            &node_name,
-            &args.remaps_for(&node_name),
-        )?;
-        if !decls.iter().any(|d| d.name == "use_sim_time") {
-            decls.push(ParamDecl::bool(
-                "use_sim_time",
-                false,
-                "Take time from /clock (rosgraph_msgs/msg/Clock)",
-            ));
-        }
-        let params = Params::resolve(decls, &names.fully_qualified_node_name(), &args)?;
-        let logger = names
-            .fully_qualified_node_name()
-            .trim_start_matches('/')
-            .replace('/', ".");
-        logging::init(&args.log_levels, &logger, !args.disable_stdout_logs);
+    /// True when the node was started with [`CHECK_PARAMS`]: everything a
+    /// start checks before its participant has been checked, and the node
+    /// is to exit now, successfully.
+    pub fn check_only(&self) -> bool {
+        self.args.user_args.iter().any(|a| a == CHECK_PARAMS)
+    }
 
-        // Checked before the participant exists, so a bad name is the only
-        // line the node prints.
-        let ros_node_name = NodeName::new(names.namespace(), names.node())
-            .map_err(|e| KitError::Name(format!("invalid node name {:?}: {e:?}", names.node())))?;
+    /// Joins the ROS graph: the participant, clock, parameter services.
+    pub fn start(self, shutdown: Shutdown) -> Result<Kit, KitError> {
+        let Setup {
+            args,
+            config,
+            names,
+            params,
+            logger,
+            ros_node_name,
+        } = self;
         let context = config.create_context()?;
         // No Spinner is ever created (see clock.rs), so ros2-client's own
         // parameter services would never run; say so explicitly.
@@ -130,6 +124,72 @@ impl Kit {
             user_args: args.user_args,
             param_services,
             param_poll: std::cell::Cell::new(std::time::Instant::now()),
+        })
+    }
+}
+
+impl Kit {
+    /// The usual start: command line from `std::env::args()`, domain and
+    /// discovery range from the environment, SIGINT/SIGTERM/SIGHUP handlers.
+    /// `use_sim_time` is declared for every node.
+    pub fn from_env(default_name: &str, decls: Vec<ParamDecl>) -> Result<Kit, KitError> {
+        Kit::setup_from_env(default_name, decls)?.start(Shutdown::install()?)
+    }
+
+    /// The first half of [`Kit::from_env`]: everything up to the participant.
+    pub fn setup_from_env(default_name: &str, decls: Vec<ParamDecl>) -> Result<Setup, KitError> {
+        Kit::setup(default_name, decls, RosArgs::from_env()?, ContextConfig::from_env()?)
+    }
+
+    /// The same with every input explicit (tests, in-process setups).
+    pub fn new(
+        default_name: &str,
+        decls: Vec<ParamDecl>,
+        args: RosArgs,
+        config: ContextConfig,
+        shutdown: Shutdown,
+    ) -> Result<Kit, KitError> {
+        Kit::setup(default_name, decls, args, config)?.start(shutdown)
+    }
+
+    /// Resolves the command line's names and parameters against `decls`.
+    pub fn setup(
+        default_name: &str,
+        mut decls: Vec<ParamDecl>,
+        args: RosArgs,
+        config: ContextConfig,
+    ) -> Result<Setup, KitError> {
+        let node_name = args.node_name(default_name).unwrap_or(default_name).to_owned();
+        let names = NameResolver::new(
+            args.namespace(default_name).unwrap_or("/"),
+            &node_name,
+            &args.remaps_for(&node_name),
+        )?;
+        if !decls.iter().any(|d| d.name == "use_sim_time") {
+            decls.push(ParamDecl::bool(
+                "use_sim_time",
+                false,
+                "Take time from /clock (rosgraph_msgs/msg/Clock)",
+            ));
+        }
+        let params = Params::resolve(decls, &names.fully_qualified_node_name(), &args)?;
+        let logger = names
+            .fully_qualified_node_name()
+            .trim_start_matches('/')
+            .replace('/', ".");
+        logging::init(&args.log_levels, &logger, !args.disable_stdout_logs);
+
+        // Checked before the participant exists, so a bad name is the only
+        // line the node prints.
+        let ros_node_name = NodeName::new(names.namespace(), names.node())
+            .map_err(|e| KitError::Name(format!("invalid node name {:?}: {e:?}", names.node())))?;
+        Ok(Setup {
+            args,
+            config,
+            names,
+            params,
+            logger,
+            ros_node_name,
         })
     }
 

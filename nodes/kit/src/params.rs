@@ -337,6 +337,14 @@ impl Params {
         Ok(())
     }
 
+    /// A refusal of a parameter's value that its declaration cannot express
+    /// (a combination, a file to read), naming where the value came from as
+    /// the declaration's own refusals do.
+    pub fn refuse(&self, name: &str, why: impl fmt::Display) -> KitError {
+        let origin = self.values.get(name).map_or(&Origin::Default, |(_, o)| o);
+        KitError::Param(format!("parameter '{name}' ({origin}): {why}"))
+    }
+
     /// Arguments that a value the node forces overrode, one line each.
     pub fn ignored(&self) -> &[String] {
         &self.ignored
@@ -609,17 +617,27 @@ fn read_params_file(path: &Path, node_fqn: &str) -> Result<Vec<FileParam>, KitEr
 }
 
 /// The line (from 1) of mapping key `key` in YAML `text`, if exactly one
-/// line holds it (serde_yaml's values carry no positions).
+/// line holds it (serde_yaml's values carry no positions): a key at the
+/// start of a line (block style, after any `- `) or after a flow mapping's
+/// `{` or `,`, outside comments.
 fn key_line(text: &str, key: &str) -> Option<usize> {
-    let mut lines = text.lines().enumerate().filter(|(_, l)| {
-        let l = l.trim_start();
-        [key.to_string(), format!("'{key}'"), format!("\"{key}\"")]
-            .iter()
-            .any(|k| {
-                l.strip_prefix(k.as_str())
-                    .is_some_and(|rest| rest.trim_start().starts_with(':'))
+    let keys = [key.to_string(), format!("'{key}'"), format!("\"{key}\"")];
+    let holds = |line: &str| {
+        // A comment starts at a '#' after white space (or at the start).
+        let code = line
+            .char_indices()
+            .find(|&(i, c)| c == '#' && line[..i].chars().last().is_none_or(char::is_whitespace))
+            .map_or(line, |(i, _)| &line[..i]);
+        keys.iter().any(|k| {
+            code.match_indices(k.as_str()).any(|(i, _)| {
+                let before = code[..i].trim_end();
+                let opens =
+                    before.trim_start_matches(['-', ' ']).is_empty() || before.ends_with('{') || before.ends_with(',');
+                opens && code[i + k.len()..].trim_start().starts_with(':')
             })
-    });
+        })
+    };
+    let mut lines = text.lines().enumerate().filter(|(_, l)| holds(l));
     match (lines.next(), lines.next()) {
         (Some((i, _)), None) => Some(i + 1),
         _ => None,
@@ -824,6 +842,39 @@ mod tests {
         let path = f.path().to_str().unwrap();
         let e = resolve(&["--ros-args", "--params-file", path]).unwrap_err().to_string();
         assert!(e.contains(path) && !e.contains(" line "), "{e}");
+    }
+
+    /// A node's own refusal of a value its declaration accepts names where
+    /// the value came from, as a declaration's refusal does.
+    #[test]
+    fn a_nodes_refusal_names_the_values_origin() {
+        let f = file("/nao/learner:\n  ros__parameters:\n    run_id: a/b\n");
+        let path = f.path().to_str().unwrap();
+        let p = resolve(&["--ros-args", "--params-file", path, "-p", "seed:=3"]).unwrap();
+        let e = p.refuse("run_id", "not a plain name").to_string();
+        assert_eq!(
+            e,
+            format!("parameter 'run_id' (from --params-file {path} line 3): not a plain name")
+        );
+        assert_eq!(p.refuse("seed", "odd").to_string(), "parameter 'seed' (from -p): odd");
+        assert_eq!(
+            p.refuse("rate", "odd").to_string(),
+            "parameter 'rate' (declared default): odd"
+        );
+    }
+
+    /// Flow style too: a key after a flow mapping's `{` or `,`; not in a
+    /// comment, and not a value that reads as the key.
+    #[test]
+    fn a_bad_value_in_flow_style_names_its_line() {
+        let f = file("# rate: old\n/**:\n  ros__parameters: {seed: 5, run_id: rate,\n    rate: 7}\n");
+        let path = f.path().to_str().unwrap();
+        let e = resolve(&["--ros-args", "--params-file", path]).unwrap_err().to_string();
+        assert!(e.contains(&format!("{path} line 4")) && e.contains("'rate'"), "{e}");
+        let f = file("/nao/learner: {ros__parameters: {theta: [1, 2], seed: 5000}}\n");
+        let path = f.path().to_str().unwrap();
+        let e = resolve(&["--ros-args", "--params-file", path]).unwrap_err().to_string();
+        assert!(e.contains(&format!("{path} line 1")) && e.contains("'seed'"), "{e}");
     }
 
     #[test]

@@ -17,6 +17,7 @@ use std::process::ExitCode;
 
 use ros2_client::{Publisher, Subscription};
 use serde::de::DeserializeOwned;
+use toddler_kit::shutdown::Shutdown;
 use toddler_kit::waiter::{MAX_WAIT, Waiter, take};
 use toddler_kit::{Kit, KitError, qos, run};
 use toddler_msgs::ros::{Imu, JointState};
@@ -27,8 +28,12 @@ use toddler_learner::params;
 
 fn main() -> ExitCode {
     run(|| {
-        let mut kit = Kit::from_env("learner", params::decls())?;
-        let cfg = params::node_config(kit.params())?;
+        let setup = Kit::setup_from_env("learner", params::decls())?;
+        let cfg = params::node_config(setup.params())?;
+        if setup.check_only() {
+            return Ok(());
+        }
+        let mut kit = setup.start(Shutdown::install()?)?;
         tracing::info!("run directory {}, seed {}", cfg.run_dir.display(), cfg.seed);
         let (mut node, republish) = LearnerNode::start(cfg).map_err(KitError::Other)?;
         if let Some(d) = node.last_decided() {

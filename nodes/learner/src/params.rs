@@ -247,19 +247,12 @@ pub fn decls() -> Vec<ParamDecl> {
     ]
 }
 
-fn param_err(name: &str, msg: impl std::fmt::Display) -> KitError {
-    KitError::Param(format!("parameter '{name}': {msg}"))
-}
-
 /// 1 value broadcast to `N`, or exactly `N` values.
 fn per_term<const N: usize>(p: &Params, name: &str) -> Result<[f64; N], KitError> {
     match p.double_array(name) {
         [v] => Ok([*v; N]),
         v if v.len() == N => Ok(v.try_into().expect("length checked")),
-        v => Err(param_err(
-            name,
-            format!("{} values given, expected {N} (or 1 for all)", v.len()),
-        )),
+        v => Err(p.refuse(name, format!("{} values given, expected {N} (or 1 for all)", v.len()))),
     }
 }
 
@@ -273,7 +266,7 @@ fn choice<T: Copy>(p: &Params, name: &str, preset: Option<T>, options: &[(&str, 
     options.iter().find(|(n, _)| *n == v).map(|(_, t)| *t).ok_or_else(|| {
         let names: Vec<&str> = options.iter().map(|(n, _)| *n).collect();
         let preset = if preset.is_some() { "'' for the preset's, " } else { "" };
-        param_err(
+        p.refuse(
             name,
             format!("{v:?} is not allowed (allowed: {preset}{})", names.join(", ")),
         )
@@ -298,7 +291,7 @@ pub fn node_config(p: &Params) -> Result<NodeConfig, KitError> {
         .enumerate()
         .find(|(_, t)| t.abs() > THETA_LIMIT)
     {
-        return Err(param_err(
+        return Err(p.refuse(
             "theta_init",
             format!(
                 "value {} is {t}: the actor's θ1..θp2 must be in [-{THETA_LIMIT}, {THETA_LIMIT}]",
@@ -307,7 +300,7 @@ pub fn node_config(p: &Params) -> Result<NodeConfig, KitError> {
         ));
     }
     c.actor.initial_theta = theta.try_into().map_err(|_| {
-        param_err(
+        p.refuse(
             "theta_init",
             format!(
                 "{} values given, expected {N_THETA} ([θ1..θ6, θp1, θp2, θ9])",
@@ -335,9 +328,10 @@ pub fn node_config(p: &Params) -> Result<NodeConfig, KitError> {
     match p.double("step_decay") {
         -1.0 => {}
         k if k < 0.0 => {
-            return Err(KitError::Param(format!(
-                "parameter 'step_decay' = {k}: expected -1 (the preset's), 0 (constant) or k > 0"
-            )));
+            return Err(p.refuse(
+                "step_decay",
+                format!("expected -1 (the preset's), 0 (constant) or k > 0, got {k}"),
+            ));
         }
         k => l.step_decay = Some(k).filter(|k| *k > 0.0),
     }
@@ -414,7 +408,7 @@ pub fn node_config(p: &Params) -> Result<NodeConfig, KitError> {
         [] => {}
         [h, a] => (g.roll.hip_gain, g.roll.ankle_gain) = (*h, *a),
         v => {
-            return Err(param_err(
+            return Err(p.refuse(
                 "roll_gains",
                 format!("{} values given, expected [g_h, g_a] or []", v.len()),
             ));
@@ -441,7 +435,7 @@ pub fn node_config(p: &Params) -> Result<NodeConfig, KitError> {
         path => std::fs::read_to_string(path)
             .map_err(|e| format!("cannot read {path:?}: {e}"))
             .and_then(|text| JointLimits::from_urdf(&text))
-            .map_err(|e| param_err("urdf_file", e))?,
+            .map_err(|e| p.refuse("urdf_file", e))?,
     };
     Ok(NodeConfig {
         learner: c,

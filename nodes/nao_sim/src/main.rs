@@ -63,14 +63,12 @@ fn main() -> ExitCode {
             false.into(),
             "nao_sim is the clock source (it publishes /clock) and keeps wall time",
         );
-        let mut kit = Kit::new(
-            "nao_sim",
-            params::decls(),
-            args,
-            ContextConfig::from_env()?,
-            Shutdown::install()?,
-        )?;
-        let mut stepper = params::stepper(kit.params())?;
+        let setup = Kit::setup("nao_sim", params::decls(), args, ContextConfig::from_env()?)?;
+        let mut stepper = params::stepper(setup.params())?;
+        if setup.check_only() {
+            return Ok(());
+        }
+        let mut kit = setup.start(Shutdown::install()?)?;
 
         let out = Outputs {
             clock: kit.publisher("/clock", qos::clock())?,

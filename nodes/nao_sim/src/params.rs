@@ -90,10 +90,13 @@ fn sim_config(p: &Params) -> Result<SimConfig, KitError> {
     };
     // Its only other refusal, no solver iteration, is outside the declared range.
     cfg.steps_per_control().map_err(|_| {
-        KitError::Param(format!(
-            "parameter 'physics_dt': {} s does not divide control_period {} s",
-            cfg.physics_dt, cfg.control_period
-        ))
+        p.refuse(
+            "physics_dt",
+            format!(
+                "{} s does not divide control_period {} s",
+                cfg.physics_dt, cfg.control_period
+            ),
+        )
     })?;
     Ok(cfg)
 }
@@ -104,12 +107,13 @@ pub fn stepper(p: &Params) -> Result<Stepper, KitError> {
     let cfg = sim_config(p)?;
     let urdf = match p.string("urdf_file") {
         "" => NaoSim::default_urdf().to_string(),
-        path => std::fs::read_to_string(path)
-            .map_err(|e| KitError::Param(format!("parameter 'urdf_file': cannot read {path:?}: {e}")))?,
+        path => {
+            std::fs::read_to_string(path).map_err(|e| p.refuse("urdf_file", format!("cannot read {path:?}: {e}")))?
+        }
     };
     let sim = NaoSim::from_urdf_str(&urdf, cfg).map_err(|e| match p.string("urdf_file") {
         "" => KitError::Other(format!("robot model: {e}")),
-        path => KitError::Param(format!("parameter 'urdf_file': {path:?} is no NAO model: {e}")),
+        path => p.refuse("urdf_file", format!("{path:?} is no NAO model: {e}")),
     })?;
     let resend = Duration::from_secs_f64(p.double("resend_timeout"));
     Stepper::new(

@@ -5,6 +5,7 @@ use std::process::ExitCode;
 use std::time::Duration;
 
 use toddler_kit::params::{ParamDecl, Params};
+use toddler_kit::shutdown::Shutdown;
 use toddler_kit::waiter::{Waiter, take};
 use toddler_kit::{Kit, KitError, qos};
 use toddler_stability::IndicatorConfig;
@@ -68,8 +69,12 @@ fn config(p: &Params) -> IndicatorConfig {
 
 fn main() -> ExitCode {
     toddler_kit::run(|| {
-        let mut kit = Kit::from_env("stability_indicator", decls())?;
-        let cfg = config(kit.params());
+        let setup = Kit::setup_from_env("stability_indicator", decls())?;
+        let cfg = config(setup.params());
+        if setup.check_only() {
+            return Ok(());
+        }
+        let mut kit = setup.start(Shutdown::install()?)?;
         tracing::info!("fall rule {cfg:?}");
         let mut node = IndicatorNode::new(cfg);
         let mut imu = kit.subscription("imu", qos::lockstep_input())?;

@@ -85,21 +85,16 @@ impl SupervisorConfig {
         let run_id = match p.string("run_id") {
             "" => toddler_kit::default_run_id(seed),
             id if id.contains('/') || id.starts_with('.') => {
-                return Err(KitError::Param(format!(
-                    "parameter 'run_id': {id:?} must be a plain directory name"
-                )));
+                return Err(p.refuse("run_id", format!("{id:?} must be a plain directory name")));
             }
             id => id.to_string(),
         };
         // Empty would put the run in the working directory, where the learner's
         // empty run_dir means bags/seed<seed>: the two would part.
         if p.string("bags_dir").is_empty() {
-            return Err(KitError::Param(
-                "parameter 'bags_dir' is empty: give a directory (\".\" for the working directory)".into(),
-            ));
+            return Err(p.refuse("bags_dir", "empty: give a directory (\".\" for the working directory)"));
         }
-        let slopes = Schedule::parse_slopes(p.string("slopes"))
-            .map_err(|e| KitError::Param(format!("parameter 'slopes': {e}")))?;
+        let slopes = Schedule::parse_slopes(p.string("slopes")).map_err(|e| p.refuse("slopes", e))?;
         Ok(SupervisorConfig {
             run_id,
             bags_dir: PathBuf::from(p.string("bags_dir")),

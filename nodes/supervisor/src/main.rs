@@ -7,6 +7,7 @@ mod run;
 use std::process::ExitCode;
 
 use toddler_kit::Kit;
+use toddler_kit::shutdown::Shutdown;
 use toddler_supervisor::SupervisorConfig;
 
 /// Exit code of a run stopped by SIGINT/SIGTERM/SIGHUP before its end (128 + SIGINT,
@@ -16,8 +17,12 @@ const EXIT_INTERRUPTED: u8 = 130;
 fn main() -> ExitCode {
     let mut completed = true;
     let code = toddler_kit::run(|| {
-        let kit = Kit::from_env("supervisor", SupervisorConfig::decls())?;
-        let cfg = SupervisorConfig::from_params(kit.params())?;
+        let setup = Kit::setup_from_env("supervisor", SupervisorConfig::decls())?;
+        let cfg = SupervisorConfig::from_params(setup.params())?;
+        if setup.check_only() {
+            return Ok(());
+        }
+        let kit = setup.start(Shutdown::install()?)?;
         completed = run::Run::new(kit, cfg)?.execute()?;
         Ok(())
     });

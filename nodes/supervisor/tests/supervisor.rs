@@ -430,7 +430,7 @@ fn parameters_that_would_misplace_the_run_are_refused() {
     // Empty would be the working directory, where the learner's empty
     // run_dir is bags/seed<seed>.
     let e = config(&["--ros-args", "-p", "bags_dir:=''"]).unwrap_err().to_string();
-    assert!(e.contains("'bags_dir' is empty"), "{e}");
+    assert!(e.contains("'bags_dir' (from -p): empty"), "{e}");
     for id in ["a/b", ".hidden"] {
         let e = config(&["--ros-args", "-p", &format!("run_id:={id}")])
             .unwrap_err()
