@@ -847,7 +847,9 @@ fn run_and_kill_sim(
 }
 
 /// The aborted attempt's bag: finished, summary present, `complete: false`,
-/// an `aborted` reason, START then ABORT on /episode, no decision in it.
+/// aborted because the respawned nao_sim appeared (not after the
+/// `episode_timeout` of 5 s without progress), START then ABORT on
+/// /episode, no decision in it.
 fn assert_aborted_bag(path: &Path, episode: u32) {
     let bag = Bag::open(path);
     let summary = bag.summary();
@@ -865,7 +867,7 @@ fn assert_aborted_bag(path: &Path, episode: u32) {
     );
     let why = bag.end_meta("aborted").unwrap_or_default();
     assert!(
-        why.contains("no progress"),
+        why.starts_with("nao_sim restarted during the attempt (a new participant writes joint_states"),
         "{}: aborted reason {why:?}",
         path.display()
     );
@@ -935,8 +937,8 @@ fn assert_checkpoint_counts(run_dir: &Path, rows: &[Value]) {
 /// (4) Killing the simulator mid-episode (the first of episodes 1 to 7 of an
 /// 8-episode run of 20 s episodes that is recording once nao_sim is old
 /// enough to be respawned, K): learn.sh respawns it, the supervisor aborts the
-/// attempt (`episode_000K.attempt0.aborted.mcap`, complete: false, aborted
-/// reason) and re-runs episode K; the run completes with every episode once
+/// attempt once the new nao_sim appears (`episode_000K.attempt0.aborted.mcap`,
+/// complete: false, aborted reason) and re-runs episode K; the run completes with every episode once
 /// and the learner counted 8 episodes. ROS_DOMAIN_ID 205.
 #[test]
 fn killing_the_simulator_aborts_the_episode_and_the_run_resumes() {

@@ -44,6 +44,11 @@ const ALONE_WAIT: Duration = Duration::from_secs(30);
 /// How often an episode under way looks for another supervisor (a copy of
 /// discovery's writer list; the run stays in lockstep meanwhile).
 const OTHER_LOOK: Duration = Duration::from_millis(50);
+/// How long an episode must have stalled before a new participant writing a
+/// lockstep topic is taken for a restarted node: steps take well under a
+/// millisecond, and a second run's nodes appearing on the domain stall
+/// nothing.
+const RESTART_STALL: Duration = Duration::from_secs(1);
 /// How often the per-step topics are drained while an episode runs. They
 /// wake nothing: one wake-up per sample (about ten per step) cost the
 /// lockstep more CPU than the recording itself, and only the episode's end
@@ -106,6 +111,15 @@ impl Seen {
 /// The nodes whose parameters make the experiment too.
 const PARAM_NODES: [&str; 3] = ["nao_sim", "learner", "stability_indicator"];
 
+/// A topic each lockstep node writes every step: a new participant writing
+/// it while the episode has stalled is that node restarted (learn.sh
+/// respawns a node that died), and the attempt is lost.
+const LOCKSTEP_WRITERS: [(&str, &str); 3] = [
+    ("joint_states", "nao_sim"),
+    ("joint_commands", "learner"),
+    ("reward", "stability_indicator"),
+];
+
 /// A node's `list_parameters` and `get_parameters` services.
 struct NodeParams {
     list: Client<ListParametersRequest, ListParametersResponse>,
@@ -138,6 +152,9 @@ pub struct Run {
     other_noted: bool,
     /// When the episode under way last looked for another supervisor.
     other_looked: Instant,
+    /// An endpoint of every participant discovery knew when the attempt
+    /// under way began.
+    known: Vec<rustdds::GUID>,
     reset: Client<ResetRequest, ResetResponse>,
     /// The parameter services of [`PARAM_NODES`], in that order: their
     /// parameters go into run.json, nao_sim's and the learner's
@@ -243,6 +260,7 @@ impl Run {
             another_took_part: false,
             other_noted: false,
             other_looked: Instant::now(),
+            known: Vec::new(),
             reset,
             params,
             theta_init: None,
@@ -492,6 +510,37 @@ impl Run {
         Ok(others.len())
     }
 
+    /// Endpoints of the participants that discovery knows.
+    fn endpoints(&self) -> Vec<rustdds::GUID> {
+        let dp = self.kit.context().domain_participant();
+        let writers = dp
+            .discovered_writers()
+            .into_iter()
+            .map(|w| w.writer_proxy.remote_writer_guid);
+        let readers = dp
+            .discovered_readers()
+            .into_iter()
+            .map(|r| r.reader_proxy.remote_reader_guid);
+        writers.chain(readers).collect()
+    }
+
+    /// A lockstep node that a new participant stands for since the attempt
+    /// began ([`LOCKSTEP_WRITERS`]), and the topic it writes.
+    fn restarted_node(&self) -> Result<Option<(&'static str, &'static str)>, KitError> {
+        let dp = self.kit.context().domain_participant();
+        for (topic, node) in LOCKSTEP_WRITERS {
+            let dds_name = format!("rt{}", self.kit.names().resolve(topic)?);
+            let new = dp.discovered_writers().iter().any(|w| {
+                let prefix = w.writer_proxy.remote_writer_guid.prefix;
+                w.publication_topic_data.topic_name == dds_name && !self.known.iter().any(|k| k.prefix == prefix)
+            });
+            if new {
+                return Ok(Some((node, topic)));
+            }
+        }
+        Ok(None)
+    }
+
     fn another_run(&self, what: &str) -> KitError {
         KitError::Other(format!(
             "another run is on ROS_DOMAIN_ID {} (namespace {:?}): {what}, and the runs would take each other's \
@@ -698,6 +747,7 @@ impl Run {
 
         let request = self.cfg.reset_request(episode, attempt, slope);
         let mut seen = Seen::default();
+        self.known = self.endpoints();
         match self.call(|r| &mut r.reset, &request, "nao_sim/reset", &mut seen)? {
             Some(resp) if resp.success => {}
             Some(resp) => return Err(KitError::Other(format!("nao_sim refused the reset: {}", resp.message))),
@@ -750,6 +800,17 @@ impl Run {
                 self.note_other_supervisor(&format!(
                     "episode {episode} goes on; the next waits until it has stopped"
                 ))?;
+                // The node it stands for died during the attempt, which waits
+                // for the dead one: no need to wait out episode_timeout.
+                if progress_at.elapsed() > RESTART_STALL
+                    && let Some((node, topic)) = self.restarted_node()?
+                {
+                    let why = format!(
+                        "{node} restarted during the attempt (a new participant writes {topic}; learn.sh respawns a node that died)"
+                    );
+                    let (stamp, steps) = seen.reached(start_time);
+                    return self.abort(episode, attempt, slope, stamp, steps, why);
+                }
             }
             // At once: the learner may have dropped this episode for the
             // other run's START, and would leave it without answers.
