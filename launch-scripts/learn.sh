@@ -57,7 +57,7 @@
 #                          gets the second: ~18 % faster on the 2-core machine the
 #                          figures come from, docs/results/benchmarks.md)
 #   --check-only           check the options and exit (nothing is started or created);
-#                          each node binary checks its parameters, params files included,
+#                          with --params-file, each node binary also checks its parameters
 #                          as it would start with them (not when the binaries are not built yet)
 #   --no-idle-poll         let idle CPUs halt. By default, where /dev/cpu_dma_latency is
 #                          writable (root), the run holds a 0 us CPU latency request, as
@@ -220,22 +220,33 @@ BIN="${TODDLER_BIN:-$ROOT/target/$PROFILE}"
 NODES=(nao_sim learner stability_indicator supervisor)
 # Each node checks its command line as it would start with it (the params
 # files' values and the configuration they make), then exits: a bad value
-# stops the run here, before any node starts.
+# stops the run here, before any node starts. A binary built before nodes
+# knew --check-params would start for real instead: the time limit ends it.
 check_nodes() {
-  local n out
+  local n out rc err
   for n in "${NODES[@]}"; do
     args_for "$n"
-    out="$(ROS_DOMAIN_ID="$DOMAIN" "$BIN/$n" --check-params "${ARGS[@]}" 2>&1 >/dev/null)" \
-      || die "$n refuses its parameters: ${out#"$n: error: "}"
+    out="$(ROS_DOMAIN_ID="$DOMAIN" timeout -k 2 20 "$BIN/$n" --check-params "${ARGS[@]}" 2>&1 >/dev/null)"
+    rc=$?
+    ((rc == 0)) && continue
+    ((rc == 124)) && die "$n did not finish checking its parameters within 20 s: a binary older than --check-params? Rebuild it (launch-scripts/setup.sh, or cargo build --release for --release)"
+    # Its error line, without warnings logged before it.
+    err="$(grep -m1 "^$n: error: " <<< "$out")"
+    ((rc == 2)) && [ -n "$err" ] && die "$n refuses its parameters: ${err#"$n: error: "}"
+    die "$n failed checking its parameters (exit $rc): $(tr '\n' ' ' <<< "$out")"
   done
 }
 missing=()
 for n in "${NODES[@]}"; do [ -x "$BIN/$n" ] || missing+=("$n"); done
+# Options are checked above against the nodes' own limits; a params file's
+# values only the nodes can check.
 if ((CHECK_ONLY)); then
-  if ((${#missing[@]})); then
-    ((${#PARAMS_FILES[@]})) && say "the params files' values are not checked: no node binaries in $BIN yet (launch-scripts/setup.sh builds them)" >&2
-  else
-    check_nodes
+  if ((${#PARAMS_FILES[@]})); then
+    if ((${#missing[@]})); then
+      say "the params files' values are not checked: no node binaries in $BIN yet (launch-scripts/setup.sh builds them)" >&2
+    else
+      check_nodes
+    fi
   fi
   exit 0
 fi

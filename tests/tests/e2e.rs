@@ -733,8 +733,9 @@ fn assert_interrupted_bag(run_dir: &Path) -> Bag {
 }
 
 /// Shared by both simulator-kill tests: starts a run with the supervisor's
-/// `episode_timeout` at 5 s (it applies to every episode, so it stays well
-/// above a stall of a loaded machine), catches an episode numbered `from` or
+/// `episode_timeout` at 8 s (it applies to every episode, so it stays well
+/// above a stall of a loaded machine, and above the stop, kill and respawn,
+/// so that the abort is the respawn's), catches an episode numbered `from` or
 /// later mid-episode (nao_sim stopped while its bag is past the first chunk
 /// and under half the size of an earlier, finished one, and the learner has
 /// not decided it), waits until nao_sim has been up long enough for learn.sh
@@ -751,7 +752,7 @@ fn run_and_kill_sim(
     from: u32,
 ) -> (PathBuf, String, u32) {
     let bags = dir.join("bags");
-    let params = params_file(dir, "supervisor:\n  ros__parameters:\n    episode_timeout: 5.0\n");
+    let params = params_file(dir, "supervisor:\n  ros__parameters:\n    episode_timeout: 8.0\n");
     let mut run = Launch::start(
         &[
             "--bags",
@@ -826,7 +827,7 @@ fn run_and_kill_sim(
         panic!("no episode from {from} on was caught mid-episode\n{}", run.log_text());
     };
     // learn.sh respawns a node only if it was up for 2 s (SECONDS, whole
-    // seconds); the supervisor's episode_timeout (5 s) outlasts this wait.
+    // seconds); the supervisor's episode_timeout (8 s) outlasts this wait.
     wait_for(Duration::from_secs(4), || {
         process_age_secs(pid).is_some_and(|a| a > 3.2)
     });
@@ -848,7 +849,7 @@ fn run_and_kill_sim(
 
 /// The aborted attempt's bag: finished, summary present, `complete: false`,
 /// aborted because the respawned nao_sim appeared (not after the
-/// `episode_timeout` of 5 s without progress), START then ABORT on
+/// `episode_timeout` of 8 s without progress), START then ABORT on
 /// /episode, no decision in it.
 fn assert_aborted_bag(path: &Path, episode: u32) {
     let bag = Bag::open(path);
@@ -1797,6 +1798,8 @@ fn invalid_launch_arguments_are_refused_before_anything_starts() {
         &["--params-file", &refused[2].0],
         &["--params-file", &refused[3].0],
         &["--params-file", &refused[4].0],
+        // --check-only checks a params file with the node binaries too.
+        &["--params-file", &refused[1].0, "--check-only"],
         &["--theta", "1,2,3,4,5,6,7,8,9,"],
         &["--seed", "x"],
         &["--seed", "-1"],

@@ -747,12 +747,14 @@ impl Run {
 
         let request = self.cfg.reset_request(episode, attempt, slope);
         let mut seen = Seen::default();
-        self.known = self.endpoints();
         match self.call(|r| &mut r.reset, &request, "nao_sim/reset", &mut seen)? {
             Some(resp) if resp.success => {}
             Some(resp) => return Err(KitError::Other(format!("nao_sim refused the reset: {}", resp.message))),
             None => return Ok(self.interrupted()),
         }
+        // After the reset: a node respawned between two attempts has
+        // answered it or is known by now.
+        self.known = self.endpoints();
         if self.latched_due {
             let since = Instant::now();
             loop {
@@ -797,12 +799,14 @@ impl Run {
             // this one); the wait for it comes before the next episode.
             if self.other_looked.elapsed() > OTHER_LOOK {
                 self.other_looked = Instant::now();
-                self.note_other_supervisor(&format!(
+                let other = self.note_other_supervisor(&format!(
                     "episode {episode} goes on; the next waits until it has stopped"
                 ))?;
                 // The node it stands for died during the attempt, which waits
-                // for the dead one: no need to wait out episode_timeout.
-                if progress_at.elapsed() > RESTART_STALL
+                // for the dead one: no need to wait out episode_timeout. (Not
+                // with another run's nodes on the domain: they would be new.)
+                if !other
+                    && progress_at.elapsed() > RESTART_STALL
                     && let Some((node, topic)) = self.restarted_node()?
                 {
                     let why = format!(
