@@ -619,29 +619,60 @@ fn read_params_file(path: &Path, node_fqn: &str) -> Result<Vec<FileParam>, KitEr
 /// The line (from 1) of mapping key `key` in YAML `text`, if exactly one
 /// line holds it (serde_yaml's values carry no positions): a key at the
 /// start of a line (block style, after any `- `) or after a flow mapping's
-/// `{` or `,`, outside comments.
+/// `{` or `,`, outside quoted scalars and comments.
 fn key_line(text: &str, key: &str) -> Option<usize> {
     let keys = [key.to_string(), format!("'{key}'"), format!("\"{key}\"")];
-    let holds = |line: &str| {
-        // A comment starts at a '#' after white space (or at the start).
-        let code = line
-            .char_indices()
-            .find(|&(i, c)| c == '#' && line[..i].chars().last().is_none_or(char::is_whitespace))
-            .map_or(line, |(i, _)| &line[..i]);
-        keys.iter().any(|k| {
-            code.match_indices(k.as_str()).any(|(i, _)| {
-                let before = code[..i].trim_end();
-                let opens =
-                    before.trim_start_matches(['-', ' ']).is_empty() || before.ends_with('{') || before.ends_with(',');
-                opens && code[i + k.len()..].trim_start().starts_with(':')
-            })
-        })
-    };
-    let mut lines = text.lines().enumerate().filter(|(_, l)| holds(l));
+    let mut lines = text.lines().enumerate().filter(|(_, l)| holds_key(l, &keys));
     match (lines.next(), lines.next()) {
         (Some((i, _)), None) => Some(i + 1),
         _ => None,
     }
+}
+
+/// Whether one of `keys` (spellings of one key) starts a mapping entry on `line`.
+fn holds_key(line: &str, keys: &[String]) -> bool {
+    let mut quote: Option<char> = None;
+    let mut escaped = false;
+    // The last character before this one outside quotes and white space.
+    let mut prev: Option<char> = None;
+    for (at, c) in line.char_indices() {
+        if let Some(q) = quote {
+            if escaped {
+                escaped = false;
+            } else if q == '"' && c == '\\' {
+                escaped = true;
+            } else if c == q {
+                quote = None;
+                prev = Some(c);
+            }
+            continue;
+        }
+        let after_space = line[..at].chars().last().is_none_or(char::is_whitespace);
+        if c == '#' && after_space {
+            return false;
+        }
+        let opens = match prev {
+            None | Some('{' | ',') => true,
+            Some('-') => after_space,
+            Some(_) => false,
+        };
+        if opens
+            && keys.iter().any(|k| {
+                line[at..]
+                    .strip_prefix(k.as_str())
+                    .is_some_and(|rest| rest.trim_start().starts_with(':'))
+            })
+        {
+            return true;
+        }
+        if c == '"' || c == '\'' {
+            quote = Some(c);
+        }
+        if !c.is_whitespace() {
+            prev = Some(c);
+        }
+    }
+    false
 }
 
 fn first_line(s: &str) -> String {
@@ -871,6 +902,11 @@ mod tests {
         let path = f.path().to_str().unwrap();
         let e = resolve(&["--ros-args", "--params-file", path]).unwrap_err().to_string();
         assert!(e.contains(&format!("{path} line 4")) && e.contains("'rate'"), "{e}");
+        // A key inside a quoted value is no key, nor a '#' inside one a comment.
+        let f = file("/**:\n  ros__parameters: {run_id: \"{rate: x} #1\", seed: 5,\n    rate: 7}\n");
+        let path = f.path().to_str().unwrap();
+        let e = resolve(&["--ros-args", "--params-file", path]).unwrap_err().to_string();
+        assert!(e.contains(&format!("{path} line 3")) && e.contains("'rate'"), "{e}");
         let f = file("/nao/learner: {ros__parameters: {theta: [1, 2], seed: 5000}}\n");
         let path = f.path().to_str().unwrap();
         let e = resolve(&["--ros-args", "--params-file", path]).unwrap_err().to_string();
