@@ -1290,16 +1290,17 @@ fn a_stopped_run_resumes_and_ends_as_an_uninterrupted_run_does() {
     eprintln!("stopped after {stopped_at} episodes; resumed; {accepted} updates; {kept} kept");
 }
 
-/// (4d) The supervisor stopped (SIGSTOP) mid-episode until the kernel has
-/// dropped 8000 datagrams on its full sockets (about 2 s in a debug build),
-/// then continued, then stopped 40 times for 0.15 s: the writers repair
+/// (4d) The supervisor stopped (SIGSTOP) mid-episode (one of 240 s) until
+/// the kernel has dropped 8000 datagrams on its full sockets (about 1–2 s in
+/// a debug build), then continued, then stopped for 0.15 s up to 40 times
+/// while the episode lasts (at least 10): the writers repair
 /// what its recorder lost, and the bag holds every step of every per-step
 /// topic in log-time order, says complete, and has the messages of the
 /// same run left alone (before the recorder waited for the `sim_status`
 /// that is due, a late-repaired one was written after later samples). Without RustDDS patch 5 (repair at
 /// 8 KiB per 10 ms, slower than `tf` is published, so the reader withheld
 /// everything behind the gap, then gave up on it) this test failed 3 of 3
-/// times, 8552–8846 of 12000 `tf` samples and 9208–9436 `joint_states`
+/// times (120 s episodes then), 8552–8846 of 12000 `tf` samples and 9208–9436 `joint_states`
 /// recorded; with the patch but the recorder's history at 4096, the samples
 /// released at once after a repair could overflow that history (release
 /// runs). ROS_DOMAIN_ID 231 (the run left alone: 232).
@@ -1307,7 +1308,7 @@ fn a_stopped_run_resumes_and_ends_as_an_uninterrupted_run_does() {
 fn a_supervisor_stopped_until_its_sockets_drop_still_records_every_sample() {
     let _serial = serial();
     require_binaries();
-    let args = |domain: &'static str| vec!["--episodes", "1", "--episode-secs", "120", "--domain", domain];
+    let args = |domain: &'static str| vec!["--episodes", "1", "--episode-secs", "240", "--domain", domain];
     let clean_dir = tmp("stop-supervisor-clean");
     let clean = run_ok(clean_dir.path(), &args("232"), "seed1");
 
@@ -1327,7 +1328,8 @@ fn a_supervisor_stopped_until_its_sockets_drop_still_records_every_sample() {
     all.extend(args("231"));
     let mut run = Launch::start(&all, &dir.path().join("launch.log"));
     let run_dir = bags.join("seed1");
-    wait_until_recording(&mut run, &run_dir.join("episode_0000.mcap.part"));
+    let part = run_dir.join("episode_0000.mcap.part");
+    wait_until_recording(&mut run, &part);
     let supervisor = run
         .node_pids()
         .into_iter()
@@ -1342,6 +1344,8 @@ fn a_supervisor_stopped_until_its_sockets_drop_still_records_every_sample() {
     // Well inside the supervisor's episode_timeout; nao_sim goes on until
     // its writers' reliable windows are full.
     wait_for(Duration::from_secs(20), || udp_drops(supervisor) >= before + DROPS);
+    // Counted now: the sockets' counters go with the process.
+    let dropped = udp_drops(supervisor) - before;
     unsafe {
         libc::kill(supervisor, libc::SIGCONT);
     }
@@ -1349,7 +1353,9 @@ fn a_supervisor_stopped_until_its_sockets_drop_still_records_every_sample() {
     // writers' repairs then come in any order, and the sparse `sim_status`
     // (every 100 steps) was written after later samples of the others.
     std::thread::sleep(Duration::from_millis(500));
-    for _ in 0..40 {
+    // While the episode lasts: a fast machine ends it first.
+    let mut short_stops = 0;
+    while short_stops < 40 && part.exists() {
         unsafe {
             libc::kill(supervisor, libc::SIGSTOP);
         }
@@ -1358,10 +1364,14 @@ fn a_supervisor_stopped_until_its_sockets_drop_still_records_every_sample() {
             libc::kill(supervisor, libc::SIGCONT);
         }
         std::thread::sleep(Duration::from_millis(30));
+        short_stops += 1;
     }
-    let dropped = udp_drops(supervisor) - before;
     assert_eq!(run.finish(RUN_LIMIT), 0, "{}", run.log_text());
     let log = run.log_text();
+    assert!(
+        short_stops >= 10,
+        "the episode ended after {short_stops} short stops of the supervisor\n{log}"
+    );
     assert!(
         dropped >= DROPS,
         "the stop made the kernel drop only {dropped} datagrams for the supervisor: nothing to repair\n{log}"
@@ -1379,7 +1389,10 @@ fn a_supervisor_stopped_until_its_sockets_drop_still_records_every_sample() {
         "written after later samples: {out_of_order:?}\n{log}"
     );
     let compared = assert_same_messages(&bag, &Bag::open(&clean.join("episode_0000.mcap")), &[]);
-    eprintln!("{dropped} datagrams dropped while stopped; {compared} messages equal to the run left alone");
+    eprintln!(
+        "{dropped} datagrams dropped while stopped, then {short_stops} short stops; {compared} messages equal to \
+         the run left alone"
+    );
 }
 
 /// (4e) A second run started on the ROS domain of a run under way (two

@@ -54,14 +54,15 @@ const RESTART_STALL: Duration = Duration::from_secs(1);
 /// lockstep more CPU than the recording itself, and only the episode's end
 /// needs noticing, which this delays by at most one poll.
 const WATCH_POLL: Duration = Duration::from_millis(5);
-/// Reader-side history of the per-step topics: RustDDS's reliable send
-/// window (`DEFAULT_WRITER_MAX_SAMPLES`), the most samples a writer can get
-/// ahead of this reader. After the supervisor stalled, what had queued up
-/// arrives at once, and the repair of what its socket dropped releases
-/// everything received behind the gap; a shallower history (4096 before)
-/// let the reader's cache evict the oldest of them before the recorder
-/// took them.
-const PER_STEP_DEPTH: usize = 8192;
+/// Reader-side history of the per-step topics: twice RustDDS's reliable
+/// send window (`DEFAULT_WRITER_MAX_SAMPLES`, 8192), the most samples a
+/// writer can get ahead of this reader. After the supervisor stalled, what
+/// had queued up arrives at once, and the repair of what its socket dropped
+/// releases everything received behind the gap, while new samples come in;
+/// a history of one window (or 4096 before) let the reader's cache evict the
+/// oldest of them before the recorder took them when it was stopped again
+/// meanwhile (test 4d on a fast VM).
+const PER_STEP_DEPTH: usize = 16384;
 /// How many control steps behind the newest complete step the recorder
 /// writes what it holds (see `Reorder`): a step's samples are all in once
 /// every per-step topic has gone a step further; `sim_status`, which comes
