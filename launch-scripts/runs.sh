@@ -78,6 +78,8 @@ fi
 
 # Refuse bad learn.sh options before anything starts (or is created).
 check="$(bash "$ROOT/launch-scripts/learn.sh" --check-only "${PASS[@]}" 2>&1)" || die "invalid run options: $check"
+# What it says of a valid command line (a params file it could not check).
+[ -z "$check" ] || echo "$check" >&2
 mkdir -p "$BAGS" || die "cannot create $BAGS"
 declare -A PIDS
 cleanup() { echo "[runs] stopping all runs"; for p in "${!PIDS[@]}"; do kill -TERM "$p" 2>/dev/null; done; wait; exit 130; }
