@@ -665,7 +665,8 @@ fn holds_key(line: &str, keys: &[String]) -> bool {
         {
             return true;
         }
-        if c == '"' || c == '\'' {
+        // A quote opens a scalar only where one starts (not in `o'brien`).
+        if (c == '"' || c == '\'') && matches!(prev, None | Some(':' | ',' | '{' | '[' | '-' | '?')) {
             quote = Some(c);
         }
         if !c.is_whitespace() {
@@ -902,11 +903,16 @@ mod tests {
         let path = f.path().to_str().unwrap();
         let e = resolve(&["--ros-args", "--params-file", path]).unwrap_err().to_string();
         assert!(e.contains(&format!("{path} line 4")) && e.contains("'rate'"), "{e}");
-        // A key inside a quoted value is no key, nor a '#' inside one a comment.
+        // A key inside a quoted value is no key, nor a '#' inside one a
+        // comment; an apostrophe inside a plain value opens no quote.
         let f = file("/**:\n  ros__parameters: {run_id: \"{rate: x} #1\", seed: 5,\n    rate: 7}\n");
         let path = f.path().to_str().unwrap();
         let e = resolve(&["--ros-args", "--params-file", path]).unwrap_err().to_string();
         assert!(e.contains(&format!("{path} line 3")) && e.contains("'rate'"), "{e}");
+        let f = file("/**:\n  ros__parameters: {run_id: o'brien, rate: 7}\n");
+        let path = f.path().to_str().unwrap();
+        let e = resolve(&["--ros-args", "--params-file", path]).unwrap_err().to_string();
+        assert!(e.contains(&format!("{path} line 2")) && e.contains("'rate'"), "{e}");
         let f = file("/nao/learner: {ros__parameters: {theta: [1, 2], seed: 5000}}\n");
         let path = f.path().to_str().unwrap();
         let e = resolve(&["--ros-args", "--params-file", path]).unwrap_err().to_string();
