@@ -732,18 +732,19 @@ fn assert_interrupted_bag(run_dir: &Path) -> Bag {
     bag
 }
 
-/// Shared by both simulator-kill tests: starts a run with the supervisor's
+/// Shared by the kill tests: starts a run with the supervisor's
 /// `episode_timeout` at 8 s (it applies to every episode, so it stays well
 /// above a stall of a loaded machine, and above the stop, kill and respawn,
 /// so that the abort is the respawn's), catches an episode numbered `from` or
-/// later mid-episode (nao_sim stopped while its bag is past the first chunk
+/// later mid-episode (`node` stopped while the bag is past the first chunk
 /// and under half the size of an earlier, finished one, and the learner has
-/// not decided it), waits until nao_sim has been up long enough for learn.sh
-/// to respawn it, SIGKILLs nao_sim,
+/// not decided it), waits until `node` has been up long enough for learn.sh
+/// to respawn it, SIGKILLs it,
 /// and waits for the run to complete. Which episode that is depends on the
 /// machine's speed, so it is returned with the run directory and the launch
 /// log; the run must have episodes enough after `from` at any speed.
-fn run_and_kill_sim(
+fn run_and_kill(
+    node: &str,
     dir: &Path,
     seed: &str,
     domain: &str,
@@ -773,12 +774,7 @@ fn run_and_kill_sim(
     let run_dir = bags.join(format!("seed{seed}"));
     let part = |e: u32| run_dir.join(format!("episode_{e:04}.mcap.part"));
     let last = episodes.parse::<u32>().unwrap() - 1;
-    let sim_pid = || {
-        run.node_pids()
-            .into_iter()
-            .find(|(n, _)| n == "nao_sim")
-            .map(|(_, p)| p)
-    };
+    let node_pid = || run.node_pids().into_iter().find(|(n, _)| n == node).map(|(_, p)| p);
     let whole = || {
         (0..from)
             .map(|e| file_size(&run_dir.join(format!("episode_{e:04}.mcap"))))
@@ -808,7 +804,7 @@ fn run_and_kill_sim(
         else {
             return false;
         };
-        let Some(pid) = sim_pid() else { return false };
+        let Some(pid) = node_pid() else { return false };
         unsafe {
             libc::kill(pid, libc::SIGSTOP);
         }
@@ -835,12 +831,12 @@ fn run_and_kill_sim(
         libc::kill(pid, libc::SIGKILL);
     }
     let killed_at = file_size(&part(episode));
-    eprintln!("SIGKILL nao_sim (pid {pid}) during episode {episode} ({killed_at} bytes recorded)");
+    eprintln!("SIGKILL {node} (pid {pid}) during episode {episode} ({killed_at} bytes recorded)");
     let code = run.finish(RUN_LIMIT);
     let log = run.log_text();
-    assert_eq!(code, 0, "the run did not complete after nao_sim was killed\n{log}");
+    assert_eq!(code, 0, "the run did not complete after {node} was killed\n{log}");
     assert!(
-        log.contains("[launch] nao_sim was killed by signal 9 after") && log.contains("restarting it"),
+        log.contains(&format!("[launch] {node} was killed by signal 9 after")) && log.contains("restarting it"),
         "no respawn in the log\n{log}"
     );
     assert!(!log.contains(" Killed "), "bash's own unprefixed notice\n{log}");
@@ -848,10 +844,10 @@ fn run_and_kill_sim(
 }
 
 /// The aborted attempt's bag: finished, summary present, `complete: false`,
-/// aborted because the respawned nao_sim appeared (not after the
-/// `episode_timeout` of 8 s without progress), START then ABORT on
+/// aborted because the respawned `node` appeared, writing `topic` (not after
+/// the `episode_timeout` of 8 s without progress), START then ABORT on
 /// /episode, no decision in it.
-fn assert_aborted_bag(path: &Path, episode: u32) {
+fn assert_aborted_bag(path: &Path, episode: u32, node: &str, topic: &str) {
     let bag = Bag::open(path);
     let summary = bag.summary();
     assert!(
@@ -868,7 +864,9 @@ fn assert_aborted_bag(path: &Path, episode: u32) {
     );
     let why = bag.end_meta("aborted").unwrap_or_default();
     assert!(
-        why.starts_with("nao_sim restarted during the attempt (a new participant writes joint_states"),
+        why.starts_with(&format!(
+            "{node} restarted during the attempt (a new participant writes {topic}"
+        )),
         "{}: aborted reason {why:?}",
         path.display()
     );
@@ -946,7 +944,7 @@ fn killing_the_simulator_aborts_the_episode_and_the_run_resumes() {
     let _serial = serial();
     require_binaries();
     let dir = tmp("kill");
-    let (run_dir, _log, k) = run_and_kill_sim(dir.path(), "1", "205", "8", "20", 1);
+    let (run_dir, _log, k) = run_and_kill("nao_sim", dir.path(), "1", "205", "8", "20", 1);
     let names = file_names(&run_dir);
     let aborted = format!("episode_{k:04}.attempt0.aborted.mcap");
     let mut expected: Vec<String> = (0..8).map(|e| format!("episode_{e:04}.mcap")).collect();
@@ -954,7 +952,7 @@ fn killing_the_simulator_aborts_the_episode_and_the_run_resumes() {
     expected.extend(["learner_checkpoint.json", "run.json", "summary.jsonl"].map(String::from));
     expected.sort();
     assert_eq!(names, expected);
-    assert_aborted_bag(&run_dir.join(&aborted), k);
+    assert_aborted_bag(&run_dir.join(&aborted), k, "nao_sim", "joint_states");
     let rows = read_summary(&run_dir);
     let eps: Vec<u64> = rows.iter().map(|r| r["episode"].as_u64().unwrap()).collect();
     assert_eq!(eps, (0..8).collect::<Vec<u64>>(), "summary episodes");
@@ -970,34 +968,19 @@ fn killing_the_simulator_aborts_the_episode_and_the_run_resumes() {
 
 /// (4b) The same with updates at stake: seed 3, 40 episodes of 4 s, nao_sim
 /// killed during episode 10 or a later one (episode 9 is the learner's first
-/// possible update, and seed 3 accepts it): no update lost or applied twice —
-/// the `updates` column equals the number of accepted rows, θ moved exactly
-/// on those, every bag's /policy agrees, and the checkpoint counts 40
-/// episodes and the same updates. And the run learns exactly what the same run
-/// without the kill learns (the retry explores as the aborted attempt did):
-/// every summary row equals the clean run's but for wall time and bag name.
-/// ROS_DOMAIN_ID 206 (the clean run: 210).
+/// possible update, and seed 3 accepts it), and then the same run with the
+/// learner killed instead (respawned, it resumes from its checkpoint): no
+/// update lost or applied twice — the `updates` column equals the number of
+/// accepted rows, θ moved exactly on those, every bag's /policy agrees, and
+/// the checkpoint counts 40 episodes and the same updates. And each run learns
+/// exactly what the same run without a kill learns (the retry explores as the
+/// aborted attempt did): every summary row equals the clean run's but for
+/// wall time and bag name. ROS_DOMAIN_ID 206 (the learner killed: 198; the
+/// clean run: 210).
 #[test]
-fn killing_the_simulator_after_updates_loses_no_update() {
+fn killing_the_simulator_or_the_learner_after_updates_loses_no_update() {
     let _serial = serial();
     require_binaries();
-    let dir = tmp("kill-late");
-    let (run_dir, _log, k) = run_and_kill_sim(dir.path(), "3", "206", "40", "4", 10);
-    let names = file_names(&run_dir);
-    let aborted: Vec<&String> = names.iter().filter(|n| n.contains("aborted")).collect();
-    assert_eq!(aborted, [&format!("episode_{k:04}.attempt0.aborted.mcap")]);
-    assert_aborted_bag(&run_dir.join(aborted[0]), k);
-    let rows = read_summary(&run_dir);
-    let eps: Vec<u64> = rows.iter().map(|r| r["episode"].as_u64().unwrap()).collect();
-    assert_eq!(eps, (0..40).collect::<Vec<u64>>(), "summary episodes");
-    let (accepted, rejected) = assert_learning_consistent(&run_dir, &rows);
-    assert_checkpoint_counts(&run_dir, &rows);
-    let decisions: Vec<&str> = rows.iter().map(|r| r["decision"].as_str().unwrap()).collect();
-    eprintln!("40 episodes, nao_sim killed in episode {k}: {accepted} accepted, {rejected} rejected; {decisions:?}");
-    // Seed 3 accepts episode 9, before the kill.
-    assert_eq!(rows[9]["decision"], "accepted", "episode 9 of seed 3");
-    assert!(accepted >= 1);
-
     let clean_dir = tmp("kill-late-clean");
     let args = [
         "--seed",
@@ -1010,10 +993,28 @@ fn killing_the_simulator_after_updates_loses_no_update() {
         "210",
     ];
     let clean = read_summary(&run_ok(clean_dir.path(), &args, "seed3"));
-    assert_eq!(clean.len(), rows.len());
-    let differ = ["wall_secs", "bag"];
-    for (killed, clean) in without(rows, &differ).iter().zip(&without(clean, &differ)) {
-        assert_eq!(killed, clean, "killed run vs clean run");
+    for (node, topic, domain) in [("nao_sim", "joint_states", "206"), ("learner", "joint_commands", "198")] {
+        let dir = tmp(&format!("kill-late-{node}"));
+        let (run_dir, _log, k) = run_and_kill(node, dir.path(), "3", domain, "40", "4", 10);
+        let names = file_names(&run_dir);
+        let aborted: Vec<&String> = names.iter().filter(|n| n.contains("aborted")).collect();
+        assert_eq!(aborted, [&format!("episode_{k:04}.attempt0.aborted.mcap")], "{node}");
+        assert_aborted_bag(&run_dir.join(aborted[0]), k, node, topic);
+        let rows = read_summary(&run_dir);
+        let eps: Vec<u64> = rows.iter().map(|r| r["episode"].as_u64().unwrap()).collect();
+        assert_eq!(eps, (0..40).collect::<Vec<u64>>(), "{node}: summary episodes");
+        let (accepted, rejected) = assert_learning_consistent(&run_dir, &rows);
+        assert_checkpoint_counts(&run_dir, &rows);
+        let decisions: Vec<&str> = rows.iter().map(|r| r["decision"].as_str().unwrap()).collect();
+        eprintln!("40 episodes, {node} killed in episode {k}: {accepted} accepted, {rejected} rejected; {decisions:?}");
+        // Seed 3 accepts episode 9, before the kill.
+        assert_eq!(rows[9]["decision"], "accepted", "episode 9 of seed 3");
+        assert!(accepted >= 1);
+        assert_eq!(clean.len(), rows.len());
+        let differ = ["wall_secs", "bag"];
+        for (killed, clean) in without(rows, &differ).iter().zip(&without(clean.clone(), &differ)) {
+            assert_eq!(killed, clean, "{node} killed: run vs clean run");
+        }
     }
 }
 
