@@ -42,7 +42,8 @@
 #                          use_sim_time, run_dir, run_id and bags_dir are always this
 #                          script's (use --bags / --run-id). A name in a wildcard
 #                          section (/**:) that no node declares stops the run before
-#                          its first episode (each node would ignore it)
+#                          its first episode (each node would ignore it). The section key
+#                          **/<node> (without the leading /) is this script's own
 #   --no-record            do not write MCAP files
 #   --no-respawn           a node that dies ends the run instead of being restarted.
 #                          By default nao_sim, the learner or the stability indicator
@@ -154,6 +155,15 @@ while (($#)); do
 done
 uint_le "$DOMAIN" 232 || die "ROS_DOMAIN_ID must be 0..232, got '$DOMAIN'"
 DOMAIN=$((10#$DOMAIN))
+# The options reach the nodes under the section key `**/<node>` (args_for):
+# a file's section of that very key would take them in at its own place,
+# where a later section of the file could override them.
+for f in "${PARAMS_FILES[@]}"; do
+  hit="$(grep -nE "^[[:space:]]*[\"']?\*\*/(nao_sim|learner|stability_indicator|supervisor)[\"']?[[:space:]]*:" "$f" | head -1)"
+  [ -z "$hit" ] && continue
+  key="$(grep -oE '\*\*/[a-z_]+' <<< "$hit" | head -1)"
+  die "$f:${hit%%:*} uses the section key '$key', which learn.sh keeps for its own options: write '/$key' (the same nodes)"
+done
 # The run directory is named after the seed, which the nodes must then use:
 # a seed from the params file would make the name lie, and the next command
 # without the file would be refused as the resume of another seed's run.
@@ -187,7 +197,7 @@ esac
 # the nodes'). rcl reads -p and files into one store of sections, each kept
 # where its key (as written) first appeared, so an option goes under the
 # key `**/<node>` (a toddler extension of rcl's node prefix), which a file
-# here does not use, so that it comes last.
+# here may not use (refused above), so that it comes last.
 declare -A VAL=([learner.seed]="$SEED" [learner.theta_init]="$THETA" [supervisor.seed]="$SEED"
   [supervisor.episodes]="$EPISODES" [supervisor.episode_secs]="$SECS" [supervisor.slopes]="\"$SLOPES\""
   [supervisor.episodes_per_slope]="$PER_SLOPE" [supervisor.record]="$RECORD")

@@ -1805,6 +1805,9 @@ fn invalid_launch_arguments_are_refused_before_anything_starts() {
         (p.to_str().unwrap().to_string(), *line)
     })
     .collect();
+    let own_key = dir.path().join("own_key.yaml");
+    std::fs::write(&own_key, "\"**/learner\":\n  ros__parameters:\n    step_alpha: 0.1\n").unwrap();
+    let own_key = own_key.to_str().unwrap().to_string();
     let cases: &[&[&str]] = &[
         &["--params-file", seeded],
         &["--params-file", &refused[0].0],
@@ -1814,6 +1817,8 @@ fn invalid_launch_arguments_are_refused_before_anything_starts() {
         &["--params-file", &refused[4].0],
         // --check-only checks a params file with the node binaries too.
         &["--params-file", &refused[1].0, "--check-only"],
+        // The section key learn.sh keeps for its own options.
+        &["--params-file", &own_key],
         &["--theta", "1,2,3,4,5,6,7,8,9,"],
         &["--seed", "x"],
         &["--seed", "-1"],
