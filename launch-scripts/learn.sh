@@ -43,7 +43,7 @@
 #                          script's (use --bags / --run-id). A name in a wildcard
 #                          section (/**:) that no node declares stops the run before
 #                          its first episode (each node would ignore it). The section key
-#                          **/<node> (without the leading /) is this script's own
+#                          **/<node> (without the leading /) is this script's own: a file may not use it
 #   --no-record            do not write MCAP files
 #   --no-respawn           a node that dies ends the run instead of being restarted.
 #                          By default nao_sim, the learner or the stability indicator
