@@ -228,12 +228,15 @@ BAGS="$(realpath -m -- "$BAGS")"
 RUN_DIR="$BAGS/$RUN_ID"
 BIN="${TODDLER_BIN:-$ROOT/target/$PROFILE}"
 NODES=(nao_sim learner stability_indicator supervisor)
-# Each node checks its command line as it would start with it (the params
-# files' values and the configuration they make), then exits: a bad value
-# stops the run here, before any node starts. A binary built before nodes
-# knew --check-params would start for real instead: the time limit ends it.
+# With a params file, each node checks its command line as it would start
+# with it (the file's values and the configuration they make), then exits: a
+# bad value stops the run here, before any node starts. The options alone
+# are checked above against the nodes' own limits. A binary built before
+# nodes knew --check-params would start for real instead: the time limit
+# ends it.
 check_nodes() {
   local n out rc err
+  ((${#PARAMS_FILES[@]})) || return 0
   for n in "${NODES[@]}"; do
     args_for "$n"
     out="$(ROS_DOMAIN_ID="$DOMAIN" timeout -k 2 20 "$BIN/$n" --check-params "${ARGS[@]}" 2>&1 >/dev/null)"
@@ -248,15 +251,11 @@ check_nodes() {
 }
 missing=()
 for n in "${NODES[@]}"; do [ -x "$BIN/$n" ] || missing+=("$n"); done
-# Options are checked above against the nodes' own limits; a params file's
-# values only the nodes can check.
 if ((CHECK_ONLY)); then
-  if ((${#PARAMS_FILES[@]})); then
-    if ((${#missing[@]})); then
-      say "the params files' values are not checked: no node binaries in $BIN yet (launch-scripts/setup.sh builds them)" >&2
-    else
-      check_nodes
-    fi
+  if ((${#missing[@]} == 0)); then
+    check_nodes
+  elif ((${#PARAMS_FILES[@]})); then
+    say "the params files' values are not checked: no node binaries in $BIN yet (launch-scripts/setup.sh builds them)" >&2
   fi
   exit 0
 fi
@@ -278,9 +277,6 @@ if [ -z "${TODDLER_BIN:-}" ]; then
 fi
 
 check_nodes
-mkdir -p "$BAGS" || die "cannot create $BAGS"
-BAGS="$(cd "$BAGS" && pwd)"
-RUN_DIR="$BAGS/$RUN_ID"
 mkdir -p "$RUN_DIR" || die "cannot create $RUN_DIR"
 # Before any node starts: a read-only or full run directory would stop the
 # supervisor only after all four are up.

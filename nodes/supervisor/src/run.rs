@@ -511,7 +511,7 @@ impl Run {
         Ok(others.len())
     }
 
-    /// Endpoints of the participants that discovery knows.
+    /// An endpoint of each participant that discovery knows.
     fn endpoints(&self) -> Vec<rustdds::GUID> {
         let dp = self.kit.context().domain_participant();
         let writers = dp
@@ -522,24 +522,31 @@ impl Run {
             .discovered_readers()
             .into_iter()
             .map(|r| r.reader_proxy.remote_reader_guid);
-        writers.chain(readers).collect()
+        let mut one_each: Vec<rustdds::GUID> = Vec::new();
+        for guid in writers.chain(readers) {
+            if !one_each.iter().any(|k| k.prefix == guid.prefix) {
+                one_each.push(guid);
+            }
+        }
+        one_each
     }
 
     /// A lockstep node that a new participant stands for since the attempt
     /// began ([`LOCKSTEP_WRITERS`]), and the topic it writes.
     fn restarted_node(&self) -> Result<Option<(&'static str, &'static str)>, KitError> {
-        let dp = self.kit.context().domain_participant();
+        let mut dds_names = Vec::with_capacity(LOCKSTEP_WRITERS.len());
         for (topic, node) in LOCKSTEP_WRITERS {
-            let dds_name = format!("rt{}", self.kit.names().resolve(topic)?);
-            let new = dp.discovered_writers().iter().any(|w| {
-                let prefix = w.writer_proxy.remote_writer_guid.prefix;
-                w.publication_topic_data.topic_name == dds_name && !self.known.iter().any(|k| k.prefix == prefix)
-            });
-            if new {
-                return Ok(Some((node, topic)));
-            }
+            dds_names.push((format!("rt{}", self.kit.names().resolve(topic)?), topic, node));
         }
-        Ok(None)
+        let writers = self.kit.context().domain_participant().discovered_writers();
+        let new = writers.iter().find_map(|w| {
+            let prefix = w.writer_proxy.remote_writer_guid.prefix;
+            let (_, topic, node) = dds_names
+                .iter()
+                .find(|(name, ..)| *name == w.publication_topic_data.topic_name)?;
+            (!self.known.iter().any(|k| k.prefix == prefix)).then_some((*node, *topic))
+        });
+        Ok(new)
     }
 
     fn another_run(&self, what: &str) -> KitError {
