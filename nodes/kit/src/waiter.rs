@@ -61,6 +61,9 @@ impl Waiter {
 
     /// Registers a reader; its notifications wake [`wait`](Self::wait).
     pub fn register(&mut self, source: &mut impl Source) -> Result<(), KitError> {
+        if ros2_client::dds::rustdds::runs_inline_here() {
+            return Ok(());
+        }
         self.poll
             .registry()
             .register(source, Token(self.next), Interest::READABLE)
@@ -72,6 +75,9 @@ impl Waiter {
     /// Waits until a registered reader may have data or `timeout` (capped
     /// at [`MAX_WAIT`]) passes.
     pub fn wait(&mut self, timeout: Duration) -> Result<(), KitError> {
+        if ros2_client::dds::rustdds::spin_once(timeout.min(MAX_WAIT)) {
+            return Ok(());
+        }
         match self.poll.poll(&mut self.events, Some(timeout.min(MAX_WAIT))) {
             Ok(()) => Ok(()),
             Err(e) if e.kind() == std::io::ErrorKind::Interrupted => Ok(()),
