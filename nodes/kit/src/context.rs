@@ -112,9 +112,13 @@ impl ContextConfig {
         }
     }
 
-    /// Creates the ros2-client context (one DDS participant).
-    pub fn create_context(&self) -> Result<Context, KitError> {
-        let participant = self.participant_builder().build().map_err(|e| {
+    /// Creates the ros2-client context (one DDS participant). With
+    /// `inline_event_loop` its RustDDS event loop runs on this thread, in
+    /// [`Waiter::wait`](crate::waiter::Waiter::wait), instead of a thread of
+    /// its own (the `dds_inline_event_loop` parameter).
+    pub fn create_context(&self, inline_event_loop: bool) -> Result<Context, KitError> {
+        let builder = self.participant_builder().inline_event_loop(inline_event_loop);
+        let participant = builder.build().map_err(|e| {
             KitError::Dds(format!(
                 "cannot create DDS participant on domain {}: {e}",
                 self.domain_id

@@ -24,7 +24,7 @@ pub mod shutdown;
 pub mod sync;
 pub mod waiter;
 
-pub use node::{CHECK_PARAMS, Kit, Setup};
+pub use node::{CHECK_PARAMS, INLINE_EVENT_LOOP, Kit, Setup, inline_event_loop_decl};
 /// Publishes made inside leave in one pass of the participant's event loop,
 /// one datagram per destination (the patched RustDDS, `third_party/README.md`):
 /// wrap the samples of one step in it.

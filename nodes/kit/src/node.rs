@@ -44,6 +44,23 @@ pub struct Kit {
 /// runs each node so before starting any of them.
 pub const CHECK_PARAMS: &str = "--check-params";
 
+/// The parameter that runs a node's RustDDS event loop on its main thread,
+/// inside [`Waiter::wait`](crate::waiter::Waiter::wait), instead of on a
+/// thread of its own (RustDDS patch 6, `third_party/README.md`). A node whose
+/// main thread waits for its samples (the lockstep's) gains a thread hand-off
+/// per sample each way; one that works long between waits (the recorder)
+/// would hold its peers' samples and acknowledgements back meanwhile.
+pub const INLINE_EVENT_LOOP: &str = "dds_inline_event_loop";
+
+/// The declaration of [`INLINE_EVENT_LOOP`] with a node's default.
+pub fn inline_event_loop_decl(default: bool) -> ParamDecl {
+    ParamDecl::bool(
+        INLINE_EVENT_LOOP,
+        default,
+        "Run the DDS event loop on the node's main thread while it waits (true), or on a thread of its own",
+    )
+}
+
 /// A node before it joins the ROS graph: command line, names and parameters
 /// resolved and checked, logging set up, no DDS participant yet. A node maps
 /// its parameters to its configuration here, so that a bad value or
@@ -79,7 +96,7 @@ impl Setup {
             logger,
             ros_node_name,
         } = self;
-        let context = config.create_context()?;
+        let context = config.create_context(params.bool(INLINE_EVENT_LOOP))?;
         // No Spinner is ever created (see clock.rs), so ros2-client's own
         // parameter services would never run; say so explicitly.
         let options = NodeOptions::new()
@@ -165,6 +182,9 @@ impl Kit {
             &node_name,
             &args.remaps_for(&node_name),
         )?;
+        if !decls.iter().any(|d| d.name == INLINE_EVENT_LOOP) {
+            decls.push(inline_event_loop_decl(false));
+        }
         if !decls.iter().any(|d| d.name == "use_sim_time") {
             decls.push(ParamDecl::bool(
                 "use_sim_time",

@@ -37,6 +37,8 @@ pub struct NodeConfig {
 pub fn decls() -> Vec<ParamDecl> {
     let d = LearnerConfig::default();
     vec![
+        // A lockstep node waits for its samples on its main thread.
+        toddler_kit::inline_event_loop_decl(true),
         ParamDecl::integer(
             "seed",
             1,

@@ -13,6 +13,8 @@ use crate::Stepper;
 pub fn decls() -> Vec<ParamDecl> {
     let d = SimConfig::default();
     vec![
+        // A lockstep node waits for its samples on its main thread.
+        toddler_kit::inline_event_loop_decl(true),
         ParamDecl::double(
             "physics_dt",
             d.physics_dt,

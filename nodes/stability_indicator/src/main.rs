@@ -14,6 +14,8 @@ use toddler_stability::node::{IndicatorNode, Part};
 fn decls() -> Vec<ParamDecl> {
     let d = IndicatorConfig::default();
     vec![
+        // A lockstep node waits for its samples on its main thread.
+        toddler_kit::inline_event_loop_decl(true),
         ParamDecl::double(
             "fall_acc_x",
             d.fall_acc_x,
