@@ -19,6 +19,8 @@
 #   lockstep_rtt_1cpu_*                       the same, both processes on the first CPU (taskset), as
 #                                             learn.sh places the lockstep's three nodes where idle
 #                                             CPUs halt
+#   lockstep_rtt_inline_1cpu_*                the 1cpu bench with both processes' RustDDS event loops on
+#                                             their main threads (dds_inline_event_loop, RustDDS patch 6)
 #   lockstep_rtt_idlepoll_*                   the first again (both CPUs) while idle CPUs poll (a 0 us
 #                                             request on /dev/cpu_dma_latency, as learn.sh holds by default)
 #   idle_poll_available                       1 if that request could be held (root), else 0: the
@@ -28,6 +30,8 @@
 #   episode_rtf_dds_norecord                  the same with --no-record
 #   episode_rtf_dds_noidlepoll                the same with --no-idle-poll (idle CPUs may halt; learn.sh
 #                                             then places the three lockstep nodes on one CPU)
+#   episode_rtf_dds_threaded                  the same with every node's event loop on a thread of its own
+#                                             (dds_inline_event_loop:=false from a params file)
 #   episode_rtf_inprocess                     episodes_inprocess, the same episodes, no DDS
 #   episode_rtf_inprocess_record              episodes_inprocess --record (CDR + MCAP in process)
 #   dds_overhead_ratio                        median wall per episode DDS / in-process
@@ -54,7 +58,7 @@
 #   runs_j2_nopin_episode_rtf                 the same runs.sh with --no-pin
 #   learning_ar_first10 / _last10, learning_distance_first10 / _last10, learning_updates, learning_falls
 #                                             (--only learning, or add it to --only)
-# ROS_DOMAIN_ID 60–67 are used (override the base with BENCH_DOMAIN_BASE).
+# ROS_DOMAIN_ID 60–68 are used (override the base with BENCH_DOMAIN_BASE).
 set -uo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 die() { echo "bench.sh: $*" >&2; exit 2; }
@@ -119,6 +123,9 @@ if want lockstep; then
     first_cpu="$(taskset -pc $$ | sed 's/.*: *//; s/[-,].*//')"
     log "lockstep_peer bench, both processes on CPU $first_cpu"
     ROS_DOMAIN_ID="$BASE" taskset -c "$first_cpu" "$BIN/lockstep_peer" bench 2>&2 | figures | sed 's/^lockstep_rtt_/lockstep_rtt_1cpu_/'
+    log "lockstep_peer bench, both processes on CPU $first_cpu, event loops on their main threads"
+    ROS_DOMAIN_ID="$BASE" taskset -c "$first_cpu" "$BIN/lockstep_peer" bench --ros-args -p dds_inline_event_loop:=true 2>&2 \
+      | figures | sed 's/^lockstep_rtt_/lockstep_rtt_inline_1cpu_/'
   fi
   log "lockstep_peer bench while idle CPUs poll"
   idle_poll_start
@@ -137,6 +144,8 @@ if want episodes; then
   run_dds dds $((BASE + 1))
   run_dds dds_norecord $((BASE + 2)) --no-record
   run_dds dds_noidlepoll $((BASE + 3)) --no-idle-poll
+  printf '/**:\n  ros__parameters:\n    dds_inline_event_loop: false\n' > "$WORK/threaded.yaml"
+  run_dds dds_threaded $((BASE + 8)) --params-file "$WORK/threaded.yaml"
   log "in-process runs: $EPISODES × $SECS s, seed 1 (with and without recording)"
   "$BIN/episodes_inprocess" --episodes "$EPISODES" --episode-secs "$SECS" --seed 1 \
     --summary "$WORK/inproc.jsonl" > "$WORK/inproc.out"
@@ -151,6 +160,7 @@ import json, os, re, statistics, sys
 w = sys.argv[1]
 rows = lambda f: [json.loads(l) for l in open(os.path.join(w, f)) if l.strip()]
 dds, dnr, dnp = rows("dds/summary.jsonl"), rows("dds_norecord/summary.jsonl"), rows("dds_noidlepoll/summary.jsonl")
+dth = rows("dds_threaded/summary.jsonl")
 inp, inr = rows("inproc.jsonl"), rows("inproc_record.jsonl")
 P = 0.01  # control period, s
 med = statistics.median
@@ -160,6 +170,7 @@ out = []
 out.append(("episode_rtf_dds", rtf(dds), "x"))
 out.append(("episode_rtf_dds_norecord", rtf(dnr), "x"))
 out.append(("episode_rtf_dds_noidlepoll", rtf(dnp), "x"))
+out.append(("episode_rtf_dds_threaded", rtf(dth), "x"))
 out.append(("episode_rtf_inprocess", rtf(inp), "x"))
 out.append(("episode_rtf_inprocess_record", rtf(inr), "x"))
 out.append(("episode_wall_s_dds", wall(dds), "s"))
@@ -182,7 +193,9 @@ def step_wall(f):
         print(f"[bench] no 'step wall time' line in {f}: its step figures are left out", file=sys.stderr)
         return None
     return tuple(map(float, m[-1]))
-sd, sn, sp, si = (step_wall(f) for f in ("dds.log", "dds_norecord.log", "dds_noidlepoll.log", "inproc.out"))
+sd, sn, sp, st, si = (
+    step_wall(f) for f in ("dds.log", "dds_norecord.log", "dds_noidlepoll.log", "dds_threaded.log", "inproc.out")
+)
 if sd:
     out.append(("episode_step_us_p50_dds", sd[0], "us"))
     out.append(("episode_step_us_p99_dds", sd[1], "us"))
@@ -190,6 +203,8 @@ if sn:
     out.append(("episode_step_us_p50_dds_norecord", sn[0], "us"))
 if sp:
     out.append(("episode_step_us_p50_dds_noidlepoll", sp[0], "us"))
+if st:
+    out.append(("episode_step_us_p50_dds_threaded", st[0], "us"))
 if si:
     out.append(("episode_step_us_p50_inprocess", si[0], "us"))
     out.append(("episode_step_us_p99_inprocess", si[1], "us"))
@@ -197,6 +212,8 @@ if sd and si:
     out.append(("dds_cost_per_step_us_p50", sd[0] - si[0], "us"))
 if sp and si:
     out.append(("dds_cost_per_step_us_p50_noidlepoll", sp[0] - si[0], "us"))
+if st and si:
+    out.append(("dds_cost_per_step_us_p50_threaded", st[0] - si[0], "us"))
 key = lambda r: (r["episode"], r["steps"], r["ar"], r["gar"] if r["gar"] == r["gar"] else None, r["accepted"], r["theta"], r["distance"], r["fell"])
 same = sum(key(a) == key(b) == key(c) == key(d) for a, b, c, d in zip(dds, dnr, dnp, inp))
 out.append(("inprocess_dds_identical_episodes", same, f"of_{len(dds)}"))

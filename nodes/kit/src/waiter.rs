@@ -3,6 +3,13 @@
 //! draining them past undecodable samples ([`take`], [`undecodable`]).
 //! Readers notify edge-triggered, so after a wake-up the caller drains every
 //! reader it owns; the waiter only says "something may be ready".
+//!
+//! On a thread that runs its participant's RustDDS event loop inline (the
+//! `dds_inline_event_loop` parameter) a wait is one pass of that loop
+//! instead (`rustdds::spin_once`): the pass is what files samples in the
+//! readers, so "something may be ready" holds after it just the same, and
+//! the readers need not be registered (unregistered, they cost no
+//! notification).
 
 use std::collections::BTreeSet;
 use std::sync::Mutex;
@@ -59,7 +66,8 @@ impl Waiter {
         })
     }
 
-    /// Registers a reader; its notifications wake [`wait`](Self::wait).
+    /// Registers a reader; its notifications wake [`wait`](Self::wait). On a
+    /// thread that runs its event loop inline, nothing to do.
     pub fn register(&mut self, source: &mut impl Source) -> Result<(), KitError> {
         if ros2_client::dds::rustdds::runs_inline_here() {
             return Ok(());
@@ -73,7 +81,8 @@ impl Waiter {
     }
 
     /// Waits until a registered reader may have data or `timeout` (capped
-    /// at [`MAX_WAIT`]) passes.
+    /// at [`MAX_WAIT`]) passes; on a thread that runs its event loop inline,
+    /// runs one pass of it, which waits at most as long.
     pub fn wait(&mut self, timeout: Duration) -> Result<(), KitError> {
         if ros2_client::dds::rustdds::spin_once(timeout.min(MAX_WAIT)) {
             return Ok(());

@@ -62,7 +62,7 @@ fn main() -> ExitCode {
             ("serve", true) => serve::<JointState>(&mut kit),
             ("soak", false) => soak::<Header>(&mut kit, false),
             ("soak", true) => soak::<JointState>(&mut kit, false),
-            ("bench", _) => bench(),
+            ("bench", _) => bench(kit.params().bool(toddler_kit::INLINE_EVENT_LOOP)),
             ("bench-client", false) => soak::<Header>(&mut kit, true),
             ("bench-client", true) => soak::<JointState>(&mut kit, true),
             ("burst-send", _) => burst_send(&mut kit),
@@ -207,8 +207,10 @@ fn soak<M: Payload>(kit: &mut Kit, measure: bool) -> Result<(), KitError> {
 }
 
 /// Runs a `serve` child and a `bench-client` child for each payload, on a
-/// private domain, and passes their output through.
-fn bench() -> Result<(), KitError> {
+/// private domain, and passes their output through; both children run their
+/// event loops inline when this process was told to
+/// (`-p dds_inline_event_loop:=true`).
+fn bench(inline: bool) -> Result<(), KitError> {
     let exe = std::env::current_exe().map_err(|e| KitError::Other(e.to_string()))?;
     let domain = std::env::var("ROS_DOMAIN_ID").unwrap_or_else(|_| (100 + std::process::id() % 100).to_string());
     for (msg, count) in [("small", 20_000), ("joints", 20_000)] {
@@ -221,6 +223,8 @@ fn bench() -> Result<(), KitError> {
                     &format!("msg:={msg}"),
                     "-p",
                     &format!("count:={count}"),
+                    "-p",
+                    &format!("dds_inline_event_loop:={inline}"),
                 ])
                 .env("ROS_DOMAIN_ID", &domain)
                 .stdout(if mode == "serve" {
