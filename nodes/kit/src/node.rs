@@ -47,9 +47,12 @@ pub const CHECK_PARAMS: &str = "--check-params";
 /// The parameter that runs a node's RustDDS event loop on its main thread,
 /// inside [`Waiter::wait`](crate::waiter::Waiter::wait), instead of on a
 /// thread of its own (RustDDS patch 6, `third_party/README.md`). A node whose
-/// main thread waits for its samples (the lockstep's) gains a thread hand-off
-/// per sample each way; one that works long between waits (the recorder)
-/// would hold its peers' samples and acknowledgements back meanwhile.
+/// main thread waits for its samples (the lockstep's) saves a thread
+/// hand-off per sample each way; one that works long between waits (the
+/// recorder) would hold its peers' samples and acknowledgements back
+/// meanwhile. Only a node whose every wait is a `Waiter::wait` may declare
+/// it (nao_sim, the learner, the indicator; `lockstep_peer` for its
+/// round-trip modes): a node that does not has its event loop on a thread.
 pub const INLINE_EVENT_LOOP: &str = "dds_inline_event_loop";
 
 /// The declaration of [`INLINE_EVENT_LOOP`] with a node's default.
@@ -96,7 +99,10 @@ impl Setup {
             logger,
             ros_node_name,
         } = self;
-        let context = config.create_context(params.bool(INLINE_EVENT_LOOP))?;
+        // Only a node that declares the parameter waits through `Waiter`
+        // alone, which is what runs an inline loop.
+        let inline = params.decls().iter().any(|d| d.name == INLINE_EVENT_LOOP) && params.bool(INLINE_EVENT_LOOP);
+        let context = config.create_context(inline)?;
         // No Spinner is ever created (see clock.rs), so ros2-client's own
         // parameter services would never run; say so explicitly.
         let options = NodeOptions::new()
@@ -182,9 +188,6 @@ impl Kit {
             &node_name,
             &args.remaps_for(&node_name),
         )?;
-        if !decls.iter().any(|d| d.name == INLINE_EVENT_LOOP) {
-            decls.push(inline_event_loop_decl(false));
-        }
         if !decls.iter().any(|d| d.name == "use_sim_time") {
             decls.push(ParamDecl::bool(
                 "use_sim_time",

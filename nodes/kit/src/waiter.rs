@@ -67,7 +67,9 @@ impl Waiter {
     }
 
     /// Registers a reader; its notifications wake [`wait`](Self::wait). On a
-    /// thread that runs its event loop inline, nothing to do.
+    /// thread that runs its event loop inline, nothing to do: that loop's
+    /// pass is the wait, so only readers of that thread's participant may
+    /// be waited for there.
     pub fn register(&mut self, source: &mut impl Source) -> Result<(), KitError> {
         if ros2_client::dds::rustdds::runs_inline_here() {
             return Ok(());

@@ -45,9 +45,17 @@ fn main() -> ExitCode {
             ),
             ParamDecl::integer("idle_ms", 3000, "Burst-recv: stop after this long without a sample")
                 .int_range(1, 600_000),
+            // serve, soak and bench wait through the kit's Waiter only.
+            toddler_kit::inline_event_loop_decl(false),
         ];
         let mut kit = Kit::from_env("lockstep_peer", decls)?;
         let mode = kit.user_args().first().cloned().unwrap_or_default();
+        if kit.params().bool(toddler_kit::INLINE_EVENT_LOOP) && mode.starts_with("burst") {
+            return Err(KitError::Param(format!(
+                "parameter '{}' = true: the burst modes wait by sleeping, which does not run an inline event loop",
+                toddler_kit::INLINE_EVENT_LOOP
+            )));
+        }
         let joints = match kit.params().string("msg") {
             "small" => false,
             "joints" => true,
