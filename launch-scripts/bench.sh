@@ -25,6 +25,8 @@
 #                                             request on /dev/cpu_dma_latency, as learn.sh holds by default)
 #   idle_poll_available                       1 if that request could be held (root), else 0: the
 #                                             idle-poll figures then equal the others
+#   malloc_tcache_count                       glibc's per-thread malloc cache depth every process of
+#                                             the bench runs with (lib/malloc.sh, as learn.sh's nodes)
 #   episode_rtf_dds                           learn.sh --release, N × 30 s flat episodes, seed 1:
 #                                             median over episodes of simulated s / wall_secs
 #   episode_rtf_dds_norecord                  the same with --no-record
@@ -107,6 +109,11 @@ trap '[ "$BASHPID" = "$$" ] && rm -rf "$WORK"' EXIT
 emit load_avg_1m_start "$(load1)" load
 source "$ROOT/launch-scripts/lib/idle_poll.sh"
 if idle_poll_possible; then emit idle_poll_available 1 bool; else emit idle_poll_available 0 bool; fi
+# Every process of the bench, in process and over DDS alike, with the malloc
+# cache learn.sh gives its nodes.
+source "$ROOT/launch-scripts/lib/malloc.sh"
+malloc_tcache "$MALLOC_TCACHE_DEFAULT"
+emit malloc_tcache_count "$(grep -oE 'glibc.malloc.tcache_count=[0-9]+' <<< "${GLIBC_TUNABLES:-}" | cut -d= -f2 || echo 7)" blocks
 
 if want sim; then
   log "sim_bench (30 s standing episode, physics only)"

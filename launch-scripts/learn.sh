@@ -66,6 +66,11 @@
 #                          node woken on another CPU costs its sender no interrupt
 #                          (~30 % more episodes per wall second on that machine; idle
 #                          CPUs stay busy while the run lasts)
+#   --malloc-tcache N      keep up to N freed blocks per size class in glibc's per-thread
+#                          malloc cache (GLIBC_TUNABLES glibc.malloc.tcache_count; default
+#                          120, glibc's own 7 with 0 or when GLIBC_TUNABLES sets it): the
+#                          physics frees and reallocates ~300 small matrices a step
+#                          (~4 % more episodes per wall second on that machine)
 # The run directory <bags>/<run-id>/ receives one MCAP file per episode,
 # summary.jsonl (one row per episode), run.json (its settings) and the
 # learner's checkpoint; running the same command again resumes the run where
@@ -114,7 +119,8 @@ is_slopes() {
 }
 
 SEED=1 EPISODES=100 SECS=30 SLOPES=0 PER_SLOPE=0 THETA="" BAGS="$ROOT/bags" RUN_ID="" DOMAIN="${ROS_DOMAIN_ID:-0}"
-PARAMS_FILES=() RECORD=true RESPAWN=1 PROFILE=debug CHECK_ONLY=0 NAMESPACE="" PIN=1 IDLE_POLL=1
+source "$ROOT/launch-scripts/lib/malloc.sh"
+PARAMS_FILES=() RECORD=true RESPAWN=1 PROFILE=debug CHECK_ONLY=0 NAMESPACE="" PIN=1 IDLE_POLL=1 TCACHE=$MALLOC_TCACHE_DEFAULT
 declare -A SET   # the parameters given as options here (they override a --params-file)
 while (($#)); do
   opt="$1"; val="${2-}"
@@ -147,6 +153,7 @@ while (($#)); do
     --release) PROFILE=release ;;
     --no-pin) PIN=0 ;;
     --no-idle-poll) IDLE_POLL=0 ;;
+    --malloc-tcache) uint_le "$val" 65535 || die "--malloc-tcache needs an integer in [0, 65535], got '$val'"; TCACHE=$((10#$val)); shift ;;
     --check-only) CHECK_ONLY=1 ;;
     -h|--help) sed -n '2,/^[^#]/{/^#/s/^# \{0,1\}//p}' "$0"; exit 0 ;;
     *) die "unknown option '$opt' (see --help)" ;;
@@ -284,6 +291,7 @@ probe="$(mktemp -p "$RUN_DIR" .write-probe.XXXXXX 2>/dev/null)" && rm -f "$probe
   || die "cannot write to the run directory $RUN_DIR"
 
 export ROS_DOMAIN_ID="$DOMAIN"
+malloc_tcache "$TCACHE"
 # The idle-poll helper is forked before this script sets any trap: a signal
 # between its fork and its exec then finds no trap of ours to run in it.
 source "$ROOT/launch-scripts/lib/idle_poll.sh"
@@ -371,7 +379,7 @@ trap on_signal INT TERM HUP
 # "run ...:" line): the file may set any of them.
 SETTINGS="seed $SEED, $EPISODES episodes of $SECS s, slopes $SLOPES"
 ((${#PARAMS_FILES[@]})) && SETTINGS="settings from ${PARAMS_FILES[*]} and the options (the supervisor's second line has them)"
-say "run $RUN_ID: $SETTINGS, ROS_DOMAIN_ID=$DOMAIN${NAMESPACE:+, namespace $NAMESPACE}, bags in $RUN_DIR$PLACEMENT$IDLE"
+say "run $RUN_ID: $SETTINGS, ROS_DOMAIN_ID=$DOMAIN${NAMESPACE:+, namespace $NAMESPACE}, bags in $RUN_DIR$PLACEMENT$IDLE${GLIBC_TUNABLES:+, GLIBC_TUNABLES=$GLIBC_TUNABLES}"
 for n in "${NODES[@]}"; do start "$n"; done
 
 while :; do

@@ -1774,6 +1774,80 @@ fn no_chunk_starts_before_the_first_message() {
 /// (7) Invalid launch arguments are refused before anything starts: exit 2,
 /// one line on stderr, nothing else printed, no process left, no run or bags
 /// directory created. ROS_DOMAIN_ID 209 (never used: nothing starts).
+/// learn.sh starts every node with glibc's deeper malloc cache
+/// (`--malloc-tcache`, `launch-scripts/lib/malloc.sh`), as each node's
+/// environment shows; a `GLIBC_TUNABLES` of the caller's that sets the cache
+/// itself is left as it is, and 0 sets nothing.
+#[test]
+fn the_nodes_run_with_the_malloc_cache_learn_sh_sets() {
+    let _serial = serial();
+    require_binaries();
+    let dir = tmp("tcache");
+    let bags = dir.path().join("bags");
+    let mut run = Launch::start(
+        &[
+            "--bags",
+            bags.to_str().unwrap(),
+            "--episodes",
+            "1",
+            "--episode-secs",
+            "2",
+            "--domain",
+            "197",
+            "--malloc-tcache",
+            "64",
+        ],
+        &dir.path().join("launch.log"),
+    );
+    let mut environ: BTreeMap<String, Vec<u8>> = BTreeMap::new();
+    let all = wait_for(Duration::from_secs(60), || {
+        for (node, pid) in run.node_pids() {
+            if let Ok(env) = std::fs::read(format!("/proc/{pid}/environ")) {
+                environ.insert(node, env);
+            }
+        }
+        environ.len() == 4
+    });
+    let code = run.finish(Duration::from_secs(120));
+    assert!(
+        all,
+        "saw only {:?}\n{}",
+        environ.keys().collect::<Vec<_>>(),
+        run.log_text()
+    );
+    assert_eq!(code, 0, "{}", run.log_text());
+    for (node, env) in &environ {
+        let vars: Vec<&[u8]> = env.split(|&b| b == 0).collect();
+        assert!(
+            vars.contains(&&b"GLIBC_TUNABLES=glibc.malloc.tcache_count=64"[..]),
+            "{node}: {:?}",
+            vars.iter()
+                .filter(|v| v.starts_with(b"GLIBC"))
+                .map(|v| String::from_utf8_lossy(v))
+                .collect::<Vec<_>>()
+        );
+    }
+
+    let lib = root().join("launch-scripts/lib/malloc.sh");
+    let out = Command::new("bash")
+        .arg("-c")
+        .arg(
+            r#"source "$0"
+export GLIBC_TUNABLES=glibc.malloc.check=0:glibc.malloc.tcache_count=9; malloc_tcache 120; echo "$GLIBC_TUNABLES"
+export GLIBC_TUNABLES=glibc.malloc.check=0; malloc_tcache 120; echo "$GLIBC_TUNABLES"
+unset GLIBC_TUNABLES; malloc_tcache 0; echo "${GLIBC_TUNABLES-unset}""#,
+        )
+        .arg(&lib)
+        .output()
+        .unwrap();
+    assert_eq!(
+        String::from_utf8_lossy(&out.stdout),
+        "glibc.malloc.check=0:glibc.malloc.tcache_count=9\n\
+         glibc.malloc.check=0:glibc.malloc.tcache_count=120\n\
+         unset\n"
+    );
+}
+
 #[test]
 fn invalid_launch_arguments_are_refused_before_anything_starts() {
     let _serial = serial();
@@ -1858,6 +1932,9 @@ fn invalid_launch_arguments_are_refused_before_anything_starts() {
         // One slope setting: the last of the two used to win silently.
         &["--slope", "0.02", "--slopes", "0.01,0.03"],
         &["--slopes", "0.01,0.03", "--slope", "0.02"],
+        // glibc's tcache holds at most 65535 blocks per size class.
+        &["--malloc-tcache", "65536"],
+        &["--malloc-tcache", "-1"],
     ];
     for (i, case) in cases.iter().enumerate() {
         let bags = dir.path().join(format!("bags{i}"));
