@@ -68,7 +68,7 @@
 #                          CPUs stay busy while the run lasts)
 #   --malloc-tcache N      keep up to N freed blocks per size class in glibc's per-thread
 #                          malloc cache (GLIBC_TUNABLES glibc.malloc.tcache_count; default
-#                          120, glibc's own 7 with 0 or when GLIBC_TUNABLES sets it): the
+#                          120, glibc's own 7 with 0; a GLIBC_TUNABLES that sets it wins): the
 #                          physics frees and reallocates ~300 small matrices a step
 #                          (~4 % more episodes per wall second on that machine)
 # The run directory <bags>/<run-id>/ receives one MCAP file per episode,

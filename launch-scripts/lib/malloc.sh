@@ -7,8 +7,8 @@
 # keep those bursts in the cache: +4 % episodes per wall second over DDS and
 # 3 us less per step in process on the machine the figures come from
 # (docs/results/benchmarks.md, "Eighteenth look"). Exports GLIBC_TUNABLES for
-# the processes started afterwards; 0 leaves glibc's default, and so does a
-# GLIBC_TUNABLES of the caller's that sets tcache_count itself.
+# the processes started afterwards; 0 leaves glibc's default, and a
+# GLIBC_TUNABLES of the caller's that sets tcache_count is kept as it is.
 MALLOC_TCACHE_DEFAULT=120
 malloc_tcache() {
   (($1 > 0)) || return 0
