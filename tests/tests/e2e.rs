@@ -1771,34 +1771,16 @@ fn no_chunk_starts_before_the_first_message() {
     assert_eq!(n, 3);
 }
 
-/// (7) Invalid launch arguments are refused before anything starts: exit 2,
-/// one line on stderr, nothing else printed, no process left, no run or bags
-/// directory created. ROS_DOMAIN_ID 209 (never used: nothing starts).
 /// learn.sh starts every node with glibc's deeper malloc cache
 /// (`--malloc-tcache`, `launch-scripts/lib/malloc.sh`), as each node's
 /// environment shows; a `GLIBC_TUNABLES` of the caller's that sets the cache
-/// itself is left as it is, and 0 sets nothing.
+/// itself is left as it is, and 0 sets nothing. ROS_DOMAIN_ID 197.
 #[test]
 fn the_nodes_run_with_the_malloc_cache_learn_sh_sets() {
     let _serial = serial();
     require_binaries();
     let dir = tmp("tcache");
-    let bags = dir.path().join("bags");
-    let mut run = Launch::start(
-        &[
-            "--bags",
-            bags.to_str().unwrap(),
-            "--episodes",
-            "1",
-            "--episode-secs",
-            "2",
-            "--domain",
-            "197",
-            "--malloc-tcache",
-            "64",
-        ],
-        &dir.path().join("launch.log"),
-    );
+    let mut run = two_short_episodes(dir.path(), "197", "tcache", &["--malloc-tcache", "64"]);
     let mut environ: BTreeMap<String, Vec<u8>> = BTreeMap::new();
     let all = wait_for(Duration::from_secs(60), || {
         for (node, pid) in run.node_pids() {
@@ -1808,7 +1790,7 @@ fn the_nodes_run_with_the_malloc_cache_learn_sh_sets() {
         }
         environ.len() == 4
     });
-    let code = run.finish(Duration::from_secs(120));
+    let code = run.finish(RUN_LIMIT);
     assert!(
         all,
         "saw only {:?}\n{}",
@@ -1848,6 +1830,9 @@ unset GLIBC_TUNABLES; malloc_tcache 0; echo "${GLIBC_TUNABLES-unset}""#,
     );
 }
 
+/// (7) Invalid launch arguments are refused before anything starts: exit 2,
+/// one line on stderr, nothing else printed, no process left, no run or bags
+/// directory created. ROS_DOMAIN_ID 209 (never used: nothing starts).
 #[test]
 fn invalid_launch_arguments_are_refused_before_anything_starts() {
     let _serial = serial();
