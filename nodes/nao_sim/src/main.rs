@@ -33,23 +33,20 @@ impl Outputs {
         toddler_kit::coalesce_writes(|| self.send_each(m))
     }
 
-    /// By reference: the stepper keeps the sample to send it again if an
-    /// answer is late, so giving it away would cost a clone of every message
-    /// (the joint and frame names) at every step.
     fn send_each(&self, m: &StepMessages) -> Result<(), KitError> {
         let e = |what: &str, err: &dyn std::fmt::Display| KitError::Dds(format!("publish {what}: {err}"));
         self.joint_states
-            .publish_ref(&m.joint_states)
+            .publish(m.joint_states.clone())
             .map_err(|x| e("joint_states", &x))?;
         self.foot_pressure
-            .publish_ref(&m.foot_pressure)
+            .publish(m.foot_pressure.clone())
             .map_err(|x| e("foot_pressure", &x))?;
-        self.imu.publish_ref(&m.imu).map_err(|x| e("imu", &x))?;
+        self.imu.publish(m.imu.clone()).map_err(|x| e("imu", &x))?;
         self.ground_truth
-            .publish_ref(&m.ground_truth)
+            .publish(m.ground_truth.clone())
             .map_err(|x| e("ground_truth", &x))?;
-        self.tf.publish_ref(&m.tf).map_err(|x| e("tf", &x))?;
-        self.clock.publish_ref(&m.clock).map_err(|x| e("clock", &x))
+        self.tf.publish(m.tf.clone()).map_err(|x| e("tf", &x))?;
+        self.clock.publish(m.clock.clone()).map_err(|x| e("clock", &x))
     }
 }
 
