@@ -17,7 +17,10 @@ cargo build --quiet --manifest-path "$root/Cargo.toml" --workspace --bins || fai
 target="${CARGO_TARGET_DIR:-$root/target}"
 node_bin="$target/debug/interop_node"
 
-export ROS_DOMAIN_ID="${INTEROP_DOMAIN_ID:-$(( 10 + ($$ * 7 + RANDOM) % 220 ))}"
+# In 192..=195, so that it and the two below (D - 2, D + 1) stay in 190..=196:
+# the kit's tests use 10..=99, the learner's 100..=189, the end-to-end tests
+# 197..=232, and suites run side by side do not meet.
+export ROS_DOMAIN_ID="${INTEROP_DOMAIN_ID:-$(( 192 + ($$ * 7 + RANDOM) % 4 ))}"
 export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
 export CYCLONEDDS_URI="file://$here/cyclone-lo-unicast.xml"
 export INTEROP_NS=/interop INTEROP_NODE=interop_node

@@ -6,13 +6,13 @@
 //! does it); the bag validators of `tests/bags/run.sh` install their own venv
 //! and npm packages on first use.
 //!
-//! Every run has its own temp directory and a ROS_DOMAIN_ID in 200..=232
-//! or 199 (200: the one test of two runs on one domain; a few tests share one,
+//! Every run has its own temp directory and a ROS_DOMAIN_ID in 197..=232
+//! (200: the one test of two runs on one domain; a few tests share one,
 //! never at the same time); the tests run one at a time (`serial()`), and every launch
 //! script runs in its own process group, killed when the test ends, pass or
-//! fail. Other test binaries use pid-derived ids (the kit's in 10..=229), but
-//! cargo runs test binaries one after another, so they never overlap in one
-//! suite; two suites at once on one machine could.
+//! fail. The other tests pick theirs below these (the kit's in 10..=99, the
+//! learner's in 100..=189, the interop test's in 190..=196), so that the
+//! suites do not meet when run side by side.
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};

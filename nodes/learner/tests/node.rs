@@ -34,8 +34,10 @@ const MS10: u64 = 10_000_000;
 /// steps run: the default `ar_horizon` (planned) averages over it.
 const PLANNED: u32 = 50;
 
+/// In 100..=189: the kit's tests use 10..=99, the interop test 190..=196,
+/// the end-to-end tests 197..=232.
 fn domain(index: u32) -> u16 {
-    (100 + (std::process::id().wrapping_mul(7).wrapping_add(index * 31)) % 100) as u16
+    (100 + (std::process::id().wrapping_mul(7).wrapping_add(index * 31)) % 90) as u16
 }
 
 fn namespace(index: u32) -> String {

@@ -7,9 +7,11 @@ use std::process::{Child, Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
 /// A ROS_DOMAIN_ID unlikely to clash with parallel tests or other engineers:
-/// derived from the test process id and a per-test index, in 10..=229.
+/// derived from the test process id and a per-test index, in 10..=99 (the
+/// learner's tests use 100..=189, the interop test 190..=196, the end-to-end
+/// tests 197..=232, so that suites run side by side do not meet).
 pub fn domain(test_index: u32) -> String {
-    (10 + (std::process::id().wrapping_mul(13).wrapping_add(test_index * 37)) % 220).to_string()
+    (10 + (std::process::id().wrapping_mul(13).wrapping_add(test_index * 37)) % 90).to_string()
 }
 
 /// A node of the test's own (no parameters, loopback only) on `domain`, to
