@@ -619,14 +619,35 @@ fn read_params_file(path: &Path, node_fqn: &str) -> Result<Vec<FileParam>, KitEr
 /// The line (from 1) of mapping key `key` in YAML `text`, if exactly one
 /// line holds it (serde_yaml's values carry no positions): a key at the
 /// start of a line (block style, after any `- `) or after a flow mapping's
-/// `{` or `,`, outside quoted scalars and comments.
+/// `{` or `,`, outside quoted scalars, block scalars' text and comments.
 fn key_line(text: &str, key: &str) -> Option<usize> {
     let keys = [key.to_string(), format!("'{key}'"), format!("\"{key}\"")];
-    let mut lines = text.lines().enumerate().filter(|(_, l)| holds_key(l, &keys));
+    // The indentation of the line whose block scalar (`key: |`) is open: the
+    // lines below it that are blank or indented deeper are its text.
+    let mut block: Option<usize> = None;
+    let mut lines = text.lines().enumerate().filter(|(_, l)| {
+        let indent = l.len() - l.trim_start_matches(' ').len();
+        if block.is_some_and(|b| l.trim().is_empty() || indent > b) {
+            return false;
+        }
+        block = opens_block_scalar(l).then_some(indent);
+        holds_key(l, &keys)
+    });
     match (lines.next(), lines.next()) {
         (Some((i, _)), None) => Some(i + 1),
         _ => None,
     }
+}
+
+/// Whether `line` ends in a block scalar's header (`key: |`, `- >-`,
+/// `key: |2  # note`).
+fn opens_block_scalar(line: &str) -> bool {
+    let code = line.split(" #").next().unwrap_or(line).trim_end();
+    let head = code.trim_end_matches(|c: char| c == '-' || c == '+' || c.is_ascii_digit());
+    head.strip_suffix(['|', '>']).is_some_and(|before| {
+        let before = before.trim_end();
+        before.ends_with(':') || before.ends_with('-')
+    })
 }
 
 /// Whether one of `keys` (spellings of one key) starts a mapping entry on `line`.
@@ -874,6 +895,20 @@ mod tests {
         let path = f.path().to_str().unwrap();
         let e = resolve(&["--ros-args", "--params-file", path]).unwrap_err().to_string();
         assert!(e.contains(path) && !e.contains(" line "), "{e}");
+    }
+
+    /// Text in a block scalar that reads as the key is no key: the line is
+    /// still found, and a key after the scalar ends is too.
+    #[test]
+    fn a_key_inside_a_block_scalar_is_no_key() {
+        let f = file("/**:\n  ros__parameters:\n    run_id: >-\n      rate: 3\n\n      rate: 4\n    rate: 7\n");
+        let path = f.path().to_str().unwrap();
+        let e = resolve(&["--ros-args", "--params-file", path]).unwrap_err().to_string();
+        assert!(e.contains(&format!("{path} line 7")) && e.contains("'rate'"), "{e}");
+        let f = file("/**:\n  ros__parameters:\n    rate: 7\n    run_id: |  # text\n      rate: 3\n");
+        let path = f.path().to_str().unwrap();
+        let e = resolve(&["--ros-args", "--params-file", path]).unwrap_err().to_string();
+        assert!(e.contains(&format!("{path} line 3")) && e.contains("'rate'"), "{e}");
     }
 
     /// A node's own refusal of a value its declaration accepts names where
