@@ -2405,8 +2405,7 @@ fn terminal_lines(out: &str, width: usize) -> Vec<String> {
 /// with no piece of the supervisor's progress bar before it, and one bar
 /// is left at the end, not a stale copy of it above each line written while
 /// it was drawn.
-/// ROS_DOMAIN_ID 199 (the one e2e test outside 200..=232: all of those are
-/// taken).
+/// ROS_DOMAIN_ID 199 (every other id in 197..=232 is taken).
 #[test]
 fn on_a_terminal_log_lines_and_the_progress_bar_keep_to_their_own_lines() {
     let _serial = serial();

@@ -2,7 +2,7 @@
 //! stability indicator in the test process (kit publishers and subscriptions,
 //! loopback only).
 //!
-//! Isolation: each test runs on ROS_DOMAIN_ID 100..=199 (from the process id and
+//! Isolation: each test runs on ROS_DOMAIN_ID 100..=189 (from the process id and
 //! a per-test index) *and* in its own namespace `/learner_test_<pid>_<index>`,
 //! so a clash of domain ids with another test still cannot mix their topics.
 //! Every child process is killed when its guard drops, whether the test passes
