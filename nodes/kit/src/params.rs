@@ -897,8 +897,9 @@ mod tests {
         assert!(e.contains(path) && !e.contains(" line "), "{e}");
     }
 
-    /// Text in a block scalar that reads as the key is no key: the line is
-    /// still found, and a key after the scalar ends is too.
+    /// Text in a block scalar that reads as the key is no key: the key's
+    /// line is found after the scalar (blank lines in it included) and before
+    /// one whose header carries a comment.
     #[test]
     fn a_key_inside_a_block_scalar_is_no_key() {
         let f = file("/**:\n  ros__parameters:\n    run_id: >-\n      rate: 3\n\n      rate: 4\n    rate: 7\n");
