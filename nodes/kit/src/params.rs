@@ -759,6 +759,17 @@ mod tests {
         Params::resolve(decls(), "/nao/learner", &RosArgs::parse(args.iter().copied()).unwrap())
     }
 
+    /// The path of a params file holding `text`, and the error of resolving
+    /// with it.
+    fn file_error(text: &str) -> (String, String) {
+        let f = file(text);
+        let path = f.path().to_str().unwrap().to_owned();
+        let e = resolve(&["--ros-args", "--params-file", &path])
+            .unwrap_err()
+            .to_string();
+        (path, e)
+    }
+
     #[test]
     fn defaults_files_and_overrides_in_rcl_order() {
         let f = file(
@@ -841,9 +852,7 @@ mod tests {
         let e = err("run_id:=true");
         assert!(e.contains("-p 'run_id:=\"true\"'"), "{e}");
         // In a file, as YAML.
-        let f = file("/**:\n  ros__parameters:\n    run_id: 0.05\n");
-        let path = f.path().to_str().unwrap();
-        let e = resolve(&["--ros-args", "--params-file", path]).unwrap_err().to_string();
+        let (_, e) = file_error("/**:\n  ros__parameters:\n    run_id: 0.05\n");
         assert!(e.contains("(quote it to give it as a string: run_id: \"0.05\")"), "{e}");
         assert!(!err("seed:=abc").contains("quote it"));
     }
@@ -887,14 +896,12 @@ mod tests {
     /// that key once; without a line when it has it in several sections.
     #[test]
     fn a_bad_value_in_a_file_names_its_line() {
-        let f = file("# run\n/**:\n  ros__parameters:\n    seed: 5\n    cpg:\n      omega: 1\n    rate: 7\n");
-        let path = f.path().to_str().unwrap();
-        let e = resolve(&["--ros-args", "--params-file", path]).unwrap_err().to_string();
+        let (path, e) =
+            file_error("# run\n/**:\n  ros__parameters:\n    seed: 5\n    cpg:\n      omega: 1\n    rate: 7\n");
         assert!(e.contains(&format!("{path} line 7")) && e.contains("'rate'"), "{e}");
-        let f = file("/**:\n  ros__parameters:\n    rate: 0.5\n/nao/learner:\n  ros__parameters:\n    rate: 7\n");
-        let path = f.path().to_str().unwrap();
-        let e = resolve(&["--ros-args", "--params-file", path]).unwrap_err().to_string();
-        assert!(e.contains(path) && !e.contains(" line "), "{e}");
+        let (path, e) =
+            file_error("/**:\n  ros__parameters:\n    rate: 0.5\n/nao/learner:\n  ros__parameters:\n    rate: 7\n");
+        assert!(e.contains(&path) && !e.contains(" line "), "{e}");
     }
 
     /// Text in a block scalar that reads as the key is no key: the key's
@@ -902,13 +909,10 @@ mod tests {
     /// one whose header carries a comment.
     #[test]
     fn a_key_inside_a_block_scalar_is_no_key() {
-        let f = file("/**:\n  ros__parameters:\n    run_id: >-\n      rate: 3\n\n      rate: 4\n    rate: 7\n");
-        let path = f.path().to_str().unwrap();
-        let e = resolve(&["--ros-args", "--params-file", path]).unwrap_err().to_string();
+        let (path, e) =
+            file_error("/**:\n  ros__parameters:\n    run_id: >-\n      rate: 3\n\n      rate: 4\n    rate: 7\n");
         assert!(e.contains(&format!("{path} line 7")) && e.contains("'rate'"), "{e}");
-        let f = file("/**:\n  ros__parameters:\n    rate: 7\n    run_id: |  # text\n      rate: 3\n");
-        let path = f.path().to_str().unwrap();
-        let e = resolve(&["--ros-args", "--params-file", path]).unwrap_err().to_string();
+        let (path, e) = file_error("/**:\n  ros__parameters:\n    rate: 7\n    run_id: |  # text\n      rate: 3\n");
         assert!(e.contains(&format!("{path} line 3")) && e.contains("'rate'"), "{e}");
     }
 
@@ -935,32 +939,22 @@ mod tests {
     /// comment, and not a value that reads as the key.
     #[test]
     fn a_bad_value_in_flow_style_names_its_line() {
-        let f = file("# rate: old\n/**:\n  ros__parameters: {seed: 5, run_id: rate,\n    rate: 7}\n");
-        let path = f.path().to_str().unwrap();
-        let e = resolve(&["--ros-args", "--params-file", path]).unwrap_err().to_string();
+        let (path, e) = file_error("# rate: old\n/**:\n  ros__parameters: {seed: 5, run_id: rate,\n    rate: 7}\n");
         assert!(e.contains(&format!("{path} line 4")) && e.contains("'rate'"), "{e}");
         // A key inside a quoted value is no key, nor a '#' inside one a
         // comment; an apostrophe inside a plain value opens no quote.
-        let f = file("/**:\n  ros__parameters: {run_id: \"{rate: x} #1\", seed: 5,\n    rate: 7}\n");
-        let path = f.path().to_str().unwrap();
-        let e = resolve(&["--ros-args", "--params-file", path]).unwrap_err().to_string();
+        let (path, e) = file_error("/**:\n  ros__parameters: {run_id: \"{rate: x} #1\", seed: 5,\n    rate: 7}\n");
         assert!(e.contains(&format!("{path} line 3")) && e.contains("'rate'"), "{e}");
-        let f = file("/**:\n  ros__parameters: {run_id: o'brien, rate: 7}\n");
-        let path = f.path().to_str().unwrap();
-        let e = resolve(&["--ros-args", "--params-file", path]).unwrap_err().to_string();
+        let (path, e) = file_error("/**:\n  ros__parameters: {run_id: o'brien, rate: 7}\n");
         assert!(e.contains(&format!("{path} line 2")) && e.contains("'rate'"), "{e}");
-        let f = file("/nao/learner: {ros__parameters: {theta: [1, 2], seed: 5000}}\n");
-        let path = f.path().to_str().unwrap();
-        let e = resolve(&["--ros-args", "--params-file", path]).unwrap_err().to_string();
+        let (path, e) = file_error("/nao/learner: {ros__parameters: {theta: [1, 2], seed: 5000}}\n");
         assert!(e.contains(&format!("{path} line 1")) && e.contains("'seed'"), "{e}");
     }
 
     #[test]
     fn malformed_file_names_file_and_line() {
-        let f = file("/**:\n  ros__parameters:\n    seed: [1, 2\n    rate: 0.1\n");
-        let path = f.path().to_str().unwrap();
-        let e = resolve(&["--ros-args", "--params-file", path]).unwrap_err().to_string();
-        assert!(e.contains(path) && e.contains("line"), "{e}");
+        let (path, e) = file_error("/**:\n  ros__parameters:\n    seed: [1, 2\n    rate: 0.1\n");
+        assert!(e.contains(&path) && e.contains("line"), "{e}");
         assert!(!e.contains('\n'), "{e}");
         let f = file("learner:\n  seed: 1\n");
         let e = resolve(&["--ros-args", "--params-file", f.path().to_str().unwrap()])
