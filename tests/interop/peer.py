@@ -25,6 +25,8 @@
 (i) with INTEROP_FAULT_DOMAIN set, a run there: undecodable samples from a foreign writer on `joint_commands`
     and `imu` are skipped by nao_sim, the learner and the indicator, each
     warning once per topic, and the run completes.
+(j) run first: a late `rt/rosout` reader with rcl's QoS profile gets the node's
+    start-up record; with (e), the writer offers rcl's profile.
 Prints one PASS/FAIL line per check, then "N passed, M failed".
 """
 
@@ -60,6 +62,9 @@ LATCHED = Qos(Policy.Reliability.Reliable(max_blocking_time=1_000_000_000), Poli
 # samples of all participants together, and a node publishes one per endpoint
 # it creates (20-30 at start-up): such a reader that has not read yet loses
 # whole nodes. rmw_cyclonedds reads this topic with KEEP_ALL; so does this.
+# rcl's rcl_qos_profile_rosout_default, what rclcpp nodes offer on /rosout.
+ROSOUT = Qos(Policy.Reliability.Reliable(max_blocking_time=1_000_000_000), Policy.Durability.TransientLocal,
+             Policy.History.KeepLast(1000), Policy.Lifespan(10_000_000_000))
 DISCOVERY = Qos(Policy.Reliability.Reliable(max_blocking_time=1_000_000_000), Policy.Durability.TransientLocal, Policy.History.KeepAll)
 
 results = []
@@ -115,6 +120,25 @@ def learn_run(domain, bags, episodes, each, limit, log=subprocess.DEVNULL):
 def main():
     dp = DomainParticipant(int(os.environ.get("ROS_DOMAIN_ID", "0")))
     reg = Registry()
+
+    # (j) first, within the records' 10 s lifespan: a late /rosout reader
+    # with rcl's profile (rqt_console's, on rmw_cyclonedds) gets the node's
+    # start-up record from the writer's history.
+    @dataclasses.dataclass
+    class Log(IdlStruct, typename="rcl_interfaces::msg::dds_::Log_"):
+        stamp: reg.get("builtin_interfaces/Time")
+        level: t.uint8
+        name: str
+        msg: str
+        file: str
+        function: str
+        line: t.uint32
+
+    logger = (NS.strip("/").replace("/", ".") + "." if NS != "/" else "") + NODE
+    rosout_r = DataReader(dp, Topic(dp, "rt/rosout", Log), qos=ROSOUT)
+    up = first_sample(rosout_r, accept=lambda r: r.name == logger and " up on ROS_DOMAIN_ID" in r.msg)
+    check("a late rt/rosout reader with rcl's QoS gets the node's start-up record", up is not None,
+          up.msg if up else f"no record from {logger}")
 
     # (a) Rust -> Cyclone, every message type
     readers = {}
@@ -237,6 +261,14 @@ def main():
     for name, full in pub_topics.items():
         pkg, ty = full.split("/")
         check_hash(f"writer {name} ({pkg}/msg/{ty})", pubs.get(name), f"{pkg}/msg/{ty}")
+    # rt/rosout's offered QoS is rcl's (the history depth is not announced).
+    rosout_w = pubs.get("rt/rosout")
+    offered = {p: rosout_w.qos[p] if rosout_w and p in rosout_w.qos else None
+               for p in (Policy.Reliability, Policy.Durability, Policy.Lifespan)}
+    check("rt/rosout offers rcl's reliability, durability and lifespan",
+          isinstance(offered[Policy.Reliability], Policy.Reliability.Reliable)
+          and offered[Policy.Durability] == Policy.Durability.TransientLocal
+          and offered[Policy.Lifespan] == Policy.Lifespan(10_000_000_000), str(offered))
     cmd = topic(NS, "interop/py_cmd")
     subs = endpoints(BuiltinTopicDcpsSubscription, {cmd})
     check_hash(f"reader {cmd} (sensor_msgs/msg/JointState)", subs.get(cmd), "sensor_msgs/msg/JointState")

@@ -12,7 +12,7 @@
 //! publishing them could recurse into the stack that produced them.
 
 use std::cell::Cell;
-use std::sync::{Arc, Mutex};
+use std::sync::Mutex;
 
 use ros2_client::{Log, Publisher};
 use tracing::field::{Field, Visit};
@@ -24,7 +24,7 @@ use tracing_subscriber::{EnvFilter, Layer};
 use crate::args::LogLevel;
 
 struct Target {
-    writer: Arc<Option<Publisher<Log>>>,
+    writer: Publisher<Log>,
     /// The logger name, as rclcpp forms it from the node's fully qualified
     /// name: `/a/b/demo` logs as `a.b.demo`.
     logger: String,
@@ -192,7 +192,7 @@ impl Drop for EventText {
 
 /// Starts forwarding to this node's `/rosout` writer, as `logger`
 /// (`run7.learner`).
-pub(crate) fn attach(writer: Arc<Option<Publisher<Log>>>, logger: &str) {
+pub(crate) fn attach(writer: Publisher<Log>, logger: &str) {
     *ROSOUT.lock().unwrap_or_else(|e| e.into_inner()) = Some(Target {
         writer,
         logger: logger.to_owned(),
@@ -222,13 +222,12 @@ impl<S: Subscriber> Layer<S> for RosoutLayer {
         }
         if let Ok(guard) = ROSOUT.try_lock()
             && let Some(t) = guard.as_ref()
-            && let Some(w) = t.writer.as_ref()
         {
             let mut msg = MessageText(String::new());
             event.record(&mut msg);
             // System time, as rcutils stamps every record, sim time or not.
             let stamp = crate::clock::wall_now();
-            let _ = w.publish(Log {
+            let _ = t.writer.publish(Log {
                 stamp: ros2_client::builtin_interfaces::Time::new(stamp.sec, stamp.nanosec),
                 level: level_byte(*meta.level()),
                 name: t.logger.clone(),

@@ -3,8 +3,8 @@
 //! user error is reported before any network traffic.
 
 use ros2_client::{
-    Client, Context, MessageTypeName, Node, NodeName, NodeOptions, Publisher, QosProfile, RosoutRaw, Server,
-    ServiceTypeName, Subscription,
+    Client, Context, MessageTypeName, Node, NodeName, NodeOptions, Publisher, QosProfile, Server, ServiceTypeName,
+    Subscription,
 };
 use serde::Serialize;
 use toddler_msgs::RosMessage;
@@ -105,9 +105,9 @@ impl Setup {
         let context = config.create_context(inline)?;
         // No Spinner is ever created (see clock.rs), so ros2-client's own
         // parameter services would never run; say so explicitly.
-        let options = NodeOptions::new()
-            .enable_rosout(!args.disable_rosout_logs)
-            .start_parameter_services(false);
+        // The /rosout writer is the kit's own, with rcl's QoS (qos::rosout):
+        // ros2-client's keeps only the last record.
+        let options = NodeOptions::new().enable_rosout(false).start_parameter_services(false);
         let mut node = context
             .new_node(ros_node_name, options)
             .map_err(|e| KitError::Dds(format!("cannot create node {}: {e}", names.fully_qualified_node_name())))?;
@@ -122,7 +122,10 @@ impl Setup {
             NodeClock::Wall
         };
         if !args.disable_rosout_logs {
-            logging::attach(node.logging_handle().rosout_writer(), &logger);
+            let rosout = node
+                .create_publisher(&context.get_rosout_topic(), Some(qos::rosout()))
+                .map_err(dds_err("/rosout"))?;
+            logging::attach(rosout, &logger);
         }
         for line in params.ignored() {
             tracing::warn!("{line}");

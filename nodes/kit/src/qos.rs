@@ -11,6 +11,7 @@
 //! | [`latched`] | reliable | transient local | keep last 1 | `robot_description`, `tf_static` |
 //! | [`event`] | reliable | transient local | keep last 10 | `episode`, `episode_summary`, `policy` |
 //! | [`service`] | reliable | volatile | keep last 10 | request/reply topics of services (the rmw default) |
+//! | [`rosout`] | reliable (never waits) | transient local | keep last 1000, lifespan 10 s | every node's `/rosout` writer (rcl's `rcl_qos_profile_rosout_default`) |
 //!
 //! Why these choices:
 //! - Every writer, the recorder and the episode-level readers are **reliable**: lockstep must not lose a step to a dropped
@@ -29,6 +30,8 @@
 //!   must take the newest.
 //! - Publisher and subscriber use the same profile, so a transient-local
 //!   reader always finds a transient-local writer.
+
+use std::time::Duration;
 
 use ros2_client::QosProfile;
 use ros2_client::qos::{Durability, History, WhenFull};
@@ -90,4 +93,18 @@ pub const fn event() -> QosProfile {
 /// Service request and reply topics.
 pub const fn service() -> QosProfile {
     reliable(Durability::Volatile, 10)
+}
+
+/// A node's `/rosout` writer: rcl's `rcl_qos_profile_rosout_default`, so a
+/// console that joins late (`rqt_console`, `ros2 topic echo
+/// --qos-durability transient_local /rosout`) gets the node's records of the
+/// last 10 s, as from an rclcpp node, not only its last one (ros2-client's
+/// own rosout writer keeps 1). A log line never waits for a slow reader: with
+/// the window full it is dropped.
+pub const fn rosout() -> QosProfile {
+    QosProfile::publisher_default()
+        .reliability_reliable(WhenFull::Fail)
+        .durability(Durability::TransientLocal)
+        .history(History::KeepLast { depth: 1000 })
+        .lifespan(Some(Duration::from_secs(10)))
 }

@@ -1,6 +1,7 @@
 //! `/rosout` as rclcpp publishes it: records stamped with the system time even
 //! on sim time (rcutils stamps logs so), and named after the node's logger
-//! (`/rt/kit_demo` logs as `rt.kit_demo`).
+//! (`/rt/kit_demo` logs as `rt.kit_demo`), and kept for a console that joins
+//! late as rcl keeps them (`rcl_qos_profile_rosout_default`).
 
 mod common;
 
@@ -8,6 +9,8 @@ use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
 use common::{Proc, client_kit, domain};
 use ros2_client::Log;
+use toddler_kit::qos;
+use toddler_msgs::ros::StringMsg;
 
 const DEMO: &str = env!("CARGO_BIN_EXE_kit_demo");
 
@@ -52,4 +55,60 @@ fn rosout_records_carry_system_time_and_the_logger_name_on_sim_time() {
         "stamped with the system time, not the node's sim time: {age} s old ({:?})",
         record.stamp
     );
+}
+
+/// Readers that join after a node wrote several records get all of them, in
+/// order, not only the last, as `rqt_console` started after a launch expects:
+/// rcl keeps 1000 records for 10 s, ros2-client's own rosout writer kept 1
+/// (this test failed with it). The second reader joins while the first is
+/// there, after RustDDS's writer trimmed the records the first acknowledged
+/// to its depth (every 6 s; with no reader it trims nothing).
+#[test]
+fn late_rosout_readers_get_the_records_written_before_they_joined() {
+    let d = domain(12);
+    let _node = Proc::spawn(DEMO, &["--ros-args", "-p", "linger_ms:=30000"], &d);
+    let mut kit = client_kit("rosout_chatter_reader", &d);
+    // kit_demo logs "node ... up" and "publishing ..." before its first
+    // chatter sample: once one is here, both records were written.
+    let chatter = kit
+        .subscription::<StringMsg>("chatter", qos::sensor())
+        .expect("chatter");
+    let until = Instant::now() + Duration::from_secs(30);
+    while !matches!(chatter.take(), Ok(Some(_))) {
+        assert!(Instant::now() < until, "no chatter from kit_demo");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    // Each reader in a participant of its own: RustDDS shares what one
+    // reader received with the participant's later readers of the topic.
+    let mut readers = vec![];
+    for reader in ["first", "second"] {
+        let mut kit = client_kit(&format!("rosout_{reader}_reader"), &d);
+        let topic = kit.context().get_rosout_topic();
+        // Without the lifespan: a slow machine must not age the records out.
+        let sub = kit
+            .node_mut()
+            .create_subscription::<Log>(&topic, Some(qos::rosout().lifespan(None)))
+            .expect("rosout subscription");
+        let mut lines = vec![];
+        let until = Instant::now() + Duration::from_secs(10);
+        while Instant::now() < until && lines.len() < 2 {
+            match sub.take() {
+                Ok(Some((log, _))) if log.name == "kit_demo" => lines.push(log.msg),
+                Ok(Some(_)) => {}
+                _ => std::thread::sleep(Duration::from_millis(20)),
+            }
+        }
+        assert!(
+            lines.len() == 2
+                && lines[0].contains("/kit_demo up on ROS_DOMAIN_ID")
+                && lines[1].starts_with("publishing"),
+            "the {reader} late reader: the start-up records, oldest first: {lines:?}"
+        );
+        // The first stays, past the writer's cache cleaning (with no reader
+        // the writer trims nothing).
+        readers.push((kit, sub));
+        if reader == "first" {
+            std::thread::sleep(Duration::from_secs(7));
+        }
+    }
 }

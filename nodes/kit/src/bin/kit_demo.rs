@@ -37,6 +37,7 @@ fn main() -> ExitCode {
             Duration::from_millis(p.integer("linger_ms") as u64),
         );
         let chatter = kit.publisher::<StringMsg>("chatter", qos::sensor())?;
+        tracing::info!("publishing '{label}' on chatter for {linger:?}");
         let start = Instant::now();
         while start.elapsed() < linger && !kit.shutdown().requested() {
             chatter
