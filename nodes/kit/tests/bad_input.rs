@@ -203,10 +203,11 @@ fn log_levels_and_output_switches_follow_rcl() {
     ] {
         let err = run(extra);
         assert!(err.contains(up), "{extra:?}: the node's INFO line is shown\n{err}");
+        // Up, publishing, done, shutting down.
         assert_eq!(
             err.lines().count(),
-            3,
-            "{extra:?}: the node's three lines, no DDS noise\n{err}"
+            4,
+            "{extra:?}: the node's four lines, no DDS noise\n{err}"
         );
     }
     for extra in [
