@@ -58,13 +58,13 @@ TIMEOUT = float(os.environ.get("INTEROP_TIMEOUT", "20"))
 RELIABLE = Qos(Policy.Reliability.Reliable(max_blocking_time=1_000_000_000), Policy.Durability.Volatile, Policy.History.KeepLast(10))
 EVENT = Qos(Policy.Reliability.Reliable(max_blocking_time=1_000_000_000), Policy.Durability.TransientLocal, Policy.History.KeepLast(10))
 LATCHED = Qos(Policy.Reliability.Reliable(max_blocking_time=1_000_000_000), Policy.Durability.TransientLocal, Policy.History.KeepLast(1))
+# rcl's rcl_qos_profile_rosout_default, what rclcpp nodes offer on /rosout.
+ROSOUT = Qos(Policy.Reliability.Reliable(max_blocking_time=1_000_000_000), Policy.Durability.TransientLocal,
+             Policy.History.KeepLast(1000), Policy.Lifespan(10_000_000_000))
 # ros_discovery_info is keyless, so a KeepLast(N) reader keeps the last N
 # samples of all participants together, and a node publishes one per endpoint
 # it creates (20-30 at start-up): such a reader that has not read yet loses
 # whole nodes. rmw_cyclonedds reads this topic with KEEP_ALL; so does this.
-# rcl's rcl_qos_profile_rosout_default, what rclcpp nodes offer on /rosout.
-ROSOUT = Qos(Policy.Reliability.Reliable(max_blocking_time=1_000_000_000), Policy.Durability.TransientLocal,
-             Policy.History.KeepLast(1000), Policy.Lifespan(10_000_000_000))
 DISCOVERY = Qos(Policy.Reliability.Reliable(max_blocking_time=1_000_000_000), Policy.Durability.TransientLocal, Policy.History.KeepAll)
 
 results = []
@@ -121,9 +121,10 @@ def main():
     dp = DomainParticipant(int(os.environ.get("ROS_DOMAIN_ID", "0")))
     reg = Registry()
 
-    # (j) first, within the records' 10 s lifespan: a late /rosout reader
-    # with rcl's profile (rqt_console's, on rmw_cyclonedds) gets the node's
-    # start-up record from the writer's history.
+    # (j) first, within the records' 10 s lifespan: a /rosout reader with
+    # rcl's profile (what an rclcpp reader with RosoutQoS asks for) that
+    # joins once the node publishes, after its start-up record, gets that
+    # record from the writer's history.
     @dataclasses.dataclass
     class Log(IdlStruct, typename="rcl_interfaces::msg::dds_::Log_"):
         stamp: reg.get("builtin_interfaces/Time")
@@ -135,6 +136,8 @@ def main():
         line: t.uint32
 
     logger = (NS.strip("/").replace("/", ".") + "." if NS != "/" else "") + NODE
+    chatter = DataReader(dp, Topic(dp, topic(NS, "interop/std_msgs_String"), reg.get("std_msgs/String")), qos=RELIABLE)
+    check("the node publishes before /rosout is read", first_sample(chatter) is not None, "interop/std_msgs_String")
     rosout_r = DataReader(dp, Topic(dp, "rt/rosout", Log), qos=ROSOUT)
     up = first_sample(rosout_r, accept=lambda r: r.name == logger and " up on ROS_DOMAIN_ID" in r.msg)
     check("a late rt/rosout reader with rcl's QoS gets the node's start-up record", up is not None,

@@ -18,8 +18,9 @@
 //!   datagram, and a Cyclone/rclcpp reader that asks for reliable would not
 //!   match a best-effort writer. (Beware: ros2-client's
 //!   `QosProfile::subscription_default()` is best-effort depth 1.)
-//! - `WhenFull::Block`: a lockstep publisher has at most a few samples in
-//!   flight, so blocking never lasts; failing instead would lose a step.
+//! - `WhenFull::Block` (but [`rosout`], where a log line fails rather than
+//!   wait): a lockstep publisher has at most a few samples in flight, so
+//!   blocking never lasts; failing instead would lose a step.
 //! - Keep-last rather than keep-all: in lockstep only one sample per topic is
 //!   outstanding. Depth 10 leaves room for re-sends.
 //! - `latched` is depth 1 as in ROS 2 (`tf_static`, `robot_description`).
@@ -96,9 +97,10 @@ pub const fn service() -> QosProfile {
 }
 
 /// A node's `/rosout` writer: rcl's `rcl_qos_profile_rosout_default`, so a
-/// console that joins late (`rqt_console`, `ros2 topic echo
-/// --qos-durability transient_local /rosout`) gets the node's records of the
-/// last 10 s, as from an rclcpp node, not only its last one (ros2-client's
+/// console that joins late with that profile (`ros2 topic echo
+/// --qos-reliability reliable --qos-durability transient_local --qos-depth
+/// 1000 /rosout`) gets the node's records of the last 10 s, as from an rclcpp
+/// node, not only its last one (ros2-client's
 /// own rosout writer keeps 1). A log line never waits for a slow reader: with
 /// the window full it is dropped.
 pub const fn rosout() -> QosProfile {

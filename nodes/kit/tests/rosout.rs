@@ -58,8 +58,8 @@ fn rosout_records_carry_system_time_and_the_logger_name_on_sim_time() {
 }
 
 /// Readers that join after a node wrote several records get all of them, in
-/// order, not only the last, as `rqt_console` started after a launch expects:
-/// rcl keeps 1000 records for 10 s, ros2-client's own rosout writer kept 1
+/// order, not only the last, as a console started after a launch with rcl's
+/// rosout profile expects: rcl keeps 1000 records for 10 s, ros2-client's own rosout writer kept 1
 /// (this test failed with it). The second reader joins while the first is
 /// there, after RustDDS's writer trimmed the records the first acknowledged
 /// to its depth (every 6 s; with no reader it trims nothing).
@@ -84,10 +84,9 @@ fn late_rosout_readers_get_the_records_written_before_they_joined() {
     for reader in ["first", "second"] {
         let mut kit = client_kit(&format!("rosout_{reader}_reader"), &d);
         let topic = kit.context().get_rosout_topic();
-        // Without the lifespan: a slow machine must not age the records out.
         let sub = kit
             .node_mut()
-            .create_subscription::<Log>(&topic, Some(qos::rosout().lifespan(None)))
+            .create_subscription::<Log>(&topic, Some(qos::rosout()))
             .expect("rosout subscription");
         let mut lines = vec![];
         let until = Instant::now() + Duration::from_secs(10);
