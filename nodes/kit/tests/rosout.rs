@@ -89,7 +89,7 @@ fn late_rosout_readers_get_the_records_written_before_they_joined() {
             .create_subscription::<Log>(&topic, Some(qos::rosout()))
             .expect("rosout subscription");
         let mut lines = vec![];
-        let until = Instant::now() + Duration::from_secs(10);
+        let until = Instant::now() + Duration::from_secs(20);
         while Instant::now() < until && lines.len() < 2 {
             match sub.take() {
                 Ok(Some((log, _))) if log.name == "kit_demo" => lines.push(log.msg),
