@@ -136,8 +136,8 @@ def main():
         line: t.uint32
 
     logger = (NS.strip("/").replace("/", ".") + "." if NS != "/" else "") + NODE
-    chatter = DataReader(dp, Topic(dp, topic(NS, "interop/std_msgs_String"), reg.get("std_msgs/String")), qos=RELIABLE)
-    check("the node publishes before /rosout is read", first_sample(chatter) is not None, "interop/std_msgs_String")
+    published = DataReader(dp, Topic(dp, topic(NS, "interop/std_msgs_String"), reg.get("std_msgs/String")), qos=RELIABLE)
+    check("the node publishes before /rosout is read", first_sample(published) is not None, "interop/std_msgs_String")
     rosout_r = DataReader(dp, Topic(dp, "rt/rosout", Log), qos=ROSOUT)
     up = first_sample(rosout_r, accept=lambda r: r.name == logger and " up on ROS_DOMAIN_ID" in r.msg)
     check("a late rt/rosout reader with rcl's QoS gets the node's start-up record", up is not None,

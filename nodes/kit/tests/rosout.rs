@@ -59,10 +59,11 @@ fn rosout_records_carry_system_time_and_the_logger_name_on_sim_time() {
 
 /// Readers that join after a node wrote several records get all of them, in
 /// order, not only the last, as a console started after a launch with rcl's
-/// rosout profile expects: rcl keeps 1000 records for 10 s, ros2-client's own rosout writer kept 1
-/// (this test failed with it). The second reader joins while the first is
-/// there, after RustDDS's writer trimmed the records the first acknowledged
-/// to its depth (every 6 s; with no reader it trims nothing).
+/// rosout profile expects: rcl keeps 1000 records for 10 s, ros2-client's
+/// own rosout writer kept 1 (this test failed with it). The second reader
+/// joins while the first is there, after RustDDS's writer trimmed the records
+/// the first acknowledged to its depth (every 6 s; with no reader it trims
+/// nothing).
 #[test]
 fn late_rosout_readers_get_the_records_written_before_they_joined() {
     let d = domain(12);
