@@ -53,10 +53,11 @@
 #                          the run stops, and the same command resumes it
 #   --release              use release binaries (target/release)
 #   --no-pin               leave the nodes' placement to the kernel (by default, with
-#                          two or more CPUs allowed, nao_sim, learner and
-#                          stability_indicator share the first CPU and the supervisor
-#                          gets the second: ~18 % faster on the 2-core machine the
-#                          figures come from, docs/results/benchmarks.md)
+#                          two or more CPUs allowed, nao_sim and the learner share the
+#                          first CPU, stability_indicator and the supervisor the second,
+#                          the indicator with a 100 us scheduler slice on Linux 6.12+
+#                          (its parameter sched_slice_us): faster on the 2-core machine
+#                          the figures come from, docs/results/benchmarks.md)
 #   --check-only           check the options and exit (nothing is started or created);
 #                          with --params-file, each node binary also checks its parameters
 #                          as it would start with them (not when the binaries are not built yet)
@@ -120,7 +121,7 @@ is_slopes() {
 
 SEED=1 EPISODES=100 SECS=30 SLOPES=0 PER_SLOPE=0 THETA="" BAGS="$ROOT/bags" RUN_ID="" DOMAIN="${ROS_DOMAIN_ID:-0}"
 source "$ROOT/launch-scripts/lib/malloc.sh"
-PARAMS_FILES=() RECORD=true RESPAWN=1 PROFILE=debug CHECK_ONLY=0 NAMESPACE="" PIN=1 IDLE_POLL=1 TCACHE=$MALLOC_TCACHE_DEFAULT
+PARAMS_FILES=() RECORD=true RESPAWN=1 PROFILE=debug CHECK_ONLY=0 NAMESPACE="" PIN=1 IDLE_POLL=1 TCACHE=$MALLOC_TCACHE_DEFAULT SLICE_US=""
 declare -A SET   # the parameters given as options here (they override a --params-file)
 while (($#)); do
   opt="$1"; val="${2-}"
@@ -222,6 +223,7 @@ args_for() {
   [ "$1" = nao_sim ] || ARGS+=(-p "${own}use_sim_time:=true")
   case "$1" in
     learner) ARGS+=(-p "${own}run_dir:=$(yaml_str "$RUN_DIR")") ;;
+    stability_indicator) [ -n "$SLICE_US" ] && ARGS+=(-p "${own}sched_slice_us:=$SLICE_US") ;;
     # Without --run-id the supervisor names the run after its seed, so that
     # a seed from a params file shows (its run directory is then not the
     # learner's, which it refuses).
@@ -305,17 +307,26 @@ if ((IDLE_POLL)); then
 fi
 trap 'idle_poll_stop' EXIT
 
-# Placement: the three lockstep nodes hand each step to one another, and on
-# a CPU of their own those hand-offs stay on it; the supervisor (the
-# recorder) works beside them on another.
+# Placement: nao_sim and the learner hand each step to each other, and on a
+# CPU of their own those hand-offs stay on it. The indicator works beside
+# the supervisor (the recorder) on another, while nao_sim simulates the next
+# period (it needs the reward only to send that period's sample), with a
+# short scheduler slice so that it preempts the recorder's drains when its
+# sample comes, not after them.
 declare -A CPU_OF
 PLACEMENT=""
 if ((PIN)); then
   source "$ROOT/launch-scripts/lib/cpus.sh"
   allowed_cpus
   if ((${#CPUS[@]} > 1)); then
-    CPU_OF=([nao_sim]="${CPUS[0]}" [learner]="${CPUS[0]}" [stability_indicator]="${CPUS[0]}" [supervisor]="${CPUS[1]}")
-    PLACEMENT=", nao_sim, learner and stability_indicator on CPU ${CPUS[0]}, supervisor on CPU ${CPUS[1]}"
+    CPU_OF=([nao_sim]="${CPUS[0]}" [learner]="${CPUS[0]}" [stability_indicator]="${CPUS[1]}" [supervisor]="${CPUS[1]}")
+    PLACEMENT=", nao_sim and learner on CPU ${CPUS[0]}, stability_indicator and supervisor on CPU ${CPUS[1]}"
+    # A task's own slice needs Linux 6.12 (sched_setattr's sched_runtime on SCHED_OTHER).
+    IFS=.- read -r kmaj kmin _ <<< "$(uname -r)"
+    if ((kmaj > 6 || (kmaj == 6 && kmin >= 12))); then
+      SLICE_US=100
+      PLACEMENT+=" (stability_indicator with a ${SLICE_US} us scheduler slice)"
+    fi
   fi
 fi
 

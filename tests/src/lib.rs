@@ -155,16 +155,17 @@ impl Launch {
         }
     }
 
-    /// Watches the script's nodes until it exits or `limit` passes: for each
-    /// node process seen, its name and the CPUs it may run on. Call
+    /// Watches the script's nodes until it exits or `limit` passes: each
+    /// node process seen, by pid, as last seen. Call
     /// [`finish`](Self::finish) next.
-    pub fn node_cpus_until_exit(&mut self, limit: Duration) -> BTreeMap<i32, (String, String)> {
+    pub fn nodes_until_exit(&mut self, limit: Duration) -> BTreeMap<i32, NodeSeen> {
         let mut seen = BTreeMap::new();
         let since = Instant::now();
         while self.try_wait().is_none() && since.elapsed() < limit {
             for (name, pid) in self.node_pids() {
                 if let Some(cpus) = cpus_allowed(pid) {
-                    seen.insert(pid, (name, cpus));
+                    let slice_ns = sched_slice_ns(pid);
+                    seen.insert(pid, NodeSeen { name, cpus, slice_ns });
                 }
             }
             std::thread::sleep(Duration::from_millis(10));
@@ -289,6 +290,32 @@ pub fn udp_drops(pid: i32) -> u64 {
 /// True while `pid` exists and is not a zombie.
 pub fn alive(pid: i32) -> bool {
     proc_stat(pid).is_some_and(|(_, state, ..)| state != 'Z' && state != 'X')
+}
+
+/// A node process as seen while it runs.
+#[derive(Debug, Clone, PartialEq)]
+pub struct NodeSeen {
+    pub name: String,
+    /// The CPUs it may run on ([`cpus_allowed`]).
+    pub cpus: String,
+    /// Its main thread's scheduler slice ([`sched_slice_ns`]).
+    pub slice_ns: Option<u64>,
+}
+
+/// The scheduler slice of `pid`'s main thread, ns (`se.slice` in
+/// `/proc/<pid>/sched`, where the kernel has it).
+pub fn sched_slice_ns(pid: i32) -> Option<u64> {
+    let text = std::fs::read_to_string(format!("/proc/{pid}/sched")).ok()?;
+    text.lines()
+        .find_map(|l| l.strip_prefix("se.slice")?.split(':').nth(1)?.trim().parse().ok())
+}
+
+/// True when the running kernel is Linux `major.minor` or later.
+pub fn kernel_at_least(major: u32, minor: u32) -> bool {
+    let release = std::fs::read_to_string("/proc/sys/kernel/osrelease").unwrap_or_default();
+    let mut parts = release.trim().split(['.', '-']).map(|p| p.parse::<u32>().unwrap_or(0));
+    let (a, b) = (parts.next().unwrap_or(0), parts.next().unwrap_or(0));
+    (a, b) >= (major, minor)
 }
 
 /// The CPUs `pid` may run on, as `/proc/<pid>/status` lists them ("0-1", "1").

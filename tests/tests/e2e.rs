@@ -2567,10 +2567,10 @@ fn runs_sh_runs_seeds_in_parallel_on_their_own_domains_and_cpus() {
     let mut runs = Launch::script("runs.sh", &all, &dir.path().join("runs.log"));
     // Both runs' nao_sim, as seen while they run: pid -> CPUs allowed.
     let seen: BTreeMap<i32, String> = runs
-        .node_cpus_until_exit(RUN_LIMIT)
+        .nodes_until_exit(RUN_LIMIT)
         .into_iter()
-        .filter(|(_, (name, _))| name == "nao_sim")
-        .map(|(pid, (_, cpus))| (pid, cpus))
+        .filter(|(_, n)| n.name == "nao_sim")
+        .map(|(pid, n)| (pid, n.cpus))
         .collect();
     let code = runs.finish(Duration::from_secs(1));
     let log = runs.log_text();
@@ -2613,11 +2613,13 @@ fn runs_sh_runs_seeds_in_parallel_on_their_own_domains_and_cpus() {
 }
 
 /// (8b) Placement of a lone run: with two or more CPUs allowed, learn.sh puts
-/// nao_sim, learner and stability_indicator on the first and the supervisor
-/// on the second (ROS_DOMAIN_ID 223); with `--no-pin` every node keeps the
-/// CPUs learn.sh had (224). Both runs give the same summary.
+/// nao_sim and the learner on the first, stability_indicator and the
+/// supervisor on the second, the indicator with a 100 us scheduler slice on
+/// Linux 6.12 or later (ROS_DOMAIN_ID 223); with `--no-pin` every node keeps
+/// the CPUs learn.sh had and the kernel's slice (224). Both runs give the
+/// same summary.
 #[test]
-fn learn_sh_places_the_lockstep_nodes_on_one_cpu_and_the_supervisor_on_another() {
+fn learn_sh_places_nao_sim_and_the_learner_on_one_cpu_and_the_indicator_and_supervisor_on_another() {
     let _serial = serial();
     require_binaries();
     let dir = tmp("placement");
@@ -2647,8 +2649,12 @@ fn learn_sh_places_the_lockstep_nodes_on_one_cpu_and_the_supervisor_on_another()
         .collect();
     let placed = |extra: &[&str], domain: &str, run_id: &str| {
         let mut run = two_short_episodes(dir.path(), domain, run_id, extra);
-        // Each node's CPUs, as seen while it runs.
-        let seen: BTreeMap<String, String> = run.node_cpus_until_exit(RUN_LIMIT).into_values().collect();
+        // Each node's CPUs and slice, as seen while it runs.
+        let seen: BTreeMap<String, (String, Option<u64>)> = run
+            .nodes_until_exit(RUN_LIMIT)
+            .into_values()
+            .map(|n| (n.name, (n.cpus, n.slice_ns)))
+            .collect();
         let code = run.finish(Duration::from_secs(1));
         assert_eq!(code, 0, "learn.sh {extra:?} exited {code}\n{}", run.log_text());
         assert_eq!(seen.len(), 4, "want all four nodes seen running: {seen:?}");
@@ -2659,25 +2665,36 @@ fn learn_sh_places_the_lockstep_nodes_on_one_cpu_and_the_supervisor_on_another()
         )
     };
 
+    const SLICE_NS: u64 = 100_000;
+    let slices = toddler_tests::kernel_at_least(6, 12);
     let (seen, log, pinned_rows) = placed(&[], "223", "pinned");
     if cpus.len() > 1 {
-        for n in ["nao_sim", "learner", "stability_indicator"] {
-            assert_eq!(seen[n], cpus[0], "{n} on the first CPU: {seen:?}");
+        for (n, cpu) in [
+            ("nao_sim", &cpus[0]),
+            ("learner", &cpus[0]),
+            ("stability_indicator", &cpus[1]),
+            ("supervisor", &cpus[1]),
+        ] {
+            assert_eq!(seen[n].0, *cpu, "{n} on CPU {cpu}: {seen:?}");
+            let want_slice = slices && n == "stability_indicator";
+            assert_eq!(seen[n].1 == Some(SLICE_NS), want_slice, "{n}'s slice: {seen:?}");
         }
-        assert_eq!(seen["supervisor"], cpus[1], "supervisor on the second CPU: {seen:?}");
-        assert!(log.contains(&format!("supervisor on CPU {}", cpus[1])), "{log}");
+        assert!(
+            log.contains(&format!("stability_indicator and supervisor on CPU {}", cpus[1])),
+            "{log}"
+        );
     } else {
         assert!(
-            seen.values().all(|c| *c == allowed),
+            seen.values().all(|(c, _)| *c == allowed),
             "one CPU: nothing to place: {seen:?}"
         );
     }
     let (seen, log, free_rows) = placed(&["--no-pin"], "224", "free");
     assert!(
-        seen.values().all(|c| *c == allowed),
+        seen.values().all(|(c, s)| *c == allowed && *s != Some(SLICE_NS)),
         "--no-pin: {seen:?} (allowed {allowed})"
     );
-    assert!(!log.contains(" on CPU "), "{log}");
+    assert!(!log.contains(" on CPU ") && !log.contains("scheduler slice"), "{log}");
     assert_eq!(pinned_rows, free_rows, "placement changed the run");
 }
 

@@ -19,6 +19,7 @@ mod node;
 pub mod param_services;
 pub mod params;
 pub mod qos;
+pub mod sched;
 pub mod service;
 pub mod shutdown;
 pub mod sync;

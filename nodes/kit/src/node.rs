@@ -16,6 +16,7 @@ use crate::context::ContextConfig;
 use crate::names::NameResolver;
 use crate::param_services::{self, ParamServices};
 use crate::params::{ParamDecl, Params};
+use crate::sched::{self, SCHED_SLICE};
 use crate::service::SERVICE_MAPPING;
 use crate::shutdown::Shutdown;
 use crate::{KitError, logging, qos};
@@ -64,6 +65,10 @@ pub fn inline_event_loop_decl(default: bool) -> ParamDecl {
     )
 }
 
+fn declared(params: &Params, name: &str) -> bool {
+    params.decls().iter().any(|d| d.name == name)
+}
+
 /// A node before it joins the ROS graph: command line, names and parameters
 /// resolved and checked, logging set up, no DDS participant yet. A node maps
 /// its parameters to its configuration here, so that a bad value or
@@ -101,7 +106,15 @@ impl Setup {
         } = self;
         // Only a node that declares the parameter waits through `Waiter`
         // alone, which is what runs an inline loop.
-        let inline = params.decls().iter().any(|d| d.name == INLINE_EVENT_LOOP) && params.bool(INLINE_EVENT_LOOP);
+        let inline = declared(&params, INLINE_EVENT_LOOP) && params.bool(INLINE_EVENT_LOOP);
+        // Before the participant starts its threads, so they inherit it. Not
+        // fatal: the node runs as well, only answers later beside a busy one.
+        let slice = declared(&params, SCHED_SLICE).then(|| params.integer(SCHED_SLICE));
+        if let Some(us) = slice.filter(|&us| us != 0)
+            && let Err(e) = sched::request_slice(us)
+        {
+            tracing::warn!("{e}; the node keeps the kernel's slice");
+        }
         let context = config.create_context(inline)?;
         // No Spinner is ever created (see clock.rs), so ros2-client's own
         // parameter services would never run; say so explicitly.
@@ -199,6 +212,9 @@ impl Kit {
             ));
         }
         let params = Params::resolve(decls, &names.fully_qualified_node_name(), &args)?;
+        if declared(&params, SCHED_SLICE) {
+            sched::check(params.integer(SCHED_SLICE)).map_err(|why| params.refuse(SCHED_SLICE, why))?;
+        }
         let logger = names
             .fully_qualified_node_name()
             .trim_start_matches('/')

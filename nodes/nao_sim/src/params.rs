@@ -15,6 +15,7 @@ pub fn decls() -> Vec<ParamDecl> {
     vec![
         // A lockstep node waits for its samples on its main thread.
         toddler_kit::inline_event_loop_decl(true),
+        toddler_kit::sched::sched_slice_decl(),
         ParamDecl::double(
             "physics_dt",
             d.physics_dt,

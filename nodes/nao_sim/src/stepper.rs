@@ -39,6 +39,15 @@ struct Episode {
     start_ns: u64,
 }
 
+/// A step whose command came before its reward: the status after the
+/// step, and the physics steps of the next period simulated already (0 if
+/// the step ends the episode).
+#[derive(Debug, Clone, PartialEq)]
+struct Applied {
+    status: SimStatus,
+    simulated: u64,
+}
+
 /// The wall time of the control steps so far, as the simulator lives them
 /// (µs): a step runs from its start (the episode's first sample about to be
 /// sent, or the previous step's answers complete) to its own answers
@@ -86,6 +95,10 @@ pub struct Stepper {
     last_reset: Option<((u32, u32), ResetResponse)>,
     command: Option<JointState>,
     reward: Option<StepReward>,
+    /// The current step's command, applied, while its reward is awaited.
+    applied: Option<Applied>,
+    /// Physics steps simulated ahead of a fall, not counted in `sim_status`.
+    discarded_physics_steps: u64,
     rejected_stale: u64,
     settle_periods: u32,
     status_every: u32,
@@ -116,6 +129,8 @@ impl Stepper {
             last_reset: None,
             command: None,
             reward: None,
+            applied: None,
+            discarded_physics_steps: 0,
             rejected_stale: 0,
             settle_periods,
             status_every: status_every.max(1),
@@ -194,6 +209,7 @@ impl Stepper {
         self.requester.reset();
         self.command = None;
         self.reward = None;
+        self.applied = None;
         self.episode = Some(Episode {
             episode: req.episode,
             max_steps: req.max_steps,
@@ -281,26 +297,44 @@ impl Stepper {
         }
     }
 
+    /// The command is applied, and the next period simulated, as soon as
+    /// the command is in: the indicator's reward decides only whether that
+    /// period's sample is sent (no fall) or dropped with the episode's end,
+    /// so the physics need not wait for it.
     fn advance<E>(&mut self, now: Instant, send: impl FnMut(&StepMessages) -> Result<(), E>) -> Result<Progress, E> {
-        let (Some(ep), Some(_), Some(_)) = (self.episode, &self.command, &self.reward) else {
+        let Some(ep) = self.episode else {
             return Ok(Progress::Waiting);
         };
-        let cmd = self.command.take().expect("checked");
-        let reward = self.reward.take().expect("checked");
+        let last = ep.step + 1 >= ep.max_steps;
+        if self.applied.is_none() {
+            let Some(cmd) = self.command.take() else {
+                return Ok(Progress::Waiting);
+            };
+            if let Err(why) = self.sim.command(&cmd.name, &cmd.position) {
+                self.log_rejection(&why);
+            }
+            let status = self.status();
+            let before = self.sim.physics_steps();
+            if !(last || self.reward.as_ref().is_some_and(|r| r.fell)) {
+                self.sim.step_control();
+            }
+            let simulated = self.sim.physics_steps() - before;
+            self.applied = Some(Applied { status, simulated });
+        }
+        let Some(reward) = self.reward.take() else {
+            return Ok(Progress::Waiting);
+        };
+        let Applied { status, simulated } = self.applied.take().expect("checked");
         if let Some(from) = self.step_from.take() {
             let us = now.saturating_duration_since(from).as_micros();
             self.step_wall.saturating_record(u64::try_from(us).unwrap_or(u64::MAX));
         }
-        if let Err(why) = self.sim.command(&cmd.name, &cmd.position) {
-            self.log_rejection(&why);
-        }
-        if reward.fell || ep.step + 1 >= ep.max_steps {
+        if reward.fell || last {
+            self.discarded_physics_steps += simulated;
             self.episode = None;
             self.finished = Some(ep);
-            return Ok(Progress::Ended(self.status()));
+            return Ok(Progress::Ended(status));
         }
-        let status = (ep.step % self.status_every == 0).then(|| self.status());
-        self.sim.step_control();
         self.episode = Some(Episode {
             step: ep.step + 1,
             ..ep
@@ -308,7 +342,7 @@ impl Stepper {
         let msgs = self.messages();
         self.step_from = Some(now);
         self.requester.send(msgs.clock.clock, msgs, now, send)?;
-        Ok(Progress::Stepped(status))
+        Ok(Progress::Stepped((ep.step % self.status_every == 0).then_some(status)))
     }
 
     /// Re-sends the current sample if an answer is overdue.
@@ -363,7 +397,7 @@ impl Stepper {
         let c = self.sim.counters();
         SimStatus {
             header: Header::new(self.stamp(), ""),
-            physics_steps: self.sim.physics_steps(),
+            physics_steps: self.sim.physics_steps() - self.discarded_physics_steps,
             commands_applied: c.accepted,
             rejected_non_finite: c.rejected_non_finite,
             rejected_unknown_joint: c.rejected_unknown_joint,

@@ -290,3 +290,51 @@ fn tf_static_holds_the_fixed_joints_and_the_ground_at_the_reset_slope() {
         assert!(tf.transforms.iter().all(|t| t.header.stamp == Time::default()));
     }
 }
+
+/// The next period is simulated as soon as the command is in, and sent once
+/// the reward is: whichever answer comes first, the samples and statuses are
+/// the same, also after a fall that drops a period simulated ahead (its
+/// physics steps are not counted) and in the episode after it.
+#[test]
+fn the_order_of_the_answers_changes_no_sample_and_no_status() {
+    let run = |command_first: bool| {
+        let mut st = stepper(Duration::from_secs(60));
+        let (mut sent, mut statuses) = (Vec::new(), Vec::new());
+        let t = Instant::now();
+        for (episode, steps, fall_at) in [(0, 40, Some(7)), (1, 6, None)] {
+            st.reset(&reset_req(episode, 0, steps, 100 * u64::from(episode)));
+            st.start(t, sink(&mut sent)).unwrap();
+            for k in 0..steps {
+                let stamp = sent.last().unwrap().clock.clock;
+                let c = cmd(stamp, &["LHipPitch"], &[0.02 * f64::from(k)]);
+                let r = reward(stamp, fall_at == Some(k));
+                let progress = if command_first {
+                    assert_eq!(st.on_command(c, t, sink(&mut sent)).unwrap(), Progress::Waiting);
+                    st.on_reward(r, t, sink(&mut sent)).unwrap()
+                } else {
+                    assert_eq!(st.on_reward(r, t, sink(&mut sent)).unwrap(), Progress::Waiting);
+                    st.on_command(c, t, sink(&mut sent)).unwrap()
+                };
+                match progress {
+                    Progress::Stepped(s) => statuses.extend(s),
+                    Progress::Ended(s) => {
+                        statuses.push(s);
+                        break;
+                    }
+                    Progress::Waiting => panic!("both answers were in at step {k}"),
+                }
+            }
+        }
+        (sent, statuses)
+    };
+    let (sent, statuses) = run(true);
+    assert_eq!(
+        sent.len(),
+        8 + 6,
+        "episode 0 falls at its step 7, episode 1 runs 6 steps"
+    );
+    let last = statuses.last().unwrap();
+    // 2 physics steps a control period: 7 + 5 periods, none simulated ahead of the fall.
+    assert_eq!(last.physics_steps, 2 * (7 + 5), "{statuses:?}");
+    assert_eq!(run(false), (sent, statuses));
+}

@@ -16,6 +16,7 @@ fn decls() -> Vec<ParamDecl> {
     vec![
         // A lockstep node waits for its samples on its main thread.
         toddler_kit::inline_event_loop_decl(true),
+        toddler_kit::sched::sched_slice_decl(),
         ParamDecl::double(
             "fall_acc_x",
             d.fall_acc_x,

@@ -17,10 +17,18 @@ use crate::SupervisorConfig;
 /// The file, in the run directory.
 pub const FILE: &str = "run.json";
 
-/// Parameters of the other nodes that say how a run is watched or where it
-/// is kept, not what it does: `run_dir` follows the run directory, the
-/// lockstep's `resend_timeout` and `status_every` change no result.
-pub const NOT_DEFINING: [&str; 4] = ["use_sim_time", "run_dir", "resend_timeout", "status_every"];
+/// Parameters of the other nodes that say how a run is watched, kept or
+/// scheduled, not what it does: `run_dir` follows the run directory, the
+/// lockstep's `resend_timeout` and `status_every` change no result, and
+/// `launch-scripts/learn.sh` sets the indicator's slice only where it places
+/// it beside the supervisor.
+pub const NOT_DEFINING: [&str; 5] = [
+    "use_sim_time",
+    "run_dir",
+    "resend_timeout",
+    "status_every",
+    toddler_kit::sched::SCHED_SLICE,
+];
 
 /// The experiment-defining parameters, named as the supervisor's. Not here:
 /// `episodes` (a larger cap extends a run), `record`, `episode_timeout` and

@@ -1,0 +1,181 @@
+//! A shorter scheduler slice for a node (the `sched_slice_us` parameter).
+//!
+//! Linux 6.12 and later let a `SCHED_OTHER` task ask for its own EEVDF slice
+//! (`sched_setattr` with `sched_runtime`), and a woken task with a shorter
+//! slice than the one running preempts it at once (`PREEMPT_SHORT`). A node
+//! that shares a CPU with a busy one (the indicator beside the supervisor's
+//! recorder) then answers its sample without waiting out the other's slice,
+//! and both keep their CPU shares: unlike a nice level, which would starve
+//! the recorder under load (`docs/results/benchmarks.md`, "Tenth look").
+
+use crate::KitError;
+use crate::params::ParamDecl;
+
+/// The parameter: the slice to request, µs; 0 keeps the kernel's.
+pub const SCHED_SLICE: &str = "sched_slice_us";
+
+/// The kernel's bounds on a requested slice, µs.
+const MIN_US: i64 = 100;
+const MAX_US: i64 = 100_000;
+
+/// Why `us` is not a slice to request (0 is: it requests none).
+pub fn check(us: i64) -> Result<(), String> {
+    if us == 0 || (MIN_US..=MAX_US).contains(&us) {
+        Ok(())
+    } else {
+        Err(format!("a slice is {MIN_US} to {MAX_US} us, or 0 to keep the kernel's"))
+    }
+}
+
+/// The declaration of [`SCHED_SLICE`], default 0.
+pub fn sched_slice_decl() -> ParamDecl {
+    ParamDecl::integer(
+        SCHED_SLICE,
+        0,
+        "Scheduler slice to request for the node's threads, us (Linux 6.12+, 100 to 100000); 0 keeps the kernel's",
+    )
+    .int_range(0, MAX_US)
+}
+
+/// `struct sched_attr` of `sched_setattr(2)`.
+#[cfg(target_os = "linux")]
+#[repr(C)]
+#[derive(Default)]
+struct SchedAttr {
+    size: u32,
+    sched_policy: u32,
+    sched_flags: u64,
+    sched_nice: i32,
+    sched_priority: u32,
+    sched_runtime: u64,
+    sched_deadline: u64,
+    sched_period: u64,
+    sched_util_min: u32,
+    sched_util_max: u32,
+}
+
+/// Requests a slice of `us` µs (within [`check`]'s bounds) for the calling
+/// thread, which the threads it starts afterwards inherit, keeping its
+/// policy (`SCHED_OTHER`) and nice level. An error says why the kernel did
+/// not take it: an older kernel accepts the call and ignores the slice,
+/// which the read-back catches.
+pub fn request_slice(us: i64) -> Result<(), KitError> {
+    check(us).map_err(|why| KitError::Param(format!("{SCHED_SLICE} {us}: {why}")))?;
+    set_slice(us as u64 * 1000)
+}
+
+#[cfg(target_os = "linux")]
+fn set_slice(ns: u64) -> Result<(), KitError> {
+    let os = |what: &str| KitError::Other(format!("{SCHED_SLICE}: {what}: {}", std::io::Error::last_os_error()));
+    let size = std::mem::size_of::<SchedAttr>() as u32;
+    let mut now = SchedAttr::default();
+    // SAFETY: `now` is a `sched_attr` of `size` bytes the kernel fills.
+    if unsafe { libc::syscall(libc::SYS_sched_getattr, 0, &mut now as *mut SchedAttr, size, 0) } != 0 {
+        return Err(os("sched_getattr"));
+    }
+    if now.sched_policy != libc::SCHED_OTHER as u32 {
+        return Err(KitError::Other(format!(
+            "{SCHED_SLICE}: the node runs under scheduling policy {}, not SCHED_OTHER; left as it is",
+            now.sched_policy
+        )));
+    }
+    let want = SchedAttr {
+        size,
+        sched_nice: now.sched_nice,
+        sched_runtime: ns,
+        ..SchedAttr::default()
+    };
+    // SAFETY: `want` is a valid `sched_attr` of `size` bytes.
+    if unsafe { libc::syscall(libc::SYS_sched_setattr, 0, &want as *const SchedAttr, 0) } != 0 {
+        return Err(os("sched_setattr"));
+    }
+    let mut got = SchedAttr::default();
+    // SAFETY: as above.
+    if unsafe { libc::syscall(libc::SYS_sched_getattr, 0, &mut got as *mut SchedAttr, size, 0) } != 0 {
+        return Err(os("sched_getattr"));
+    }
+    if got.sched_runtime != ns {
+        return Err(KitError::Other(format!(
+            "{SCHED_SLICE}: the kernel kept a slice of {} ns (a slice of one's own needs Linux 6.12 or later)",
+            got.sched_runtime
+        )));
+    }
+    Ok(())
+}
+
+#[cfg(not(target_os = "linux"))]
+fn set_slice(_ns: u64) -> Result<(), KitError> {
+    Err(KitError::Other(format!(
+        "{SCHED_SLICE}: only Linux lets a task ask for a slice"
+    )))
+}
+
+#[cfg(all(test, target_os = "linux"))]
+mod tests {
+    use super::*;
+
+    /// The slice the calling thread has, ns.
+    fn slice_ns() -> u64 {
+        let mut a = SchedAttr::default();
+        let size = std::mem::size_of::<SchedAttr>() as u32;
+        // SAFETY: as in `set_slice`.
+        assert_eq!(
+            unsafe { libc::syscall(libc::SYS_sched_getattr, 0, &mut a as *mut SchedAttr, size, 0) },
+            0
+        );
+        a.sched_runtime
+    }
+
+    /// On its own thread, so no other test's thread gets the slice; the
+    /// threads it starts afterwards inherit it.
+    #[test]
+    fn a_requested_slice_is_the_threads_and_its_childrens() {
+        std::thread::spawn(|| {
+            match request_slice(250) {
+                Ok(()) => {}
+                // A kernel before 6.12: said so, not hidden.
+                Err(e) if e.to_string().contains("6.12") => return,
+                Err(e) => panic!("{e}"),
+            }
+            assert_eq!(slice_ns(), 250_000);
+            assert_eq!(std::thread::spawn(slice_ns).join().unwrap(), 250_000, "inherited");
+        })
+        .join()
+        .unwrap();
+        assert_ne!(slice_ns(), 250_000, "the test's own thread keeps its slice");
+    }
+
+    #[test]
+    fn a_slice_outside_the_kernels_bounds_is_refused() {
+        for us in [-1, 1, 99, 100_001] {
+            let e = request_slice(us).unwrap_err().to_string();
+            assert!(e.contains("100 to 100000 us"), "{us}: {e}");
+        }
+        assert!(check(0).is_ok() && check(100).is_ok() && check(100_000).is_ok());
+    }
+
+    /// A node that declares the parameter refuses a bad slice at start, with
+    /// the parameter and where its value came from, before any DDS.
+    #[test]
+    fn a_node_refuses_a_bad_slice_before_it_joins_the_graph() {
+        use crate::Kit;
+        use crate::args::RosArgs;
+        use crate::context::{ContextConfig, DiscoveryRange};
+        let setup = |value: &str| {
+            let args = RosArgs::parse(["--ros-args", "-p", &format!("sched_slice_us:={value}")]).unwrap();
+            let config = ContextConfig {
+                domain_id: 0,
+                range: DiscoveryRange::Localhost,
+            };
+            Kit::setup("slice_test", vec![sched_slice_decl()], args, config).map(|s| s.params().integer(SCHED_SLICE))
+        };
+        assert_eq!(setup("250").unwrap(), 250);
+        assert_eq!(setup("0").unwrap(), 0);
+        for bad in ["50", "100001", "-1"] {
+            let e = setup(bad).err().unwrap_or_else(|| panic!("{bad} accepted")).to_string();
+            assert!(e.contains("sched_slice_us"), "{bad}: {e}");
+        }
+        let e = setup("50").err().unwrap().to_string();
+        assert!(e.contains("100 to 100000 us") && e.contains("(from -p)"), "{e}");
+    }
+}
