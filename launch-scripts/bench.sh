@@ -30,8 +30,8 @@
 #   episode_rtf_dds                           learn.sh --release, N × 30 s flat episodes, seed 1:
 #                                             median over episodes of simulated s / wall_secs
 #   episode_rtf_dds_norecord                  the same with --no-record
-#   episode_rtf_dds_noidlepoll                the same with --no-idle-poll (idle CPUs may halt; learn.sh
-#                                             then places the three lockstep nodes on one CPU)
+#   episode_rtf_dds_noidlepoll                the same with --no-idle-poll (idle CPUs may halt; placed as
+#                                             learn.sh always places them)
 #   episode_rtf_dds_threaded                  the same with every node's event loop on a thread of its own
 #                                             (dds_inline_event_loop:=false from a params file)
 #   episode_rtf_inprocess                     episodes_inprocess, the same episodes, no DDS

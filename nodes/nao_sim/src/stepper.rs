@@ -1,8 +1,9 @@
-//! Lockstep stepping (docs/protocol.md): publish the sample of step k, wait
-//! for the learner's command and the indicator's reward for t_k, apply the
-//! command, advance one control period. Re-sends on a wall-clock timeout;
-//! late or duplicated answers are ignored; a repeated reset request gets the
-//! first answer again.
+//! Lockstep stepping (docs/protocol.md): publish the sample of step k; on the
+//! learner's command for t_k apply it and advance one control period; on the
+//! indicator's reward for t_k as well, publish the sample of step k + 1 (or
+//! end the episode, dropping the period simulated ahead of a fall).
+//! Re-sends on a wall-clock timeout; late or duplicated answers are ignored;
+//! a repeated reset request gets the first answer again.
 
 use std::time::{Duration, Instant};
 
