@@ -17,8 +17,7 @@
 #   lockstep_rtt_*                            target/release/lockstep_peer bench (two processes, DDS),
 #                                             placement left to the kernel (they land on both CPUs)
 #   lockstep_rtt_1cpu_*                       the same, both processes on the first CPU (taskset), as
-#                                             learn.sh places the lockstep's three nodes where idle
-#                                             CPUs halt
+#                                             learn.sh places nao_sim and the learner
 #   lockstep_rtt_inline_1cpu_*                the 1cpu bench with both processes' RustDDS event loops on
 #                                             their main threads (dds_inline_event_loop, RustDDS patch 6)
 #   lockstep_rtt_idlepoll_*                   the first again (both CPUs) while idle CPUs poll (a 0 us

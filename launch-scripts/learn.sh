@@ -55,9 +55,10 @@
 #   --no-pin               leave the nodes' placement to the kernel (by default, with
 #                          two or more CPUs allowed, nao_sim and the learner share the
 #                          first CPU, stability_indicator and the supervisor the second,
-#                          the indicator with a 100 us scheduler slice on Linux 6.12+
-#                          (its parameter sched_slice_us): faster on the 2-core machine
-#                          the figures come from, docs/results/benchmarks.md)
+#                          the indicator with a 100 us scheduler slice (sched_slice_us:=100,
+#                          over a params file's) on Linux 6.12+; on older kernels
+#                          the indicator shares the first CPU: faster on the 2-core
+#                          machine the figures come from, docs/results/benchmarks.md)
 #   --check-only           check the options and exit (nothing is started or created);
 #                          with --params-file, each node binary also checks its parameters
 #                          as it would start with them (not when the binaries are not built yet)
@@ -258,6 +259,31 @@ check_nodes() {
     die "$n failed checking its parameters (exit $rc): $(tr '\n' ' ' <<< "$out")"
   done
 }
+# Placement: the lockstep nodes hand each step to one another, and on a CPU
+# of their own those hand-offs stay on it; the supervisor (the recorder)
+# works on another. Where a task may ask for a short scheduler slice (Linux
+# 6.12), the indicator works beside the supervisor instead, while nao_sim
+# simulates the next period (it needs the reward only to send that period's
+# sample), its slice letting it preempt the recorder's drains when its
+# sample comes. Set before the parameter checks, which see the same
+# arguments as the start.
+declare -A CPU_OF
+PLACEMENT=""
+if ((PIN)); then
+  source "$ROOT/launch-scripts/lib/cpus.sh"
+  allowed_cpus
+  if ((${#CPUS[@]} > 1)); then
+    IFS=.- read -r kmaj kmin _ <<< "$(uname -r)"
+    if ((kmaj > 6 || (kmaj == 6 && kmin >= 12))); then
+      SLICE_US=100
+      CPU_OF=([nao_sim]="${CPUS[0]}" [learner]="${CPUS[0]}" [stability_indicator]="${CPUS[1]}" [supervisor]="${CPUS[1]}")
+      PLACEMENT=", nao_sim and learner on CPU ${CPUS[0]}, stability_indicator and supervisor on CPU ${CPUS[1]} (stability_indicator with a ${SLICE_US} us scheduler slice)"
+    else
+      CPU_OF=([nao_sim]="${CPUS[0]}" [learner]="${CPUS[0]}" [stability_indicator]="${CPUS[0]}" [supervisor]="${CPUS[1]}")
+      PLACEMENT=", nao_sim, learner and stability_indicator on CPU ${CPUS[0]}, supervisor on CPU ${CPUS[1]}"
+    fi
+  fi
+fi
 missing=()
 for n in "${NODES[@]}"; do [ -x "$BIN/$n" ] || missing+=("$n"); done
 if ((CHECK_ONLY)); then
@@ -306,29 +332,6 @@ if ((IDLE_POLL)); then
   fi
 fi
 trap 'idle_poll_stop' EXIT
-
-# Placement: nao_sim and the learner hand each step to each other, and on a
-# CPU of their own those hand-offs stay on it. The indicator works beside
-# the supervisor (the recorder) on another, while nao_sim simulates the next
-# period (it needs the reward only to send that period's sample), with a
-# short scheduler slice so that it preempts the recorder's drains when its
-# sample comes, not after them.
-declare -A CPU_OF
-PLACEMENT=""
-if ((PIN)); then
-  source "$ROOT/launch-scripts/lib/cpus.sh"
-  allowed_cpus
-  if ((${#CPUS[@]} > 1)); then
-    CPU_OF=([nao_sim]="${CPUS[0]}" [learner]="${CPUS[0]}" [stability_indicator]="${CPUS[1]}" [supervisor]="${CPUS[1]}")
-    PLACEMENT=", nao_sim and learner on CPU ${CPUS[0]}, stability_indicator and supervisor on CPU ${CPUS[1]}"
-    # A task's own slice needs Linux 6.12 (sched_setattr's sched_runtime on SCHED_OTHER).
-    IFS=.- read -r kmaj kmin _ <<< "$(uname -r)"
-    if ((kmaj > 6 || (kmaj == 6 && kmin >= 12))); then
-      SLICE_US=100
-      PLACEMENT+=" (stability_indicator with a ${SLICE_US} us scheduler slice)"
-    fi
-  fi
-fi
 
 declare -A PID STARTED RESPAWNS
 STOPPING=0

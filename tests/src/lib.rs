@@ -164,7 +164,10 @@ impl Launch {
         while self.try_wait().is_none() && since.elapsed() < limit {
             for (name, pid) in self.node_pids() {
                 if let Some(cpus) = cpus_allowed(pid) {
-                    let slice_ns = sched_slice_ns(pid);
+                    // A read that fails as the node exits keeps what was seen.
+                    let slice_ns = toddler_kit::sched::slice_ns(pid)
+                        .ok()
+                        .or_else(|| seen.get(&pid).and_then(|n: &NodeSeen| n.slice_ns));
                     seen.insert(pid, NodeSeen { name, cpus, slice_ns });
                 }
             }
@@ -298,16 +301,8 @@ pub struct NodeSeen {
     pub name: String,
     /// The CPUs it may run on ([`cpus_allowed`]).
     pub cpus: String,
-    /// Its main thread's scheduler slice ([`sched_slice_ns`]).
+    /// Its main thread's scheduler slice, ns (`sched_getattr`).
     pub slice_ns: Option<u64>,
-}
-
-/// The scheduler slice of `pid`'s main thread, ns (`se.slice` in
-/// `/proc/<pid>/sched`, where the kernel has it).
-pub fn sched_slice_ns(pid: i32) -> Option<u64> {
-    let text = std::fs::read_to_string(format!("/proc/{pid}/sched")).ok()?;
-    text.lines()
-        .find_map(|l| l.strip_prefix("se.slice")?.split(':').nth(1)?.trim().parse().ok())
 }
 
 /// True when the running kernel is Linux `major.minor` or later.

@@ -2613,11 +2613,11 @@ fn runs_sh_runs_seeds_in_parallel_on_their_own_domains_and_cpus() {
 }
 
 /// (8b) Placement of a lone run: with two or more CPUs allowed, learn.sh puts
-/// nao_sim and the learner on the first, stability_indicator and the
-/// supervisor on the second, the indicator with a 100 us scheduler slice on
-/// Linux 6.12 or later (ROS_DOMAIN_ID 223); with `--no-pin` every node keeps
-/// the CPUs learn.sh had and the kernel's slice (224). Both runs give the
-/// same summary.
+/// nao_sim and the learner on the first CPU, and on Linux 6.12 or later
+/// stability_indicator, with a 100 us scheduler slice, and the supervisor on
+/// the second (on an older kernel the indicator on the first)
+/// (ROS_DOMAIN_ID 223); with `--no-pin` every node keeps the CPUs learn.sh
+/// had and the kernel's slice (224). Both runs give the same summary.
 #[test]
 fn learn_sh_places_nao_sim_and_the_learner_on_one_cpu_and_the_indicator_and_supervisor_on_another() {
     let _serial = serial();
@@ -2669,20 +2669,26 @@ fn learn_sh_places_nao_sim_and_the_learner_on_one_cpu_and_the_indicator_and_supe
     let slices = toddler_tests::kernel_at_least(6, 12);
     let (seen, log, pinned_rows) = placed(&[], "223", "pinned");
     if cpus.len() > 1 {
+        let indicator_cpu = if slices { &cpus[1] } else { &cpus[0] };
         for (n, cpu) in [
             ("nao_sim", &cpus[0]),
             ("learner", &cpus[0]),
-            ("stability_indicator", &cpus[1]),
+            ("stability_indicator", indicator_cpu),
             ("supervisor", &cpus[1]),
         ] {
             assert_eq!(seen[n].0, *cpu, "{n} on CPU {cpu}: {seen:?}");
             let want_slice = slices && n == "stability_indicator";
             assert_eq!(seen[n].1 == Some(SLICE_NS), want_slice, "{n}'s slice: {seen:?}");
         }
-        assert!(
-            log.contains(&format!("stability_indicator and supervisor on CPU {}", cpus[1])),
-            "{log}"
-        );
+        let said = if slices {
+            format!(
+                "stability_indicator and supervisor on CPU {} (stability_indicator with a 100 us scheduler slice)",
+                cpus[1]
+            )
+        } else {
+            format!("supervisor on CPU {}", cpus[1])
+        };
+        assert!(log.contains(&said), "want {said:?} in\n{log}");
     } else {
         assert!(
             seen.values().all(|(c, _)| *c == allowed),

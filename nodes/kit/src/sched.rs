@@ -65,14 +65,37 @@ pub fn request_slice(us: i64) -> Result<(), KitError> {
 }
 
 #[cfg(target_os = "linux")]
-fn set_slice(ns: u64) -> Result<(), KitError> {
-    let os = |what: &str| KitError::Other(format!("{SCHED_SLICE}: {what}: {}", std::io::Error::last_os_error()));
-    let size = std::mem::size_of::<SchedAttr>() as u32;
-    let mut now = SchedAttr::default();
-    // SAFETY: `now` is a `sched_attr` of `size` bytes the kernel fills.
-    if unsafe { libc::syscall(libc::SYS_sched_getattr, 0, &mut now as *mut SchedAttr, size, 0) } != 0 {
-        return Err(os("sched_getattr"));
+fn getattr(pid: i32) -> std::io::Result<SchedAttr> {
+    let mut a = SchedAttr::default();
+    let size = std::mem::size_of::<SchedAttr>() as libc::c_long;
+    // SAFETY: `a` is a `sched_attr` of `size` bytes for the kernel to fill.
+    let r = unsafe {
+        libc::syscall(
+            libc::SYS_sched_getattr,
+            pid as libc::c_long,
+            &mut a as *mut SchedAttr,
+            size,
+            0 as libc::c_long,
+        )
+    };
+    if r == 0 {
+        Ok(a)
+    } else {
+        Err(std::io::Error::last_os_error())
     }
+}
+
+/// The scheduler slice of thread `tid` (0: the calling thread), ns: the
+/// kernel's, or the one the thread asked for.
+#[cfg(target_os = "linux")]
+pub fn slice_ns(tid: i32) -> std::io::Result<u64> {
+    getattr(tid).map(|a| a.sched_runtime)
+}
+
+#[cfg(target_os = "linux")]
+fn set_slice(ns: u64) -> Result<(), KitError> {
+    let os = |what: &str, e: std::io::Error| KitError::Other(format!("{SCHED_SLICE}: {what}: {e}"));
+    let now = getattr(0).map_err(|e| os("sched_getattr", e))?;
     if now.sched_policy != libc::SCHED_OTHER as u32 {
         return Err(KitError::Other(format!(
             "{SCHED_SLICE}: the node runs under scheduling policy {}, not SCHED_OTHER; left as it is",
@@ -80,24 +103,28 @@ fn set_slice(ns: u64) -> Result<(), KitError> {
         )));
     }
     let want = SchedAttr {
-        size,
+        size: std::mem::size_of::<SchedAttr>() as u32,
+        sched_flags: now.sched_flags & libc::SCHED_FLAG_RESET_ON_FORK as u64,
         sched_nice: now.sched_nice,
         sched_runtime: ns,
         ..SchedAttr::default()
     };
-    // SAFETY: `want` is a valid `sched_attr` of `size` bytes.
-    if unsafe { libc::syscall(libc::SYS_sched_setattr, 0, &want as *const SchedAttr, 0) } != 0 {
-        return Err(os("sched_setattr"));
+    // SAFETY: `want` is a valid `sched_attr` of `want.size` bytes.
+    let r = unsafe {
+        libc::syscall(
+            libc::SYS_sched_setattr,
+            0 as libc::c_long,
+            &want as *const SchedAttr,
+            0 as libc::c_long,
+        )
+    };
+    if r != 0 {
+        return Err(os("sched_setattr", std::io::Error::last_os_error()));
     }
-    let mut got = SchedAttr::default();
-    // SAFETY: as above.
-    if unsafe { libc::syscall(libc::SYS_sched_getattr, 0, &mut got as *mut SchedAttr, size, 0) } != 0 {
-        return Err(os("sched_getattr"));
-    }
-    if got.sched_runtime != ns {
+    let got = slice_ns(0).map_err(|e| os("sched_getattr", e))?;
+    if got != ns {
         return Err(KitError::Other(format!(
-            "{SCHED_SLICE}: the kernel kept a slice of {} ns (a slice of one's own needs Linux 6.12 or later)",
-            got.sched_runtime
+            "{SCHED_SLICE}: the kernel kept a slice of {got} ns (a slice of one's own needs Linux 6.12 or later)"
         )));
     }
     Ok(())
@@ -114,16 +141,8 @@ fn set_slice(_ns: u64) -> Result<(), KitError> {
 mod tests {
     use super::*;
 
-    /// The slice the calling thread has, ns.
     fn slice_ns() -> u64 {
-        let mut a = SchedAttr::default();
-        let size = std::mem::size_of::<SchedAttr>() as u32;
-        // SAFETY: as in `set_slice`.
-        assert_eq!(
-            unsafe { libc::syscall(libc::SYS_sched_getattr, 0, &mut a as *mut SchedAttr, size, 0) },
-            0
-        );
-        a.sched_runtime
+        super::slice_ns(0).unwrap()
     }
 
     /// On its own thread, so no other test's thread gets the slice; the

@@ -53,7 +53,10 @@ struct Applied {
 /// (µs): a step runs from its start (the episode's first sample about to be
 /// sent, or the previous step's answers complete) to its own answers
 /// complete. It holds the physics, sending the sample, and the wait for both
-/// answers: the round trips over DDS, the node logic alone in process.
+/// answers: the round trips over DDS, the node logic alone in process. When
+/// the command comes before the reward, the next period's physics falls in
+/// the step whose answers it waits between; the sum over an episode is the
+/// same either way.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct StepWall {
     pub steps: u64,
@@ -200,6 +203,11 @@ impl Stepper {
                 ep.max_steps
             );
         }
+        // A period simulated ahead of a reward that never came (a retry
+        // after a stall) is dropped as one ahead of a fall is.
+        if let Some(a) = self.applied.take() {
+            self.discarded_physics_steps += a.simulated;
+        }
         self.sim.reset(req.slope, req.friction);
         if self.settle_periods > 0 {
             for _ in 0..self.settle_periods {
@@ -210,7 +218,6 @@ impl Stepper {
         self.requester.reset();
         self.command = None;
         self.reward = None;
-        self.applied = None;
         self.episode = Some(Episode {
             episode: req.episode,
             max_steps: req.max_steps,

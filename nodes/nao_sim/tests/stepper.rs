@@ -57,7 +57,7 @@ fn sink(out: &mut Vec<StepMessages>) -> impl FnMut(&StepMessages) -> Result<(), 
 }
 
 #[test]
-fn steps_only_when_both_answers_for_the_current_stamp_arrived() {
+fn sends_the_next_sample_only_when_both_answers_for_the_current_stamp_arrived() {
     let mut st = stepper(Duration::from_secs(60));
     let mut sent = Vec::new();
     let (resp, fresh) = st.reset(&reset_req(0, 0, 3, 31));
@@ -337,4 +337,54 @@ fn the_order_of_the_answers_changes_no_sample_and_no_status() {
     // 2 physics steps a control period: 7 + 5 periods, none simulated ahead of the fall.
     assert_eq!(last.physics_steps, 2 * (7 + 5), "{statuses:?}");
     assert_eq!(run(false), (sent, statuses));
+}
+
+/// The command alone runs the next period's physics (once, whatever comes
+/// again); its sample waits for the reward, so a re-send meanwhile repeats
+/// step k's. A retry's reset drops that period as a fall does: its physics
+/// steps are never counted.
+#[test]
+fn the_command_runs_the_next_period_and_a_reset_before_the_reward_drops_it() {
+    let mut st = stepper(Duration::from_millis(10));
+    let mut sent = Vec::new();
+    let t = Instant::now();
+    st.reset(&reset_req(0, 0, 10, 0));
+    st.start(t, sink(&mut sent)).unwrap();
+    let t0 = sent[0].clock.clock;
+    assert_eq!(st.status().physics_steps, 0);
+    let c = || cmd(t0, &["LHipPitch"], &[0.1]);
+    assert_eq!(st.on_command(c(), t, sink(&mut sent)).unwrap(), Progress::Waiting);
+    assert_eq!(
+        st.status().physics_steps,
+        2,
+        "the period after step 0, simulated on the command"
+    );
+    assert_eq!(st.on_command(c(), t, sink(&mut sent)).unwrap(), Progress::Waiting);
+    assert_eq!(
+        st.status().physics_steps,
+        2,
+        "a duplicate command simulates nothing more"
+    );
+    assert!(st.poll(t + Duration::from_millis(11), sink(&mut sent)).unwrap());
+    assert_eq!(sent.len(), 2);
+    assert_eq!(
+        sent[1], sent[0],
+        "the re-send is step 0's sample, not the one simulated ahead"
+    );
+
+    let (_, fresh) = st.reset(&reset_req(0, 1, 10, 0));
+    assert!(fresh);
+    assert_eq!(
+        st.status().physics_steps,
+        0,
+        "the period simulated ahead of the retry is dropped"
+    );
+    st.start(t, sink(&mut sent)).unwrap();
+    let t0 = sent.last().unwrap().clock.clock;
+    st.on_reward(reward(t0, false), t, sink(&mut sent)).unwrap();
+    assert!(matches!(
+        st.on_command(cmd(t0, &[], &[]), t, sink(&mut sent)).unwrap(),
+        Progress::Stepped(_)
+    ));
+    assert_eq!(st.status().physics_steps, 2);
 }
