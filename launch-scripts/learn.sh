@@ -274,12 +274,12 @@ if ((PIN)); then
   allowed_cpus
   if ((${#CPUS[@]} > 1)); then
     IFS=.- read -r kmaj kmin _ <<< "$(uname -r)"
-    if ((kmaj > 6 || (kmaj == 6 && kmin >= 12))); then
-      SLICE_US=100
-      CPU_OF=([nao_sim]="${CPUS[0]}" [learner]="${CPUS[0]}" [stability_indicator]="${CPUS[1]}" [supervisor]="${CPUS[1]}")
+    ind=0
+    ((kmaj > 6 || (kmaj == 6 && kmin >= 12))) && ind=1 SLICE_US=100
+    CPU_OF=([nao_sim]="${CPUS[0]}" [learner]="${CPUS[0]}" [stability_indicator]="${CPUS[$ind]}" [supervisor]="${CPUS[1]}")
+    if ((ind)); then
       PLACEMENT=", nao_sim and learner on CPU ${CPUS[0]}, stability_indicator and supervisor on CPU ${CPUS[1]} (stability_indicator with a ${SLICE_US} us scheduler slice)"
     else
-      CPU_OF=([nao_sim]="${CPUS[0]}" [learner]="${CPUS[0]}" [stability_indicator]="${CPUS[0]}" [supervisor]="${CPUS[1]}")
       PLACEMENT=", nao_sim, learner and stability_indicator on CPU ${CPUS[0]}, supervisor on CPU ${CPUS[1]}"
     fi
   fi

@@ -40,9 +40,9 @@ struct Episode {
     start_ns: u64,
 }
 
-/// A step whose command came before its reward: the status after the
+/// The current step once its command is applied: the status after the
 /// step, and the physics steps of the next period simulated already (0 if
-/// the step ends the episode).
+/// the step ends the episode). Held until the step's reward comes.
 #[derive(Debug, Clone, PartialEq)]
 struct Applied {
     status: SimStatus,
@@ -99,9 +99,10 @@ pub struct Stepper {
     last_reset: Option<((u32, u32), ResetResponse)>,
     command: Option<JointState>,
     reward: Option<StepReward>,
-    /// The current step's command, applied, while its reward is awaited.
+    /// The current step, its command applied, while its reward is awaited.
     applied: Option<Applied>,
-    /// Physics steps simulated ahead of a fall, not counted in `sim_status`.
+    /// Physics steps simulated ahead of a fall or of a retry's reset, not
+    /// counted in `sim_status`.
     discarded_physics_steps: u64,
     rejected_stale: u64,
     settle_periods: u32,
