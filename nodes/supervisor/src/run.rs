@@ -220,7 +220,15 @@ impl Run {
                 Kind::PerStep if spec.name == "/clock" => qos::clock().history(deep),
                 Kind::PerStep => qos::sensor().history(deep),
             };
-            let mut reader = raw_reader(&mut kit, spec.name, spec.type_name, &profile)?;
+            // The per-step samples may come a poll late: their writers then
+            // send them a few steps at a time (RustDDS patch 9), which saves
+            // the lockstep's vCPUs a datagram and a wake-up of this process
+            // at nearly every step.
+            let budget = match spec.kind {
+                Kind::PerStep => WATCH_POLL,
+                Kind::Latched | Kind::Event => Duration::ZERO,
+            };
+            let mut reader = raw_reader(&mut kit, spec.name, spec.type_name, &profile, budget)?;
             if spec.kind != Kind::PerStep {
                 waiter.register(&mut reader)?;
             }
