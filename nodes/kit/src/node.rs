@@ -2,6 +2,8 @@
 //! participant + clock + shutdown flag, created in that order so that every
 //! user error is reported before any network traffic.
 
+use std::time::Duration;
+
 use ros2_client::{
     Client, Context, MessageTypeName, Node, NodeName, NodeOptions, Publisher, QosProfile, Server, ServiceTypeName,
     Subscription,
@@ -80,6 +82,7 @@ pub struct Setup {
     params: Params,
     logger: String,
     ros_node_name: NodeName,
+    clock_budget: Duration,
 }
 
 impl Setup {
@@ -94,6 +97,15 @@ impl Setup {
         self.args.user_args.iter().any(|a| a == CHECK_PARAMS)
     }
 
+    /// How late the `/clock` samples of a `use_sim_time` node may come (a
+    /// DDS latency budget; none by default): a node outside the lockstep
+    /// that takes its time only now and then lets nao_sim send them a few
+    /// at a time (RustDDS patch 9) instead of one datagram every step.
+    pub fn clock_latency_budget(mut self, budget: Duration) -> Self {
+        self.clock_budget = budget;
+        self
+    }
+
     /// Joins the ROS graph: the participant, clock, parameter services.
     pub fn start(self, shutdown: Shutdown) -> Result<Kit, KitError> {
         let Setup {
@@ -103,6 +115,7 @@ impl Setup {
             params,
             logger,
             ros_node_name,
+            clock_budget,
         } = self;
         // Only a node that declares the parameter waits through `Waiter`
         // alone, which is what runs an inline loop.
@@ -129,7 +142,8 @@ impl Setup {
             let topic = node
                 .create_topic(&names.ros_name("/clock")?, message_type::<Clock>(), &qos::clock())
                 .map_err(dds_err("/clock"))?;
-            let sub = node.create_subscription(&topic, Some(qos::clock_subscription()));
+            let qos = qos::clock_subscription().latency_budget(clock_budget);
+            let sub = node.create_subscription(&topic, Some(qos));
             NodeClock::sim(sub.map_err(dds_err("/clock"))?)
         } else {
             NodeClock::Wall
@@ -232,6 +246,7 @@ impl Kit {
             params,
             logger,
             ros_node_name,
+            clock_budget: Duration::ZERO,
         })
     }
 

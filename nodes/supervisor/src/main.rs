@@ -22,7 +22,9 @@ fn main() -> ExitCode {
         if setup.check_only() {
             return Ok(());
         }
-        let kit = setup.start(Shutdown::install()?)?;
+        let kit = setup
+            .clock_latency_budget(run::WATCH_POLL)
+            .start(Shutdown::install()?)?;
         completed = run::Run::new(kit, cfg)?.execute()?;
         Ok(())
     });

@@ -4,10 +4,7 @@
 
 use ros2_client::QosProfile;
 use rustdds::no_key::{Decode, DefaultDecoder, DeserializerAdapter, SimpleDataReader};
-use std::time::Duration;
-
-use rustdds::policy::LatencyBudget;
-use rustdds::{QosPolicies, QosPolicyBuilder, RepresentationIdentifier, TopicKind};
+use rustdds::{QosPolicies, RepresentationIdentifier, TopicKind};
 use toddler_kit::{Kit, KitError};
 
 /// Decodes nothing: prepends the encapsulation header to the payload bytes.
@@ -46,29 +43,17 @@ impl DefaultDecoder<Vec<u8>> for RawAdapter {
 pub type RawReader = SimpleDataReader<Vec<u8>, RawAdapter>;
 
 /// A raw reader on the relative topic `name` of ROS type `type_name`
-/// (`pkg/msg/Type`), with the same QoS the publisher offers and the given
-/// latency budget (DDS 2.2.3.8: how late a sample may come; zero for none).
-/// It is listed under the node in `ros_discovery_info` (`ros2 node info`,
-/// `ros2 topic info -v`), as rosbag2's recorder's subscriptions are.
-pub fn raw_reader(
-    kit: &mut Kit,
-    name: &str,
-    type_name: &str,
-    qos: &QosProfile,
-    latency_budget: Duration,
-) -> Result<RawReader, KitError> {
+/// (`pkg/msg/Type`), with the same QoS the publisher offers. It is listed
+/// under the node in `ros_discovery_info` (`ros2 node info`, `ros2 topic
+/// info -v`), as rosbag2's recorder's subscriptions are.
+pub fn raw_reader(kit: &mut Kit, name: &str, type_name: &str, qos: &QosProfile) -> Result<RawReader, KitError> {
     let dds_err = |e: &dyn std::fmt::Display| KitError::Dds(format!("recorder reader {name}: {e}"));
     let (pkg, ty) = type_name
         .split_once("/msg/")
         .ok_or_else(|| KitError::Other(format!("{type_name} is not pkg/msg/Type")))?;
     let dds_type = format!("{pkg}::msg::dds_::{ty}_");
     let topic_name = format!("rt{}", kit.names().resolve(name)?);
-    let budget = QosPolicyBuilder::new()
-        .latency_budget(LatencyBudget {
-            duration: latency_budget.into(),
-        })
-        .build();
-    let policies = QosPolicies::from(qos).modify_by(&budget);
+    let policies: QosPolicies = qos.into();
     let participant = kit.context().domain_participant();
     let topic = participant
         .create_topic(topic_name, dds_type, &policies, TopicKind::NoKey)

@@ -53,7 +53,7 @@ const RESTART_STALL: Duration = Duration::from_secs(1);
 /// wake nothing: one wake-up per sample (about ten per step) cost the
 /// lockstep more CPU than the recording itself, and only the episode's end
 /// needs noticing, which this delays by at most one poll.
-const WATCH_POLL: Duration = Duration::from_millis(5);
+pub const WATCH_POLL: Duration = Duration::from_millis(5);
 /// Reader-side history of the per-step topics: twice RustDDS's reliable
 /// send window (`DEFAULT_WRITER_MAX_SAMPLES`, 8192), the most samples a
 /// writer can get ahead of this reader. After the supervisor stalled, what
@@ -217,18 +217,14 @@ impl Run {
             let profile = match spec.kind {
                 Kind::Latched => qos::latched(),
                 Kind::Event => qos::event(),
-                Kind::PerStep if spec.name == "/clock" => qos::clock().history(deep),
-                Kind::PerStep => qos::sensor().history(deep),
+                // The per-step samples may come a poll late: their writers
+                // then send them a few steps at a time (RustDDS patch 9),
+                // which saves the lockstep's vCPUs a datagram and a wake-up
+                // of this process at nearly every step.
+                Kind::PerStep if spec.name == "/clock" => qos::clock().history(deep).latency_budget(WATCH_POLL),
+                Kind::PerStep => qos::sensor().history(deep).latency_budget(WATCH_POLL),
             };
-            // The per-step samples may come a poll late: their writers then
-            // send them a few steps at a time (RustDDS patch 9), which saves
-            // the lockstep's vCPUs a datagram and a wake-up of this process
-            // at nearly every step.
-            let budget = match spec.kind {
-                Kind::PerStep => WATCH_POLL,
-                Kind::Latched | Kind::Event => Duration::ZERO,
-            };
-            let mut reader = raw_reader(&mut kit, spec.name, spec.type_name, &profile, budget)?;
+            let mut reader = raw_reader(&mut kit, spec.name, spec.type_name, &profile)?;
             if spec.kind != Kind::PerStep {
                 waiter.register(&mut reader)?;
             }
