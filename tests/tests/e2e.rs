@@ -1292,8 +1292,9 @@ fn a_stopped_run_resumes_and_ends_as_an_uninterrupted_run_does() {
 }
 
 /// (4d) The supervisor stopped (SIGSTOP) mid-episode (one of 240 s) until
-/// the kernel has dropped 8000 datagrams on its full sockets (about 1–2 s in
-/// a debug build), then continued, then stopped for 0.15 s up to 40 times
+/// the kernel has dropped 2000 datagrams on its full sockets (8000 before
+/// RustDDS patch 9 sent the recorder's per-step samples several steps to a
+/// datagram; 5234 in the 20 s the test then waited), then continued, then stopped for 0.15 s up to 40 times
 /// while the episode lasts (at least 10): the writers repair
 /// what its recorder lost, and the bag holds every step of every per-step
 /// topic in log-time order, says complete, and has the messages of the
@@ -1337,7 +1338,7 @@ fn a_supervisor_stopped_until_its_sockets_drop_still_records_every_sample() {
         .find(|(n, _)| n == "supervisor")
         .map(|(_, p)| p)
         .expect("supervisor running");
-    const DROPS: u64 = 8000;
+    const DROPS: u64 = 2000;
     let before = udp_drops(supervisor);
     unsafe {
         libc::kill(supervisor, libc::SIGSTOP);
