@@ -48,6 +48,16 @@ grep '^test result:' "$LOG/rustdds.log" > "$LOG/rustdds.sum"
 grep -q ' [1-9][0-9]* passed' "$LOG/rustdds.sum" || { echo "no rustdds patch test ran"; rc=1; }
 tally "rustdds patch tests" "$LOG/rustdds.sum" "$rc"
 
+# The vendored ros2-client's QoS tests: its patch 3's latency budget
+# round-trips through RustDDS's QoS (third_party/README.md).
+echo "== ros2-client qos tests"
+CARGO_TARGET_DIR="$ROOT/target/ros2-client" CARGO_PROFILE_DEV_DEBUG=0 cargo test --locked --manifest-path third_party/ros2-client/Cargo.toml \
+  --lib -- qos 2>&1 | tee "$LOG/ros2client.log"
+rc=${PIPESTATUS[0]}
+grep '^test result:' "$LOG/ros2client.log" > "$LOG/ros2client.sum"
+grep -q ' [1-9][0-9]* passed' "$LOG/ros2client.sum" || { echo "no ros2-client qos test ran"; rc=1; }
+tally "ros2-client qos tests" "$LOG/ros2client.sum" "$rc"
+
 # A one-test gate: runs a cargo command, shows the head of its output and
 # counts it as one test. A toolchain component missing from rustup's profile
 # (clippy, rustfmt) is reported as not run rather than failed.
