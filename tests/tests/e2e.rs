@@ -1294,8 +1294,9 @@ fn a_stopped_run_resumes_and_ends_as_an_uninterrupted_run_does() {
 /// (4d) The supervisor stopped (SIGSTOP) mid-episode (one of 240 s) until
 /// the kernel has dropped 2000 datagrams on its full sockets (8000 before
 /// RustDDS patch 9 sent the recorder's per-step samples several steps to a
-/// datagram; 5234 in the 20 s the test then waited), then continued, then stopped for 0.15 s up to 40 times
-/// while the episode lasts (at least 10): the writers repair
+/// datagram; 5234 in the 20 s the test then waited), then continued, then
+/// stopped for 0.15 s up to 40 times while the episode lasts (at least 10):
+/// the writers repair
 /// what its recorder lost, and the bag holds every step of every per-step
 /// topic in log-time order, says complete, and has the messages of the
 /// same run left alone (before the recorder waited for the `sim_status`
