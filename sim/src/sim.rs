@@ -197,13 +197,13 @@ impl NaoSim {
     }
 
     /// world → root link, then every URDF joint's parent → child, at the last sample.
-    pub fn transforms(&self) -> Vec<LinkTransform> {
+    pub fn transforms(&self) -> Vec<LinkTransform<'_>> {
         let root = link_pose(&self.world, &self.layout, self.model.root);
         link_transforms(&self.model, root, &self.angles)
     }
 
     /// world → ground: the ground plane's frame at this episode's slope.
-    pub fn ground_transform(&self) -> LinkTransform {
+    pub fn ground_transform(&self) -> LinkTransform<'static> {
         LinkTransform::new(WORLD_FRAME, GROUND_FRAME, self.world.ground_frame)
     }
 

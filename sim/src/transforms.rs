@@ -12,19 +12,21 @@ pub const WORLD_FRAME: &str = "world";
 pub const GROUND_FRAME: &str = "ground";
 
 /// `child` frame expressed in `parent`: translation, m, and rotation `[x, y, z, w]`.
+/// The names are borrowed from the model: a control step builds these for
+/// every link, and owned copies were a third of its message building.
 #[derive(Clone, Debug, PartialEq)]
-pub struct LinkTransform {
-    pub parent: String,
-    pub child: String,
+pub struct LinkTransform<'a> {
+    pub parent: &'a str,
+    pub child: &'a str,
     pub translation: [f64; 3],
     pub rotation: [f64; 4],
 }
 
-impl LinkTransform {
-    pub(crate) fn new(parent: &str, child: &str, f: Frame) -> Self {
+impl<'a> LinkTransform<'a> {
+    pub(crate) fn new(parent: &'a str, child: &'a str, f: Frame) -> Self {
         LinkTransform {
-            parent: parent.to_string(),
-            child: child.to_string(),
+            parent,
+            child,
             translation: f.pos.to_array(),
             rotation: [f.rot.x, f.rot.y, f.rot.z, f.rot.w],
         }
@@ -32,7 +34,7 @@ impl LinkTransform {
 }
 
 /// `root_world`: world pose of the root link; `q[j]`: angle of URDF joint `j`.
-pub fn link_transforms(model: &Model, root_world: Frame, q: &[f64]) -> Vec<LinkTransform> {
+pub fn link_transforms<'m>(model: &'m Model, root_world: Frame, q: &[f64]) -> Vec<LinkTransform<'m>> {
     let mut out = Vec::with_capacity(model.joints.len() + 1);
     out.push(LinkTransform::new(
         WORLD_FRAME,

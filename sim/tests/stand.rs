@@ -71,7 +71,7 @@ fn ground_frame_is_the_tilted_ground() {
     for slope in [0.0, 0.08, -0.08] {
         sim.reset(slope, 1.0);
         let g = sim.ground_transform();
-        assert_eq!((g.parent.as_str(), g.child.as_str()), ("world", "ground"));
+        assert_eq!((g.parent, g.child), ("world", "ground"));
         assert_eq!(g.translation, [0.0; 3]);
         let x = rotate(g.rotation, [1.0, 0.0, 0.0]);
         for (got, want) in x.iter().zip([slope.cos(), 0.0, slope.sin()]) {

@@ -98,8 +98,8 @@ fn transforms_cover_every_joint_and_soles_start_flat() {
     world.insert(WORLD_FRAME.to_string(), (DQuat::IDENTITY, DVec3::ZERO));
     while world.len() < transforms.len() + 1 {
         for t in &transforms {
-            if let Some(&p) = world.get(&t.parent) {
-                world.insert(t.child.clone(), compose(p, tf(t)));
+            if let Some(&p) = world.get(t.parent) {
+                world.insert(t.child.to_string(), compose(p, tf(t)));
             }
         }
     }

@@ -95,8 +95,8 @@ pub fn ground_truth(s: &Sensors, slope: f64, stamp: Time) -> GroundTruth {
 
 fn stamped(t: &LinkTransform, stamp: Time) -> TransformStamped {
     TransformStamped {
-        header: Header::new(stamp, &t.parent),
-        child_frame_id: t.child.clone(),
+        header: Header::new(stamp, t.parent),
+        child_frame_id: t.child.to_string(),
         transform: Transform {
             translation: vec3(t.translation),
             rotation: quat(t.rotation),
@@ -129,7 +129,7 @@ impl TfSplit {
         TFMessage {
             transforms: all
                 .iter()
-                .filter(|t| !self.fixed_children.contains(&t.child))
+                .filter(|t| !self.fixed_children.contains(t.child))
                 .map(|t| stamped(t, stamp))
                 .collect(),
         }
@@ -140,7 +140,7 @@ impl TfSplit {
         TFMessage {
             transforms: all
                 .iter()
-                .filter(|t| self.fixed_children.contains(&t.child))
+                .filter(|t| self.fixed_children.contains(t.child))
                 .chain([ground])
                 .map(|t| stamped(t, stamp))
                 .collect(),
