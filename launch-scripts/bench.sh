@@ -104,7 +104,9 @@ done
 WORK="$(mktemp -d /tmp/toddler-bench.XXXXXX)"
 # Only in this shell: a copy forked for the idle-poll helper, signalled
 # before its exec, would run the trap too.
-trap '[ "$BASHPID" = "$$" ] && rm -rf "$WORK"' EXIT
+# A run whose episodes differ from the in-process ones leaves its logs, bags
+# and summaries behind for a look (`$WORK/KEEP` says why).
+trap '[ "$BASHPID" = "$$" ] && if [ -e "$WORK/KEEP" ]; then echo "[bench] kept $WORK: $(cat "$WORK/KEEP")" >&2; else rm -rf "$WORK"; fi' EXIT
 emit load_avg_1m_start "$(load1)" load
 source "$ROOT/launch-scripts/lib/idle_poll.sh"
 if idle_poll_possible; then emit idle_poll_available 1 bool; else emit idle_poll_available 0 bool; fi
@@ -223,6 +225,12 @@ if st and si:
 key = lambda r: (r["episode"], r["steps"], r["ar"], r["gar"] if r["gar"] == r["gar"] else None, r["accepted"], r["theta"], r["distance"], r["fell"])
 same = sum(key(a) == key(b) == key(c) == key(d) for a, b, c, d in zip(dds, dnr, dnp, inp))
 out.append(("inprocess_dds_identical_episodes", same, f"of_{len(dds)}"))
+runs = {"dds": dds, "dds_norecord": dnr, "dds_noidlepoll": dnp}
+differ = [f"{n} episode {a['episode']}" for n, rs in runs.items() for a, b in zip(rs, inp) if key(a) != key(b)]
+differ += [f"{n} has {len(rs)} rows" for n, rs in runs.items() if len(rs) != len(inp)]
+if differ:
+    with open(os.path.join(w, "KEEP"), "w") as f:
+        f.write("differs from in process: " + ", ".join(differ))
 for name, v, unit in out:
     print(f"{name}: {v:.6g} {unit}" if isinstance(v, float) else f"{name}: {v} {unit}")
 EOF
