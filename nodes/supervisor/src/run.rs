@@ -1199,33 +1199,38 @@ impl Run {
     }
 
     /// Waits (briefly) until every per-step topic has delivered the last
-    /// step's sample; false if some never came. `sim_status` included: nao_sim
+    /// step's sample (without a bag, `ground_truth` alone: the distance);
+    /// false if some never came. `sim_status` included: nao_sim
     /// publishes one at the episode's end stamped with the last step, after
     /// it holds both answers, which can be after the learner's decision.
     /// A topic with a sample at every step must also have all `steps` of
     /// them: a bag that lost some in between is not complete either.
     fn await_last_samples(&mut self, last_ns: u64, steps: u32, seen: &mut Seen) -> Result<bool, KitError> {
-        if self.bag.is_none() {
-            return Ok(true);
-        }
+        let recording = self.bag.is_some();
         let since = Instant::now();
         loop {
+            // Without a bag only the distance needs the last step's sample,
+            // which can come after the END: nao_sim holds the supervisor's
+            // per-step samples for its latency budget (RustDDS patch 9), and
+            // a run without recording took the step before's distance.
             let missing: Vec<&str> = TOPICS
                 .iter()
-                .filter(|t| t.kind == Kind::PerStep)
+                .filter(|t| t.kind == Kind::PerStep && (recording || t.name == "ground_truth"))
                 .filter(|t| self.dedup.newest(t.name) != Some(last_ns))
                 .map(|t| t.name)
                 .collect();
             let short: Vec<String> = TOPICS
                 .iter()
-                .filter(|t| t.every_step() && self.dedup.kept(t.name) != u64::from(steps))
+                .filter(|t| recording && t.every_step() && self.dedup.kept(t.name) != u64::from(steps))
                 .map(|t| format!("{} ({} of {steps})", t.name, self.dedup.kept(t.name)))
                 .collect();
             if missing.is_empty() && short.is_empty() {
                 return Ok(true);
             }
             if since.elapsed() > RECORD_GRACE {
-                if !missing.is_empty() {
+                if !recording {
+                    tracing::warn!("no final ground_truth sample: the episode's distance is an earlier step's");
+                } else if !missing.is_empty() {
                     tracing::warn!("episode bag incomplete: no final sample on {}", missing.join(", "));
                 }
                 if !short.is_empty() {
