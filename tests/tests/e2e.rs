@@ -998,6 +998,13 @@ fn killing_the_simulator_or_the_learner_after_updates_loses_no_update() {
         let (run_dir, _log, k) = run_and_kill(node, dir.path(), "3", domain, "40", "4", 10);
         let names = file_names(&run_dir);
         let aborted: Vec<&String> = names.iter().filter(|n| n.contains("aborted")).collect();
+        // Every attempt's reason, for a run that aborted more than one.
+        for a in &aborted {
+            println!(
+                "{a}: {}",
+                Bag::open(&run_dir.join(a)).end_meta("aborted").unwrap_or_default()
+            );
+        }
         assert_eq!(aborted, [&format!("episode_{k:04}.attempt0.aborted.mcap")], "{node}");
         assert_aborted_bag(&run_dir.join(aborted[0]), k, node, topic);
         let rows = read_summary(&run_dir);
