@@ -995,7 +995,7 @@ fn killing_the_simulator_or_the_learner_after_updates_loses_no_update() {
     let clean = read_summary(&run_ok(clean_dir.path(), &args, "seed3"));
     for (node, topic, domain) in [("nao_sim", "joint_states", "206"), ("learner", "joint_commands", "198")] {
         let dir = tmp(&format!("kill-late-{node}"));
-        let (run_dir, _log, k) = run_and_kill(node, dir.path(), "3", domain, "40", "4", 10);
+        let (run_dir, log, k) = run_and_kill(node, dir.path(), "3", domain, "40", "4", 10);
         let names = file_names(&run_dir);
         let aborted: Vec<&String> = names.iter().filter(|n| n.contains("aborted")).collect();
         // Every attempt's reason, for a run that aborted more than one.
@@ -1005,7 +1005,11 @@ fn killing_the_simulator_or_the_learner_after_updates_loses_no_update() {
                 Bag::open(&run_dir.join(a)).end_meta("aborted").unwrap_or_default()
             );
         }
-        assert_eq!(aborted, [&format!("episode_{k:04}.attempt0.aborted.mcap")], "{node}");
+        assert_eq!(
+            aborted,
+            [&format!("episode_{k:04}.attempt0.aborted.mcap")],
+            "{node}\n{log}"
+        );
         assert_aborted_bag(&run_dir.join(aborted[0]), k, node, topic);
         let rows = read_summary(&run_dir);
         let eps: Vec<u64> = rows.iter().map(|r| r["episode"].as_u64().unwrap()).collect();
@@ -1386,6 +1390,10 @@ fn a_supervisor_stopped_until_its_sockets_drop_still_records_every_sample() {
         dropped >= DROPS,
         "the stop made the kernel drop only {dropped} datagrams for the supervisor: nothing to repair\n{log}"
     );
+    // An aborted attempt would make the bag a retry's (its /episode says
+    // attempt 1), not a copy of the run left alone.
+    let names = file_names(&run_dir);
+    assert!(!names.iter().any(|n| n.contains("aborted")), "{names:?}\n{log}");
     let bag = Bag::open(&run_dir.join("episode_0000.mcap"));
     assert_eq!(bag.end_meta("complete").as_deref(), Some("true"), "{log}");
     let out_of_order: Vec<(String, u64)> = bag
