@@ -1,6 +1,7 @@
 //! Waiting on several DDS readers at once (subscriptions, service ends, raw
 //! readers): one mio `Poll`, every wait capped so shutdown is noticed; and
-//! draining them past undecodable samples ([`take`], [`undecodable`]).
+//! draining them past undecodable samples ([`take`], [`take_with_info`],
+//! [`undecodable`]).
 //! Readers notify edge-triggered, so after a wake-up the caller drains every
 //! reader it owns; the waiter only says "something may be ready".
 //!
@@ -16,7 +17,7 @@ use std::sync::Mutex;
 use std::time::Duration;
 
 use ros2_client::dds::rustdds::mio1::{Events, Interest, Poll, Token, event::Source};
-use ros2_client::{ReadError, Subscription};
+use ros2_client::{MessageInfo, ReadError, Subscription};
 use serde::de::DeserializeOwned;
 
 use crate::KitError;
@@ -26,9 +27,17 @@ use crate::KitError;
 /// does: RustDDS consumes a sample whether it decodes or not, so it costs that
 /// sample, not the node. Any other read error stops the node.
 pub fn take<M: DeserializeOwned + 'static>(sub: &Subscription<M>, topic: &str) -> Result<Option<M>, KitError> {
+    Ok(take_with_info(sub, topic)?.map(|(m, _)| m))
+}
+
+/// [`take`], with the sample's metadata (its writer, its source timestamp).
+pub fn take_with_info<M: DeserializeOwned + 'static>(
+    sub: &Subscription<M>,
+    topic: &str,
+) -> Result<Option<(M, MessageInfo)>, KitError> {
     loop {
         match sub.take() {
-            Ok(sample) => return Ok(sample.map(|(m, _)| m)),
+            Ok(sample) => return Ok(sample),
             Err(ReadError::Deserialization { reason }) => undecodable(topic, &reason),
             Err(e) => return Err(KitError::Dds(format!("{topic}: {e}"))),
         }

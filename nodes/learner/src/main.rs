@@ -15,18 +15,21 @@
 
 use std::process::ExitCode;
 
-use ros2_client::{Publisher, Subscription};
+use ros2_client::{Publisher, ROSTime, Subscription, SystemTime};
 use serde::de::DeserializeOwned;
 use toddler_kit::shutdown::Shutdown;
-use toddler_kit::waiter::{MAX_WAIT, Waiter, take};
+use toddler_kit::waiter::{MAX_WAIT, Waiter, take, take_with_info};
 use toddler_kit::{Kit, KitError, qos, run};
 use toddler_msgs::ros::{Imu, JointState};
 use toddler_msgs::{CpgState, EpisodeEvent, EpisodeSummary, FootPressure, PolicyUpdate};
 
-use toddler_learner::node::{Answer, LearnerNode, Sensor};
+use toddler_learner::node::{Answer, LearnerNode, Sensor, Written};
 use toddler_learner::params;
 
 fn main() -> ExitCode {
+    // Before the participant exists: an `episode` event written earlier can
+    // only come from the topic's history.
+    let started = ROSTime::from(SystemTime::now());
     run(|| {
         let setup = Kit::setup_from_env("learner", params::decls())?;
         let cfg = params::node_config(setup.params())?;
@@ -80,8 +83,12 @@ fn main() -> ExitCode {
             waiter.wait(MAX_WAIT)?;
             // Events first, so that a START and the episode's first sample that
             // arrive together are handled in that order.
-            for ev in drain(&events, "episode")? {
-                if let Some(p) = node.on_event(&ev).map_err(KitError::Other)? {
+            while let Some((ev, info)) = take_with_info(&events, "episode")? {
+                let written = match info.source_timestamp() {
+                    Some(t) if t < started => Written::BeforeStart,
+                    _ => Written::Live,
+                };
+                if let Some(p) = node.on_event_written(&ev, written).map_err(KitError::Other)? {
                     publish(&policy, p, "policy")?;
                 }
             }

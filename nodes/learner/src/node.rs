@@ -14,7 +14,11 @@
 //!   the episode's START event. A sample that does not (the learner
 //!   joined an episode already under way, e.g. after a crash, or a late copy from
 //!   the previous episode) is not answered, so the supervisor sees no progress,
-//!   aborts the episode and retries it from step 0.
+//!   aborts the episode and retries it from step 0. An attempt whose START
+//!   was written before this learner started and whose first sample here is
+//!   a later step is not answered at all from then on ([`Written`]): its
+//!   retry keeps its stamps, so a retry's sample that overtook the ABORT
+//!   would otherwise be taken for this attempt's.
 //! - Rewards come once per episode, in the stability indicator's
 //!   `EpisodeSummary` (one r per step, in step order), not per step: eNAC
 //!   needs them only at the end, and a per-step `reward` sample would cost the
@@ -81,6 +85,16 @@ impl Sensor {
 /// The answer to one sample: `joint_commands` and `cpg_state`.
 pub type Answer = (JointState, CpgState);
 
+/// When an `episode` event was written, against this learner's start.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Written {
+    /// While this learner ran (also when the writer sent no source timestamp).
+    Live,
+    /// Before this learner started: it comes from the topic's
+    /// transient-local history.
+    BeforeStart,
+}
+
 /// Counters, for logs and tests.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct NodeStats {
@@ -141,10 +155,16 @@ struct Stream {
     warned: bool,
     /// The last stamp refused as not the next step (counted once).
     refused_key: Option<u64>,
+    /// Its START was written before this learner started (it came from the
+    /// topic's transient-local history).
+    before_start: bool,
+    /// Such a stream whose first sample was a later step than its first:
+    /// the attempt went on without this learner, which answers none of it.
+    abandoned: bool,
 }
 
 impl Stream {
-    fn new(episode: u32, mode: Mode, start_ns: u64) -> Self {
+    fn new(episode: u32, mode: Mode, start_ns: u64, written: Written) -> Self {
         Stream {
             episode,
             mode,
@@ -155,6 +175,8 @@ impl Stream {
             limit: None,
             warned: false,
             refused_key: None,
+            before_start: written == Written::BeforeStart,
+            abandoned: false,
         }
     }
 
@@ -172,20 +194,39 @@ impl Stream {
 
     /// Whether `key` is this stream's next step; if not, it is refused
     /// (counted once per stamp in `refused`, said once per stream).
+    ///
+    /// A stream whose START came from the history and whose first sample is
+    /// a later step is abandoned: every sample after it is refused too. Its
+    /// retry's samples carry the same stamps, and one that came before the
+    /// ABORT (a repaired event datagram is late) would otherwise be
+    /// answered here, leaving the retry waiting for a step already answered.
+    /// A stream opened live keeps answering its next step: a late sample of
+    /// the aborted attempt before it (stamped later) is only refused.
     fn is_next_step(&mut self, key: u64, period: u64, stats: &mut NodeStats) -> bool {
         let expected = self.start_ns + self.answered as u64 * period;
-        if key.abs_diff(expected) <= period / 2 {
+        if !self.abandoned && key.abs_diff(expected) <= period / 2 {
             return true;
         }
         if self.refused_key != Some(key) {
             self.refused_key = Some(key);
             stats.refused += 1;
         }
-        let why = format!(
-            "it is not the episode's next step (t = {:.3} s); the episode began without this learner, \
-             the supervisor will abort and retry it",
-            expected as f64 * 1e-9
-        );
+        if self.before_start && self.answered == 0 && key > expected {
+            self.abandoned = true;
+        }
+        let why = if self.abandoned {
+            format!(
+                "the attempt began before this learner started and went on without it (its next step is \
+                 t = {:.3} s): none of its samples is answered; the supervisor will abort and retry it",
+                expected as f64 * 1e-9
+            )
+        } else {
+            format!(
+                "it is not the episode's next step (t = {:.3} s); the episode began without this learner, \
+                 the supervisor will abort and retry it",
+                expected as f64 * 1e-9
+            )
+        };
         self.warn_refused(key, &why);
         false
     }
@@ -422,8 +463,14 @@ impl LearnerNode {
         self.try_finish()
     }
 
-    /// One `episode` event. Returns a decision to publish (new or repeated).
+    /// One `episode` event written while this learner runs. Returns a
+    /// decision to publish (new or repeated).
     pub fn on_event(&mut self, ev: &EpisodeEvent) -> Result<Option<PolicyUpdate>, String> {
+        self.on_event_written(ev, Written::Live)
+    }
+
+    /// One `episode` event, written as `written` says.
+    pub fn on_event_written(&mut self, ev: &EpisodeEvent, written: Written) -> Result<Option<PolicyUpdate>, String> {
         let e = ev.episode;
         if let Some(d) = self.decided.as_ref().filter(|d| e <= d.episode) {
             self.stats.replayed_events += 1;
@@ -452,7 +499,7 @@ impl LearnerNode {
                             r.begin_episode(e);
                             r
                         });
-                        self.open_stream(e, Mode::Replay, ev.header.stamp.as_nanos());
+                        self.open_stream(e, Mode::Replay, ev.header.stamp.as_nanos(), written);
                         self.replay = replay;
                     }
                 }
@@ -498,7 +545,7 @@ impl LearnerNode {
                     end: None,
                     rewards: None,
                 });
-                self.open_stream(e, Mode::Learning, ev.header.stamp.as_nanos());
+                self.open_stream(e, Mode::Learning, ev.header.stamp.as_nanos(), written);
                 tracing::debug!("episode {e} started");
                 Ok(None)
             }
@@ -549,8 +596,8 @@ impl LearnerNode {
     }
 
     /// Stamps restart with every episode: forget the previous episode's keys.
-    fn open_stream(&mut self, episode: u32, mode: Mode, start_ns: u64) {
-        self.stream = Some(Stream::new(episode, mode, start_ns));
+    fn open_stream(&mut self, episode: u32, mode: Mode, start_ns: u64, written: Written) {
+        self.stream = Some(Stream::new(episode, mode, start_ns, written));
         self.replay = None;
         self.responder.reset();
         self.sync.reset();
@@ -968,6 +1015,46 @@ mod tests {
         for k in 0..3 {
             feed(&mut node, k).expect("the retry's steps answered");
         }
+    }
+
+    /// A learner restarted mid-attempt (its START from the history, its first
+    /// sample a re-send of a later step) answers none of that attempt, not
+    /// even the retry's first step when that comes before the ABORT: taken
+    /// for this attempt's, it would leave the retry waiting for a step
+    /// already answered. The retry, started live, is answered from step 0.
+    #[test]
+    fn an_attempt_under_way_before_the_learner_started_is_not_answered() {
+        let dir = tempfile::tempdir().unwrap();
+        let (mut node, _) = start(dir.path());
+        let history = event(EpisodeEvent::PHASE_START, 0, 0);
+        node.on_event_written(&history, Written::BeforeStart).unwrap();
+        assert!(feed(&mut node, 15).is_none(), "the stalled step, re-sent");
+        assert!(feed(&mut node, 0).is_none(), "the retry's step 0, ahead of its ABORT");
+        assert!(feed(&mut node, 1).is_none());
+        assert_eq!(node.stats().refused, 3);
+        node.on_event(&event(EpisodeEvent::PHASE_ABORT, 0, 15)).unwrap();
+        let retry = EpisodeEvent {
+            attempt: 1,
+            ..event(EpisodeEvent::PHASE_START, 0, 0)
+        };
+        node.on_event(&retry).unwrap();
+        for k in 0..3 {
+            feed(&mut node, k).expect("the retry's steps answered");
+        }
+    }
+
+    /// A START from the history whose first sample is its first step (the
+    /// learner joined before the attempt's first step) is answered as usual.
+    #[test]
+    fn a_start_from_the_history_is_answered_from_its_first_step() {
+        let dir = tempfile::tempdir().unwrap();
+        let (mut node, _) = start(dir.path());
+        let history = event(EpisodeEvent::PHASE_START, 0, 0);
+        node.on_event_written(&history, Written::BeforeStart).unwrap();
+        for k in 0..3 {
+            feed(&mut node, k).expect("answered");
+        }
+        assert_eq!(node.stats().refused, 0);
     }
 
     #[test]
