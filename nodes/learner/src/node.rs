@@ -853,6 +853,11 @@ mod tests {
         }
     }
 
+    /// `ev` for the episode's first retry (attempt 1).
+    fn retry(ev: EpisodeEvent) -> EpisodeEvent {
+        EpisodeEvent { attempt: 1, ..ev }
+    }
+
     /// The indicator's summary of an episode of `steps` steps: r = 0.5 + 0.1 k.
     fn summary(episode: u32, steps: u32) -> EpisodeSummary {
         EpisodeSummary {
@@ -1005,11 +1010,7 @@ mod tests {
             feed(&mut node, k).expect("attempt 0 answered");
         }
         node.on_event(&event(EpisodeEvent::PHASE_ABORT, 0, 3)).unwrap();
-        let retry = EpisodeEvent {
-            attempt: 1,
-            ..event(EpisodeEvent::PHASE_START, 0, 0)
-        };
-        node.on_event(&retry).unwrap();
+        node.on_event(&retry(event(EpisodeEvent::PHASE_START, 0, 0))).unwrap();
         assert!(feed(&mut node, 7).is_none(), "attempt 0's step 7, late");
         assert_eq!(node.stats().refused, 1, "refused once, not once per topic");
         for k in 0..3 {
@@ -1033,11 +1034,7 @@ mod tests {
         assert!(feed(&mut node, 1).is_none());
         assert_eq!(node.stats().refused, 3);
         node.on_event(&event(EpisodeEvent::PHASE_ABORT, 0, 15)).unwrap();
-        let retry = EpisodeEvent {
-            attempt: 1,
-            ..event(EpisodeEvent::PHASE_START, 0, 0)
-        };
-        node.on_event(&retry).unwrap();
+        node.on_event(&retry(event(EpisodeEvent::PHASE_START, 0, 0))).unwrap();
         for k in 0..3 {
             feed(&mut node, k).expect("the retry's steps answered");
         }
@@ -1304,7 +1301,6 @@ mod tests {
     fn a_summary_of_another_attempt_is_not_this_ones() {
         let dir = tempfile::tempdir().unwrap();
         let (mut node, _) = start(dir.path());
-        let retry = |ev: EpisodeEvent| EpisodeEvent { attempt: 1, ..ev };
         node.on_event(&retry(event(EpisodeEvent::PHASE_START, 0, 0))).unwrap();
         let stale = EpisodeSummary {
             rewards: vec![9.0; 2],
