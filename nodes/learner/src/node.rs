@@ -214,20 +214,16 @@ impl Stream {
         if self.before_start && self.answered == 0 && key > expected {
             self.abandoned = true;
         }
+        let next = format!("t = {:.3} s", expected as f64 * 1e-9);
         let why = if self.abandoned {
             format!(
-                "the attempt began before this learner started and went on without it (its next step is \
-                 t = {:.3} s): none of its samples is answered; the supervisor will abort and retry it",
-                expected as f64 * 1e-9
+                "the attempt began before this learner started and went on without it (its next step is {next}): \
+                 none of its samples is answered"
             )
         } else {
-            format!(
-                "it is not the episode's next step (t = {:.3} s); the episode began without this learner, \
-                 the supervisor will abort and retry it",
-                expected as f64 * 1e-9
-            )
+            format!("it is not the episode's next step ({next}); the episode began without this learner")
         };
-        self.warn_refused(key, &why);
+        self.warn_refused(key, &format!("{why}; the supervisor will abort and retry it"));
         false
     }
 }
