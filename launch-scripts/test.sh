@@ -4,7 +4,8 @@
 # learner, DDS soak and end-to-end runs of the real binaries through the
 # launch scripts), the Cyclone DDS interop harness, and the MCAP validators
 # (PyPI mcap + mcap-ros2-support, rosbags, npm @mcap/core + @foxglove/rosmsg2-serialization),
-# plus the tests of the patch in the vendored RustDDS, the humble build, the
+# plus the tests of the patches in the vendored RustDDS, ros2-client and
+# Rapier, the humble build, the
 # clippy lints and the rustfmt check.
 # Ends with one line "all: N passed, M failed"; exits non-zero on any failure.
 set -uo pipefail
@@ -37,26 +38,26 @@ rc=${PIPESTATUS[0]}
 grep '^test result:' "$LOG/cargo.log" > "$LOG/cargo.sum"
 tally "cargo test" "$LOG/cargo.sum" "$rc"
 
-# The vendored RustDDS's own tests of this project's patch
-# (third_party/README.md). Only those: its other tests use multicast. Built
-# without debug info (RustDDS's own dev profile has full debug info, ~1 GB).
-echo "== rustdds patch tests"
-CARGO_TARGET_DIR="$ROOT/target/rustdds" CARGO_PROFILE_DEV_DEBUG=0 cargo test --locked --manifest-path third_party/rustdds/Cargo.toml \
-  --lib -- toddler_patch 2>&1 | tee "$LOG/rustdds.log"
-rc=${PIPESTATUS[0]}
-grep '^test result:' "$LOG/rustdds.log" > "$LOG/rustdds.sum"
-grep -q ' [1-9][0-9]* passed' "$LOG/rustdds.sum" || { echo "no rustdds patch test ran"; rc=1; }
-tally "rustdds patch tests" "$LOG/rustdds.sum" "$rc"
-
-# The vendored ros2-client's QoS tests: its patch 3's latency budget
-# round-trips through RustDDS's QoS (third_party/README.md).
-echo "== ros2-client qos tests"
-CARGO_TARGET_DIR="$ROOT/target/ros2-client" CARGO_PROFILE_DEV_DEBUG=0 cargo test --locked --manifest-path third_party/ros2-client/Cargo.toml \
-  --lib -- qos 2>&1 | tee "$LOG/ros2client.log"
-rc=${PIPESTATUS[0]}
-grep '^test result:' "$LOG/ros2client.log" > "$LOG/ros2client.sum"
-grep -q ' [1-9][0-9]* passed' "$LOG/ros2client.sum" || { echo "no ros2-client qos test ran"; rc=1; }
-tally "ros2-client qos tests" "$LOG/ros2client.sum" "$rc"
+# A vendored crate's own tests of this project's patches (third_party/README.md),
+# in a target directory of its own and without debug info (RustDDS's own dev
+# profile has full debug info, ~1 GB); at least one must run.
+vendored_tests() { # name crate-dir test-filter
+  local name=$1 dir=$2 filter=$3 log="$LOG/$2.log"
+  echo "== $name"
+  CARGO_TARGET_DIR="$ROOT/target/$dir" CARGO_PROFILE_DEV_DEBUG=0 cargo test --locked \
+    --manifest-path "third_party/$dir/Cargo.toml" --lib -- "$filter" 2>&1 | tee "$log"
+  local rc=${PIPESTATUS[0]}
+  grep '^test result:' "$log" > "$LOG/$dir.sum"
+  grep -q ' [1-9][0-9]* passed' "$LOG/$dir.sum" || { echo "no $name ran"; rc=1; }
+  tally "$name" "$LOG/$dir.sum" "$rc"
+}
+# RustDDS: only the patches' tests, as its other tests use multicast.
+vendored_tests "rustdds patch tests" rustdds toddler_patch
+# ros2-client: its QoS tests, where patch 3's latency budget round-trips
+# through RustDDS's QoS.
+vendored_tests "ros2-client qos tests" ros2-client qos
+# Rapier: the mass matrix on each link's ancestors' DoFs is the dense one.
+vendored_tests "rapier3d patch tests" rapier3d toddler_patch
 
 # A one-test gate: runs a cargo command, shows the head of its output and
 # counts it as one test. A toolchain component missing from rustup's profile
